@@ -1,0 +1,37 @@
+"""robots: everything about a robot, nothing about a task.
+
+``load_robot(name_or_path, ...)`` turns a built-in arm name (``irmt robots`` lists them) or any
+URDF into a :class:`Robot`: a Pinocchio model reduced to the arm's joints, its tool frame, axes,
+limits and home posture. Importing this package never imports torch.
+"""
+
+from .builtin import builtin_arms, erd_share
+from .errors import (
+    MeshNotFoundError,
+    NoMovableJointError,
+    NotUrdfError,
+    NotXmlError,
+    RobotError,
+    UnknownFrameError,
+    UnknownJointError,
+    UnknownRobotError,
+    UrdfNotFoundError,
+)
+from .loader import load_robot
+from .robot import Robot
+
+__all__ = [
+    "MeshNotFoundError",
+    "NoMovableJointError",
+    "NotUrdfError",
+    "NotXmlError",
+    "Robot",
+    "RobotError",
+    "UnknownFrameError",
+    "UnknownJointError",
+    "UnknownRobotError",
+    "UrdfNotFoundError",
+    "builtin_arms",
+    "erd_share",
+    "load_robot",
+]

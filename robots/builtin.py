@@ -1,0 +1,72 @@
+"""The built-in arms: example-robot-data URDFs described by ``arms.toml`` (data, not code)."""
+
+from __future__ import annotations
+
+import sys
+import sysconfig
+from dataclasses import dataclass
+from functools import cache
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+import tomllib
+
+__all__ = ["BuiltinArm", "builtin_arms", "erd_share"]
+
+
+@cache
+def erd_share() -> Path | None:
+    """example-robot-data's ``share/example-robot-data/robots`` folder, or None if not installed.
+
+    The package ships files only (a cmeel prefix inside site-packages), no Python module.
+    """
+    roots = {sysconfig.get_paths()["purelib"], sysconfig.get_paths()["platlib"], *sys.path}
+    for root in roots:
+        cand = Path(root) / "cmeel.prefix" / "share" / "example-robot-data" / "robots"
+        if cand.is_dir():
+            return cand
+    return None
+
+
+@dataclass(frozen=True)
+class BuiltinArm:
+    """One described arm: URDF path (absolute), arm joints, locked joints and their values
+    [rad or m], tool frame, approach / closing axes (unit vectors in the tool frame), home
+    posture [rad] (one value per arm joint, angles for continuous joints) and acceleration
+    limits [rad/s^2]."""
+
+    name: str
+    description: str
+    urdf: Path
+    arm_joints: tuple[str, ...]
+    locked: dict
+    tool_frame: str
+    approach_axis: np.ndarray
+    closing_axis: np.ndarray
+    home: np.ndarray
+    acceleration: np.ndarray
+
+
+@cache
+def builtin_arms() -> dict[str, BuiltinArm]:
+    """Every arm of ``arms.toml`` whose URDF is installed, by name."""
+    text = resources.files(__package__).joinpath("arms.toml").read_text()
+    share = erd_share()
+    out: dict[str, BuiltinArm] = {}
+    if share is None:
+        return out
+    for name, d in tomllib.loads(text).items():
+        out[name] = BuiltinArm(
+            name=name,
+            description=d["description"],
+            urdf=share / d["urdf"],
+            arm_joints=tuple(d["arm_joints"]),
+            locked=dict(d.get("locked", {})),
+            tool_frame=d["tool_frame"],
+            approach_axis=np.asarray(d["approach_axis"], float),
+            closing_axis=np.asarray(d["closing_axis"], float),
+            home=np.asarray(d["home"], float),
+            acceleration=np.asarray(d["acceleration"], float),
+        )
+    return out

@@ -1,0 +1,315 @@
+"""``load_robot``: any URDF (or a built-in name) to one :class:`Robot`."""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from .builtin import BuiltinArm, builtin_arms
+from .errors import (
+    NoMovableJointError,
+    RobotError,
+    UnknownFrameError,
+    UnknownJointError,
+    UnknownRobotError,
+    UrdfNotFoundError,
+)
+from .robot import Robot
+from .urdf import (
+    MOVABLE,
+    UrdfInfo,
+    default_package_dirs,
+    discover_chain,
+    ensure_collision_meshes,
+    path_to_link,
+    read_urdf,
+)
+
+__all__ = ["DEFAULT_ACCELERATION", "DEFAULT_VELOCITY", "load_robot"]
+
+log = logging.getLogger(__name__)
+
+# Stated conservative defaults for URDFs that give no figure.
+DEFAULT_VELOCITY = 1.0  # [rad/s or m/s]
+DEFAULT_ACCELERATION = 2.0  # [rad/s² or m/s²]
+GEOMETRY_CHOICES = ("full", "collision", "none")
+
+
+def _resolve(name_or_path: str | Path) -> tuple[Path, BuiltinArm | None]:
+    arms = builtin_arms()
+    key = str(name_or_path)
+    if key in arms:
+        return arms[key].urdf, arms[key]
+    p = Path(key).expanduser()
+    if p.is_file():
+        return p, None
+    looks_like_path = "/" in key or "\\" in key or key.endswith((".urdf", ".xml", ".xacro"))
+    if looks_like_path:
+        raise UrdfNotFoundError(key, arms)
+    raise UnknownRobotError(key, arms)
+
+
+def _chain_for_frame(info: UrdfInfo, frame: str) -> list[str]:
+    links = {lk.name for lk in info.urdf.robot.links}
+    joints = {j.name: j for j in info.urdf.robot.joints}
+    if frame in links:
+        link = frame
+    elif frame in joints:
+        link = joints[frame].child
+    else:
+        raise UnknownFrameError(frame, sorted(links | set(joints)))
+    return [j.name for j in path_to_link(info.urdf, link) if j.type in MOVABLE]
+
+
+def frame_id(model: pin.Model, name: str) -> int:
+    """The id of frame ``name``, preferring the link (body) frame where a joint shares the name."""
+    ids = [i for i, f in enumerate(model.frames) if f.name == name]
+    if not ids:
+        raise UnknownFrameError(name, [f.name for f in model.frames])
+    bodies = [i for i in ids if model.frames[i].type == pin.FrameType.BODY]
+    return (bodies or ids)[0]
+
+
+def _geometry(model, path, kind, dirs):
+    gtype = pin.GeometryType.COLLISION if kind == "collision" else pin.GeometryType.VISUAL
+    return pin.buildGeomFromUrdf(model, str(path), gtype, package_dirs=list(dirs))
+
+
+def _collision_pairs(model: pin.Model, geom: pin.GeometryModel, q_ref: np.ndarray) -> None:
+    """All pairs, less those on the same or adjacent joints and those touching at q_ref
+    (an SRDF's "always in contact"), which a URDF cannot say."""
+    geom.addAllCollisionPairs()
+    data = model.createData()
+    gdata = pin.GeometryData(geom)
+    pin.computeCollisions(model, data, geom, gdata, q_ref, False)
+    keep = []
+    for k, cp in enumerate(geom.collisionPairs):
+        ja = geom.geometryObjects[cp.first].parentJoint
+        jb = geom.geometryObjects[cp.second].parentJoint
+        adjacent = ja == jb or model.parents[ja] == jb or model.parents[jb] == ja
+        if not adjacent and not gdata.collisionResults[k].isCollision():
+            keep.append(cp)
+    geom.removeAllCollisionPairs()
+    for cp in keep:
+        geom.addCollisionPair(cp)
+
+
+def load_robot(
+    name_or_path: str | Path,
+    *,
+    tool_frame: str | None = None,
+    package_dirs: Sequence[str | Path] = (),
+    arm_joints: Sequence[str] | None = None,
+    locked: Mapping[str, float] | None = None,
+    approach_axis: Sequence[float] | None = None,
+    closing_axis: Sequence[float] | None = None,
+    home: Sequence[float] | None = None,
+    acceleration: float | Sequence[float] | None = None,
+    geometry: str = "full",
+) -> Robot:
+    """Load a built-in arm by name, or any URDF by path, into a :class:`Robot`.
+
+    ``tool_frame`` picks the tool (a link or joint name); ``arm_joints`` the joints to plan
+    with (default: the built-in description, or the discovered chain from the root to the tip
+    with the most movable joints); every other movable joint is locked at ``locked[name]``, or
+    at 0 clipped into its limits. ``approach_axis`` / ``closing_axis`` are tool-frame unit
+    vectors (default z / y for undescribed URDFs). ``home`` gives one value per arm joint
+    [rad or m] (angles for continuous joints). ``acceleration`` [rad/s²] overrides the limits.
+    ``geometry``: "full" (collision and visual models), "collision", or "none" (kinematics only).
+
+    Missing visual meshes only warn (the viewer falls back to collision shapes); missing
+    collision meshes raise :class:`MeshNotFoundError` unless ``geometry="none"``.
+    """
+    if geometry not in GEOMETRY_CHOICES:
+        raise RobotError(f"geometry={geometry!r}: choose one of {', '.join(GEOMETRY_CHOICES)}")
+    path, arm = _resolve(name_or_path)
+    dirs = default_package_dirs(path, package_dirs)
+    info = read_urdf(path, dirs)
+    notes: list[str] = []
+    warnings = list(info.warnings)
+    all_joints = info.joint_names
+    movable = info.movable_joint_names
+
+    # -- which joints make the arm, which frame is the tool ----------------------------------
+    if arm_joints is not None:
+        for j in arm_joints:
+            if j not in all_joints:
+                raise UnknownJointError(j, all_joints)
+            if j not in movable:
+                raise RobotError(
+                    f"arm_joints names {j!r}, a fixed joint: only revolute, continuous or"
+                    f" prismatic joints can be arm joints (movable: {', '.join(movable)})"
+                )
+        chain = list(arm_joints)
+    elif arm is not None and tool_frame is None:
+        chain = list(arm.arm_joints)
+    elif tool_frame is not None:
+        chain = _chain_for_frame(info, tool_frame)
+        if not chain:
+            raise NoMovableJointError(f"{path} (no movable joint between root and {tool_frame})")
+        notes.append(f"arm chain: the {len(chain)} movable joints from the root to {tool_frame}")
+    else:
+        guess = discover_chain(info)
+        chain = list(guess.joints)
+        tool_frame = guess.tool_frame
+        notes.extend(guess.notes)
+    if tool_frame is None:
+        tool_frame = arm.tool_frame
+
+    # -- kinematics and geometry -------------------------------------------------------------
+    full = pin.buildModelFromUrdf(str(path))
+    if not full.existFrame(tool_frame):
+        raise UnknownFrameError(tool_frame, [f.name for f in full.frames])
+    geoms: dict[str, pin.GeometryModel | None] = {"collision": None, "visual": None}
+    if geometry != "none":
+        ensure_collision_meshes(info)
+        geoms["collision"] = _geometry(full, path, "collision", dirs)
+    if geometry == "full":
+        if info.missing_meshes("visual"):
+            m = info.missing_meshes("visual")[0]
+            warnings.append(
+                f"visual mesh {m.filename} not found: no visual model (viewers fall back to"
+                " the collision geometry)"
+            )
+            log.warning("%s: %s", path, warnings[-1])
+        else:
+            geoms["visual"] = _geometry(full, path, "visual", dirs)
+
+    lock_values = dict(arm.locked) if arm is not None else {}
+    lock_values.update(locked or {})
+    q_ref = pin.neutral(full)
+    lock_ids = []
+    for jid in range(1, full.njoints):
+        jname = full.names[jid]
+        if jname in chain:
+            continue
+        lock_ids.append(jid)
+        iq, nqj = full.idx_qs[jid], full.nqs[jid]
+        if nqj == 1:
+            lo, hi = full.lowerPositionLimit[iq], full.upperPositionLimit[iq]
+            val = float(np.clip(lock_values.get(jname, 0.0), lo, hi))
+            q_ref[iq] = val
+            lock_values[jname] = val
+        else:
+            ang = lock_values.get(jname, 0.0)
+            q_ref[iq : iq + 2] = np.cos(ang), np.sin(ang)
+            lock_values[jname] = ang
+    for name in lock_values:
+        if name not in all_joints:
+            raise UnknownJointError(name, all_joints)
+    present = [g for g in (geoms["collision"], geoms["visual"]) if g is not None]
+    if lock_ids:
+        if present:
+            model, reduced = pin.buildReducedModel(full, present, lock_ids, q_ref)
+        else:
+            model, reduced = pin.buildReducedModel(full, lock_ids, q_ref), []
+    else:
+        model, reduced = full, present
+    it = iter(reduced)
+    collision = next(it) if geoms["collision"] is not None else None
+    visual = next(it) if geoms["visual"] is not None else None
+    if lock_ids:
+        notes.append(
+            "locked: "
+            + ", ".join(f"{full.names[j]}={lock_values[full.names[j]]:g}" for j in lock_ids)
+        )
+
+    names = tuple(model.names[j] for j in range(1, model.njoints))
+    if set(names) != set(chain):
+        raise RobotError(f"arm joints {chain} could not be kept (model has {names})")
+    jtypes = tuple({j.name: j.type for j in info.urdf.robot.joints}[n] for n in names)
+
+    # -- limits ------------------------------------------------------------------------------
+    has_limit = np.array([t != "continuous" for t in jtypes])
+    v_max = np.array(model.velocityLimit, float)
+    for i, n in enumerate(names):
+        if not np.isfinite(v_max[i]) or v_max[i] <= 0:
+            v_max[i] = DEFAULT_VELOCITY
+            notes.append(f"{n}: no velocity limit in the URDF, using {DEFAULT_VELOCITY} (default)")
+    if acceleration is not None:
+        a_max = np.broadcast_to(np.asarray(acceleration, float), (model.nv,)).copy()
+    elif arm is not None and len(arm.acceleration) == model.nv:
+        a_max = arm.acceleration.copy()
+    else:
+        a_max = np.full(model.nv, DEFAULT_ACCELERATION)
+        notes.append(
+            f"acceleration limits: {DEFAULT_ACCELERATION} rad/s² for every joint (default)"
+        )
+    if np.any(a_max <= 0):
+        raise RobotError(f"acceleration limits must be positive, got {a_max.tolist()}")
+
+    # -- axes and home -----------------------------------------------------------------------
+    def axis(given, builtin_value, default, what):
+        if given is not None:
+            v = np.asarray(given, float)
+        elif builtin_value is not None:
+            v = builtin_value
+        else:
+            v = np.asarray(default, float)
+            notes.append(f"{what} axis guessed: tool frame {'xyz'[int(np.argmax(v))]}")
+        if v.shape != (3,) or np.linalg.norm(v) < 1e-9:
+            raise RobotError(
+                f"{what}_axis must be a non-zero 3-vector, got {np.asarray(v).tolist()}"
+            )
+        return v / np.linalg.norm(v)
+
+    approach = axis(
+        approach_axis, None if arm is None else arm.approach_axis, (0, 0, 1), "approach"
+    )
+    closing = axis(closing_axis, None if arm is None else arm.closing_axis, (0, 1, 0), "closing")
+    if abs(float(approach @ closing)) > 1e-6:
+        raise RobotError(
+            f"approach axis {approach.tolist()} and closing axis {closing.tolist()} must be"
+            " orthogonal"
+        )
+    data = model.createData()
+    q_min = np.array(model.lowerPositionLimit, float)
+    q_max = np.array(model.upperPositionLimit, float)
+    robot = Robot(
+        name=arm.name if arm is not None else path.stem,
+        urdf_path=str(path.resolve()),
+        package_dirs=tuple(dirs),
+        model=model,
+        data=data,
+        collision_model=collision,
+        visual_model=visual,
+        tool_frame=tool_frame,
+        tool_frame_id=frame_id(model, tool_frame),
+        approach_axis=approach,
+        closing_axis=closing,
+        joint_names=names,
+        joint_types=jtypes,
+        q_min=q_min,
+        q_max=q_max,
+        has_position_limit=has_limit,
+        v_max=v_max,
+        a_max=a_max,
+        q_home=np.zeros(model.nq),
+        locked=lock_values,
+        root_link=info.urdf.robot.links[0].name if info.urdf.robot.links else "",
+        description=arm.description if arm is not None else f"URDF {path.name}",
+        notes=tuple(notes),
+        warnings=tuple(warnings),
+    )
+    # Home: given, described, or the middle of the limits; always within limits.
+    if home is not None:
+        q_home = robot.configuration(np.asarray(home, float))
+    elif arm is not None:
+        q_home = robot.configuration(arm.home)
+    else:
+        q_home = robot.mid_configuration()
+        notes.append("home posture guessed: the middle of the joint limits")
+    if not robot.within_limits(q_home, tol=1e-9):
+        raise RobotError(
+            f"home posture {robot.angles(q_home).round(4).tolist()} of {robot.name} is outside"
+            " the joint limits; give one within them (home=...)"
+        )
+    object.__setattr__(robot, "q_home", q_home)
+    object.__setattr__(robot, "notes", tuple(notes))
+    if collision is not None:
+        _collision_pairs(model, collision, q_home)
+    return robot

@@ -1,0 +1,55 @@
+"""A plain description of a :class:`Robot` (for ``irmt robots inspect`` and other tools)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .robot import Robot
+
+__all__ = ["describe"]
+
+
+def _num(x: float) -> float | None:
+    return float(x) if np.isfinite(x) else None
+
+
+def describe(robot: Robot, reach_samples: int = 1000) -> dict:
+    """A JSON-ready dict: chain, joints with type and limits, tool frame, axes, notes, warnings.
+
+    Units: positions [rad or m], velocities [rad/s or m/s], accelerations [rad/s² or m/s²],
+    reach [m]. ``null`` marks an absent limit (continuous joints).
+    """
+    lo, hi = robot.angle_limits()
+    joints = []
+    for i, name in enumerate(robot.joint_names):
+        joints.append(
+            {
+                "name": name,
+                "type": robot.joint_types[i],
+                "lower": _num(lo[i]),
+                "upper": _num(hi[i]),
+                "velocity": float(robot.v_max[i]),
+                "acceleration": float(robot.a_max[i]),
+                "home": float(robot.angles(robot.q_home)[i]),
+            }
+        )
+    return {
+        "name": robot.name,
+        "description": robot.description,
+        "urdf": robot.urdf_path,
+        "root_link": robot.root_link,
+        "dof": robot.dof,
+        "nq": robot.nq,
+        "tool_frame": robot.tool_frame,
+        "approach_axis": robot.approach_axis.tolist(),
+        "closing_axis": robot.closing_axis.tolist(),
+        "reach_estimate": round(robot.reach_estimate(samples=reach_samples), 4),
+        "joints": joints,
+        "locked": {k: float(v) for k, v in robot.locked.items()},
+        "collision_pairs": (
+            len(robot.collision_model.collisionPairs) if robot.collision_model is not None else 0
+        ),
+        "has_visuals": robot.visual_model is not None,
+        "notes": list(robot.notes),
+        "warnings": list(robot.warnings),
+    }
