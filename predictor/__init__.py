@@ -1,0 +1,78 @@
+"""Everything learned from demonstrations, and the contract a prediction fulfils.
+
+This package's top level is torch-free: the Table I vocabulary and command parser
+(:mod:`predictor.vocabulary`, :mod:`predictor.command`), the :class:`Prediction` contract
+(:mod:`predictor.prediction`) and the motion templates (:mod:`predictor.templates`). The network
+lives in :mod:`predictor.net` and is imported explicitly.
+"""
+
+from __future__ import annotations
+
+from predictor.command import Command
+from predictor.errors import (
+    AmbiguousCommandError,
+    EmptyHeatmapError,
+    InvalidPredictionError,
+    MotionFileError,
+    PredictionError,
+    PredictionFileError,
+    TemplateParameterError,
+    UnknownWordError,
+    VocabularyError,
+)
+from predictor.prediction import PREDICTION_SCHEMA, Prediction
+from predictor.templates import (
+    TEMPLATE_DEFAULTS,
+    MotionTemplate,
+    TemplateParams,
+    motion_template,
+    template_defaults,
+    template_heatmap,
+    template_prediction,
+)
+from predictor.vocabulary import (
+    ACTIONS,
+    MOTIONS,
+    OBJECTS,
+    TABLE_I,
+    MotionSpec,
+    Vocabulary,
+    default_vocabulary,
+    load_user_motions,
+    save_user_motion,
+    table_i_vocabulary,
+    user_motion_folder,
+)
+
+__all__ = [
+    "ACTIONS",
+    "MOTIONS",
+    "OBJECTS",
+    "PREDICTION_SCHEMA",
+    "TABLE_I",
+    "TEMPLATE_DEFAULTS",
+    "AmbiguousCommandError",
+    "Command",
+    "EmptyHeatmapError",
+    "InvalidPredictionError",
+    "MotionFileError",
+    "MotionSpec",
+    "MotionTemplate",
+    "Prediction",
+    "PredictionError",
+    "PredictionFileError",
+    "TemplateParameterError",
+    "TemplateParams",
+    "UnknownWordError",
+    "Vocabulary",
+    "VocabularyError",
+    "default_vocabulary",
+    "load_user_motions",
+    "motion_template",
+    "save_user_motion",
+    "table_i_vocabulary",
+    "template_defaults",
+    "template_heatmap",
+    "template_prediction",
+    "user_motion_folder",
+]
