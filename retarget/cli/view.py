@@ -1,0 +1,134 @@
+"""``irmt view PLAN.json [B.json ...]``: replay plans in a live Meshcat viewer, or ``--html
+FILE`` to write one self-contained page instead."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from ._common import console, err_console, fail
+
+
+def _read_image(path: Path):
+    import numpy as np
+
+    if path.suffix.lower() == ".npy":
+        try:
+            img = np.load(path)
+        except (OSError, ValueError) as exc:
+            fail(f"--image {path}: cannot read the array ({exc})")
+    else:
+        from PIL import Image, UnidentifiedImageError
+
+        try:
+            with Image.open(path) as im:
+                img = np.asarray(im.convert("RGB"))
+        except (OSError, UnidentifiedImageError) as exc:
+            fail(f"--image {path}: not an image file ({exc}); give a PNG/JPEG or an .npy array")
+    if img.dtype != np.uint8 or img.ndim not in (2, 3):
+        fail(f"--image {path}: expected an (H, W[, 3]) uint8 image, got {img.dtype} {img.shape}")
+    return img
+
+
+def register(app: typer.Typer) -> None:
+    @app.command("view")
+    def view(
+        plans: Annotated[
+            list[Path],
+            typer.Argument(help="plan.json file(s); several are shown side by side."),
+        ],
+        html: Annotated[
+            Path | None,
+            typer.Option("--html", help="Write one self-contained page to FILE, no server."),
+        ] = None,
+        port: Annotated[
+            int | None,
+            typer.Option(help="Web port of the live viewer (a taken port: a free one)."),
+        ] = None,
+        host: Annotated[str, typer.Option(help="Address the live viewer listens on.")] = (
+            "127.0.0.1"
+        ),
+        image: Annotated[
+            Path | None,
+            typer.Option(help="Object image (PNG/JPEG or .npy) shown above the object."),
+        ] = None,
+        mesh_resolution: Annotated[
+            float,
+            typer.Option(help="Robot mesh simplification grid in metres; 0 keeps every triangle."),
+        ] = 0.003,
+        serve_seconds: Annotated[
+            float | None,
+            typer.Option(help="Stop the live viewer after this many seconds (default: Ctrl-C)."),
+        ] = None,
+    ) -> None:
+        """Replay plans in Meshcat (live, or one offline page with --html).
+
+        Shows the robot, the object, the waypoints, the executed tool path, the failure, and
+        the timed motion: the viewer's Animations panel plays, pauses and scrubs it. Several
+        plans are shown side by side, each robot in its own lane.
+        """
+        from retarget.viz import PlanInputError, PlanRobotError, VizError
+        from retarget.viz.planio import load_plan_robot, read_plan
+
+        if mesh_resolution < 0:
+            fail(f"--mesh-resolution {mesh_resolution}: must be >= 0 [m]")
+        dicts, robots = [], []
+        for path in plans:
+            try:
+                plan = read_plan(path)
+                vr = load_plan_robot(plan)
+            except (PlanInputError, PlanRobotError) as exc:
+                fail(str(exc))
+            for w in vr.warnings:
+                err_console.print(f"[yellow]warning:[/yellow] {path}: {w}", highlight=False)
+            dicts.append(plan)
+            robots.append(vr)
+        img = _read_image(image) if image is not None else None
+
+        if html is not None:
+            from retarget.viz.static import plans_html, write_text_atomic
+
+            page, _ = plans_html(dicts, image=img, view_robots=robots, resolution=mesh_resolution)
+            try:
+                out = write_text_atomic(html, page)
+            except OSError as exc:
+                fail(f"--html {html}: cannot write the page ({exc})")
+            size = out.stat().st_size
+            console.print(f"wrote {out} ({size / 1e6:.2f} MB); open it in any browser")
+            return
+
+        from retarget.viz.compare import add_plans
+        from retarget.viz.live import start_viewer
+
+        try:
+            viewer = start_viewer(port=port, host=host)
+        except VizError as exc:
+            fail(str(exc))
+        with viewer:
+            add_plans(
+                viewer.visualizer,
+                dicts,
+                view_robots=robots,
+                image=img,
+                resolution=mesh_resolution,
+            )
+            if port is not None and viewer.port != port:
+                err_console.print(
+                    f"[yellow]warning:[/yellow] port {port} is taken; using {viewer.port}",
+                    highlight=False,
+                )
+            console.print(f"Meshcat viewer: {viewer.web_url}", highlight=False)
+            console.print("open it in a browser; Ctrl-C stops the viewer", highlight=False)
+            try:
+                if serve_seconds is None:
+                    while viewer.process.poll() is None:
+                        time.sleep(0.5)
+                else:
+                    time.sleep(max(serve_seconds, 0.0))
+            except KeyboardInterrupt:
+                pass
+            if viewer.process.poll() not in (None, 0) and serve_seconds is None:
+                fail("the meshcat server stopped unexpectedly", code=1)

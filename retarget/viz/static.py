@@ -1,0 +1,279 @@
+"""One self-contained HTML page of a plan (or several): Meshcat's static export, made offline.
+
+:class:`RecordingWindow` stands in for meshcat's ZMQ server: it keeps the scene tree the server
+would keep (the last object, properties and transform of each node, and the animation), so a
+``meshcat.Visualizer`` built on it records a scene without a server, a port or a browser.
+:func:`static_html` writes what meshcat's ``static_html()`` writes (the viewer's
+``main.min.js`` and the scene's commands) with three differences: the commands are replayed
+synchronously (no ``fetch`` of data URLs), a caption names the plan(s), and a small script
+reads the page address's fragment:
+
+- ``#t=1.5``: pause the animation at 1.5 s of the trajectory (``viewer.animator.seek``);
+- ``hide=meshcat/plan/robot,meshcat/plan/object``: hide those nodes;
+- ``ui=0``: hide the controls panel and the caption (for screenshots).
+
+Changing the fragment re-applies it (nodes hidden before are shown again).
+
+Meshes are sent once; only placements are animated, so the page grows with the trajectory's
+length by about 180 bytes per geometry and frame (a Panda: about 2 kB a frame, 60 kB per
+second of motion at 30 frames per second).
+"""
+
+from __future__ import annotations
+
+import base64
+import html as html_lib
+import json
+import os
+from pathlib import Path
+from typing import Any
+
+import meshcat
+import umsgpack
+
+from ._io import write_text_atomic
+
+__all__ = [
+    "RecordingWindow",
+    "plans_html",
+    "recording_visualizer",
+    "static_html",
+    "write_html",
+    "write_text_atomic",
+]
+
+_VIEWER_JS = Path(meshcat.__file__).parent / "viewer" / "dist" / "main.min.js"
+
+_CONTROL_JS = r"""
+(function () {
+  var hidden = [];
+  function params() {
+    var s = location.hash.replace(/^#/, "") || location.search.replace(/^\?/, "");
+    return new URLSearchParams(s);
+  }
+  function apply() {
+    var p = params();
+    hidden.forEach(function (parts) { viewer.set_property(parts, "visible", true); });
+    hidden = [];
+    if (p.has("hide")) {
+      p.get("hide").split(",").forEach(function (path) {
+        var parts = path.split("/").filter(function (x) { return x.length > 0; });
+        if (parts.length) { viewer.set_property(parts, "visible", false); hidden.push(parts); }
+      });
+    }
+    var ui = p.get("ui") === "0" ? "none" : "";
+    viewer.gui.domElement.style.display = ui;
+    var c = document.getElementById("irmt-caption");
+    if (c) { c.style.display = ui; }
+    if (p.has("t")) {
+      var t = parseFloat(p.get("t"));
+      var a = viewer.animator;
+      if (a.actions.length) { a.play(); a.pause(); a.seek(t); a.display_progress(t); }
+    }
+    viewer.set_dirty();
+  }
+  window.irmtApply = apply;
+  apply();
+  window.addEventListener("hashchange", apply);
+})();
+"""
+
+
+class _Node(dict):
+    """One node of the recorded scene tree (what meshcat's server keeps per path)."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.object: bytes | None = None
+        self.properties: list[bytes] = []
+        self.transform: bytes | None = None
+        self.animation: bytes | None = None
+
+    def find(self, path: list[str]) -> _Node:
+        node = self
+        for name in path:
+            node = node.setdefault(name, _Node())
+        return node
+
+    def walk(self):
+        yield self
+        for child in self.values():
+            yield from child.walk()
+
+
+class RecordingWindow:
+    """A meshcat ``ViewerWindow`` that records commands instead of sending them.
+
+    It keeps the same scene tree as meshcat's server (``set_object`` replaces a node's object
+    and clears its properties, ``delete`` removes a subtree), so the recorded scene is what a
+    browser connecting to a live server would receive.
+    """
+
+    web_url = "about:blank"
+
+    def __init__(self) -> None:
+        self.tree = _Node()
+
+    def send(self, command: Any) -> None:
+        data = command.lower()
+        kind = data["type"]
+        path = [p for p in data.get("path", "").split("/") if p]
+        packed = umsgpack.packb(data)
+        if kind == "set_object":
+            node = self.tree.find(path)
+            node.object = packed
+            node.properties = []
+        elif kind == "set_transform":
+            self.tree.find(path).transform = packed
+        elif kind == "set_property":
+            self.tree.find(path).properties.append(packed)
+        elif kind == "set_animation":
+            self.tree.animation = packed
+        elif kind == "delete":
+            if path:
+                self.tree.find(path[:-1]).pop(path[-1], None)
+            else:
+                self.tree = _Node()
+
+    def commands(self) -> list[bytes]:
+        """The recorded scene as msgpack commands, in the order meshcat's server replays them
+        (tree order; each node's object, properties and transform; the animation last)."""
+        out: list[bytes] = []
+        animations: list[bytes] = []
+        for node in self.tree.walk():
+            if node.object is not None:
+                out.append(node.object)
+            out.extend(node.properties)
+            if node.transform is not None:
+                out.append(node.transform)
+            if node.animation is not None:
+                animations.append(node.animation)
+        return out + animations
+
+    # meshcat.Visualizer calls these on a live window; a recording has nothing to do.
+    def get_image(self):  # pragma: no cover - no browser behind a recording
+        raise RuntimeError("a recorded scene has no browser to capture an image from")
+
+    def close(self) -> None:
+        pass
+
+
+def recording_visualizer() -> meshcat.Visualizer:
+    """A ``meshcat.Visualizer`` writing into a fresh :class:`RecordingWindow`."""
+    return meshcat.Visualizer(window=RecordingWindow())
+
+
+def static_html(
+    vis: meshcat.Visualizer,
+    *,
+    title: str = "irmt",
+    caption: str = "",
+    camera_target: Any = None,
+) -> str:
+    """The recorded scene of ``vis`` (built on :func:`recording_visualizer`) as one HTML page
+    that opens offline in a browser (see the module doc for its address fragment).
+    ``camera_target`` [m, scene frame]: the point the camera looks at and orbits around
+    (default: the origin, as in meshcat)."""
+    window = vis.window
+    if not isinstance(window, RecordingWindow):
+        raise TypeError(
+            "static_html needs a visualizer built by recording_visualizer(); for a live"
+            " meshcat server use its own static_html()"
+        )
+    js = _VIEWER_JS.read_text(encoding="utf-8").replace("</script", "<\\/script")
+    cmds = ",\n".join(f'"{base64.b64encode(c).decode("ascii")}"' for c in window.commands())
+    target = "null"
+    if camera_target is not None:
+        from .scene import three_coords
+
+        target = json.dumps(three_coords(camera_target))
+    cap = ""
+    if caption:
+        cap = f'<div id="irmt-caption">{html_lib.escape(caption).replace(chr(10), "<br>")}</div>'
+    return f"""<!DOCTYPE html>
+<html>
+<head>
+<meta charset="utf-8">
+<title>{html_lib.escape(title)}</title>
+<style>
+body {{ margin: 0; }}
+#meshcat-pane {{ width: 100vw; height: 100vh; overflow: hidden; }}
+#irmt-caption {{ position: absolute; left: 8px; top: 8px; padding: 6px 10px;
+  font: 13px sans-serif; background: rgba(255, 255, 255, 0.85); border-radius: 4px;
+  max-width: 45vw; pointer-events: none; }}
+</style>
+</head>
+<body>
+<div id="meshcat-pane"></div>
+{cap}
+<script>
+{js}
+</script>
+<script>
+var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
+(function () {{
+  var commands = [
+{cmds}
+  ];
+  for (var i = 0; i < commands.length; i++) {{
+    var s = atob(commands[i]);
+    var bytes = new Uint8Array(s.length);
+    for (var k = 0; k < s.length; k++) {{ bytes[k] = s.charCodeAt(k); }}
+    viewer.handle_command_bytearray(bytes);
+  }}
+  var target = {target};
+  if (target !== null) {{
+    viewer.controls.target.set(target[0], target[1], target[2]);
+    viewer.controls.update();
+    viewer.set_dirty();
+  }}
+}})();
+</script>
+<script>
+{_CONTROL_JS}
+</script>
+</body>
+</html>
+"""
+
+
+def plans_html(
+    plans: Any,
+    *,
+    image: Any = None,
+    resolution: float | None = None,
+    fps: float = 30.0,
+    title: str | None = None,
+    view_robots: Any = None,
+) -> tuple[str, list]:
+    """The page of one plan or several side by side: ``(html, scenes)``.
+
+    ``plans``: a plan (dict, ``Plan`` or path) or a list of them; ``image``: the object image
+    (H, W, 3) uint8 shown behind the object; ``resolution`` [m]: mesh decimation grid;
+    ``view_robots``: the plans' robots if already loaded (one per plan, or None).
+    """
+    from .compare import add_plans, plan_caption
+    from .meshes import DEFAULT_RESOLUTION
+
+    many = plans if isinstance(plans, (list, tuple)) else [plans]
+    vis = recording_visualizer()
+    scenes, target = add_plans(
+        vis,
+        many,
+        view_robots=view_robots,
+        image=image,
+        resolution=DEFAULT_RESOLUTION if resolution is None else resolution,
+        fps=fps,
+    )
+    caption = "\n".join(plan_caption(s.plan) for s in scenes)
+    for s in scenes:
+        for w in s.warnings:
+            caption += f"\nwarning: {w}"
+    name = title or "irmt: " + ", ".join(str(s.plan.get("robot")) for s in scenes)
+    return static_html(vis, title=name, caption=caption, camera_target=target), scenes
+
+
+def write_html(path: str | os.PathLike[str], plans: Any, **kwargs: Any) -> Path:
+    """Write :func:`plans_html` to ``path`` atomically; returns the path."""
+    text, _ = plans_html(plans, **kwargs)
+    return write_text_atomic(path, text)
