@@ -54,7 +54,10 @@ ORIENTATIONS = ("fixed", "hinge", "template")
 FREE_AXES = ("approach", "closing", "normal")
 """Names of the grasp-frame rotation axes a preset may leave free."""
 
-_FIELDS = ("approach", "roll_deg", "roll", "pregrasp", "orientation", "free", "note")
+REFERENCES = ("start", "end")
+"""Where along the motion a turning tool has the preset's orientation."""
+
+_FIELDS = ("approach", "roll_deg", "roll", "pregrasp", "orientation", "free", "note", "reference")
 _AXIS_TOL = 1e-6
 
 
@@ -101,6 +104,10 @@ class GraspPreset:
         free: Grasp-frame axes whose rotation the task leaves free, a subset of
             :data:`FREE_AXES`.
         note: Free text.
+        reference: "start" or "end": where along the motion the tool has the preset's
+            orientation, when it turns ("hinge" / "template"). A revolute close grasps the
+            handle of an open door and ends at the closed door, where the approach faces the
+            object: its preset holds at the end.
     """
 
     motion: str
@@ -110,9 +117,14 @@ class GraspPreset:
     orientation: str = "fixed"
     free: tuple[str, ...] = ()
     note: str = ""
+    reference: str = "start"
 
     def __post_init__(self) -> None:
         where = f"grasp preset {self.motion!r}"
+        if self.reference not in REFERENCES:
+            raise GraspPresetError(
+                f"{where}: reference must be one of {REFERENCES}, got {self.reference!r}"
+            )
         approach = _unit(self.approach, f"{where}: approach")
         approach.setflags(write=False)
         object.__setattr__(self, "approach", approach)
@@ -166,6 +178,7 @@ class GraspPreset:
             "orientation": self.orientation,
             "free": list(self.free),
             "note": self.note,
+            "reference": self.reference,
         }
 
     @classmethod
@@ -210,6 +223,7 @@ class GraspPreset:
             orientation=table.get("orientation", base.orientation if base else "fixed"),
             free=table.get("free", base.free if base else ()),
             note=table.get("note", base.note if base else ""),
+            reference=table.get("reference", base.reference if base else "start"),
         )
 
 

@@ -63,11 +63,13 @@ __all__ = [
 
 SCENE_SCHEMA = "irmt.scene/1"
 
-STANDARD_HEIGHT = 0.30
+STANDARD_HEIGHT = 0.10
 """Height [m] of the standard object point above the robot base frame's origin.
 
 The robot stands on the table (its base frame at the table top), so this is the height of a
-drawer handle or a cupboard knob on a small cabinet standing on the same table."""
+drawer handle or a cupboard knob low on a cabinet standing on the same table. Chosen by
+measurement: over the seven Table VII motions at 0.6 and 0.8 m, heights of 0.10–0.20 m suit the
+built-in arms best (at 0.30 m a horizontal Panda hand cannot reach 0.35–0.8 m ahead at all)."""
 
 STANDARD_CAMERA_BACK = 0.10
 """How far [m] behind the base (against the object's bearing) the standard camera sits."""

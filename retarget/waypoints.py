@@ -322,15 +322,18 @@ def build_waypoints(
 
     local = interaction_points(trajectory)
     angles, axis = tool_angles(trajectory, preset)
+    if preset.reference == "end":
+        angles = angles - angles[-1]  # the preset's orientation holds where the motion ends
     r_grasp = grasp_rotation(preset, approach_axis, closing_axis)
     r_bearing = rotation_about([0.0, 0.0, 1.0], bearing)
+    r_start = rotation_about(axis, float(angles[0]))
 
     poses: list[pin.SE3] = []
     labels: list[str] = []
     idx_out: list[int] = []
     if approach and preset.pregrasp > 0.0:
-        back = start - preset.pregrasp * (r_bearing @ preset.approach)
-        poses.append(pin.SE3(r_bearing @ r_grasp, back))
+        back = start - preset.pregrasp * (r_bearing @ r_start @ preset.approach)
+        poses.append(pin.SE3(r_bearing @ r_start @ r_grasp, back))
         labels.append("pregrasp")
         idx_out.append(-1)
     for k in indices:

@@ -1,0 +1,33 @@
+"""QP inverse kinematics along a Cartesian path.
+
+``solve_path(robot, path, options) -> JointPath``: per step a differential-IK QP (task error in
+the tool frame via log6, Levenberg–Marquardt damping, a posture term, joint position and
+velocity limits as bounds; :mod:`.problem` builds it, :mod:`.solver` solves it), iterated to
+convergence at every waypoint, warm-started along the path, from several starts for the first
+pose (:mod:`.path`); self-collision through Pinocchio's collision model (:mod:`.collision`).
+"""
+
+from .collision import SelfCollisionChecker
+from .options import QP_SOLVERS, IkOptions
+from .path import PathSolver, dense_targets, solve_path
+from .problem import IkProblem, build_ik_problem, constrained_rows, task_error
+from .result import FailureReason, JointPath
+from .solver import DifferentialIk, PoseSolution, solve_pose
+
+__all__ = [
+    "QP_SOLVERS",
+    "DifferentialIk",
+    "FailureReason",
+    "IkOptions",
+    "IkProblem",
+    "JointPath",
+    "PathSolver",
+    "PoseSolution",
+    "SelfCollisionChecker",
+    "build_ik_problem",
+    "constrained_rows",
+    "dense_targets",
+    "solve_path",
+    "solve_pose",
+    "task_error",
+]

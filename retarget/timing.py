@@ -1,0 +1,765 @@
+"""Time-parameterization of a joint path with TOPP-RA, checked against every limit.
+
+:func:`time_parameterize` takes a :class:`retarget.ik.JointPath` (its reached prefix) or an
+(N, nq) array of configurations and returns a :class:`Trajectory` that starts and ends at rest
+and respects the joint velocity limits (the URDF's, times ``speed``) and acceleration limits
+(the robot description's, times ``speed²`` unless ``acceleration_scale`` is given). Steps:
+
+1. One coordinate per velocity coordinate (a continuous joint's angle, unwrapped along the
+   path); points closer than ``merge_tolerance`` [rad or m] to the previous kept point are
+   merged (toppra returns NaN on nearly identical points).
+2. The geometric path: a cubic spline through the points, parameterized by joint-space chord
+   length s [rad]; if it overshoots a position limit between points (checked exactly on its
+   cubic pieces), a shape-preserving PCHIP spline, which cannot, replaces it.
+3. TOPP-RA (toppra, seidel solver, interpolation discretization) on a grid holding every knot,
+   each segment cut in ``grid_per_segment`` parts: the path speed ṡ at the grid points.
+4. The trajectory is TOPP-RA's own: constant path acceleration between grid points, so the
+   positions lie exactly on the path and the joint accelerations ``q''(s) ṡ² + q'(s) s̈`` are
+   quadratics in s whose maxima are exact; with the velocities' maxima (sampled 9 times an
+   interval) they give the factor ``c ≥ 1`` by which time is stretched so that no limit is
+   exceeded between grid points (``q(t / c)``, velocities ``/ c``, accelerations ``/ c²``;
+   ``Trajectory.stretch``), raised further if the check below still finds an excess.
+5. The result resampled at ``check_rate_hz`` (1 kHz) must hold every position, velocity and
+   acceleration limit to ``tolerance`` (relative); otherwise :class:`TrajectoryLimitError`,
+   never a violating trajectory.
+
+Limits that TOPP-RA cannot meet (a joint that must move with a zero, non-finite or vanishing
+limit) raise :class:`TimingInfeasibleError` naming the binding joint.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from .errors import InvalidTimingOptionError, TimingInfeasibleError, TrajectoryLimitError
+
+__all__ = [
+    "LimitReport",
+    "TimingOptions",
+    "Trajectory",
+    "check_limits",
+    "time_parameterize",
+]
+
+log = logging.getLogger(__name__)
+
+#: Longest trajectory [s] accepted from TOPP-RA; beyond it the limits count as infeasible.
+MAX_DURATION = 3600.0
+
+
+@dataclass(frozen=True)
+class TimingOptions:
+    """How :func:`time_parameterize` times a path.
+
+    ``speed`` in (0, 1] scales the velocity limits, and the acceleration limits by
+    ``speed²`` (the trajectory at ``speed`` is the full-speed one slowed by ``1/speed``)
+    unless ``acceleration_scale`` in (0, 1] is given. ``rate_hz`` [Hz] samples the returned
+    trajectory (plus its end). ``merge_tolerance`` [rad or m, max norm]: closer consecutive
+    points are merged. ``grid_per_segment``: TOPP-RA grid intervals per path segment, at least
+    ``min_gridpoints`` and at most ``max_gridpoints`` in all (more: closer to time-optimal,
+    slower); when the limits are exceeded between grid points enough to need time stretched by
+    more than ``refine_stretch`` (None: never), TOPP-RA runs once more on a grid twice as
+    fine. ``check_rate_hz`` [Hz] and ``tolerance`` (relative; position limits relative to the
+    joint's range) define the final limit check.
+    """
+
+    speed: float = 1.0
+    acceleration_scale: float | None = None
+    rate_hz: float = 100.0
+    merge_tolerance: float = 1e-5
+    grid_per_segment: int = 2
+    refine_stretch: float | None = 1.05
+    min_gridpoints: int = 40
+    max_gridpoints: int = 400
+    check_rate_hz: float = 1000.0
+    tolerance: float = 1e-6
+
+    def __post_init__(self) -> None:
+        def bad(name: str, expected: str) -> InvalidTimingOptionError:
+            return InvalidTimingOptionError(
+                f"TimingOptions.{name}={getattr(self, name)!r} is invalid: expected {expected}"
+            )
+
+        if not (_real(self.speed) and 0.0 < self.speed <= 1.0):
+            raise bad("speed", "a number in (0, 1]")
+        if self.acceleration_scale is not None and not (
+            _real(self.acceleration_scale) and 0.0 < self.acceleration_scale <= 1.0
+        ):
+            raise bad("acceleration_scale", "None or a number in (0, 1]")
+        for name in ("rate_hz", "check_rate_hz", "merge_tolerance", "tolerance"):
+            v = getattr(self, name)
+            if not (_real(v) and v > 0 and math.isfinite(v)):
+                raise bad(name, "a finite number > 0")
+        for name in ("grid_per_segment", "min_gridpoints", "max_gridpoints"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+                raise bad(name, "an integer >= 1")
+        if self.refine_stretch is not None and not (
+            _real(self.refine_stretch) and self.refine_stretch >= 1.0
+        ):
+            raise bad("refine_stretch", "None or a number >= 1")
+        if self.max_gridpoints < self.min_gridpoints:
+            raise bad("max_gridpoints", f">= min_gridpoints ({self.min_gridpoints})")
+
+    @property
+    def velocity_scale(self) -> float:
+        return float(self.speed)
+
+    @property
+    def accel_scale(self) -> float:
+        s = self.acceleration_scale
+        return float(self.speed) ** 2 if s is None else float(s)
+
+
+def _real(v: object) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _layout(model: pin.Model) -> tuple[int, ...]:
+    """Per velocity coordinate, how many configuration coordinates hold it: 1 (revolute,
+    prismatic) or 2 (continuous: cos, sin)."""
+    out: list[int] = []
+    for j in range(1, model.njoints):
+        nqj, nvj = model.nqs[j], model.nvs[j]
+        if nqj == nvj:
+            out.extend([1] * nvj)
+        elif nqj == 2 and nvj == 1:
+            out.append(2)
+        else:
+            raise InvalidTimingOptionError(
+                f"joint {model.names[j]!r} has {nqj} position and {nvj} velocity coordinates:"
+                " only revolute, prismatic and continuous joints can be timed"
+            )
+    return tuple(out)
+
+
+class _Coordinates:
+    """Conversion between configurations (nq) and one coordinate per velocity (nv)."""
+
+    def __init__(self, layout: tuple[int, ...]):
+        self.layout = tuple(int(n) for n in layout)
+        if any(n not in (1, 2) for n in self.layout):
+            raise InvalidTimingOptionError(f"q_layout entries must be 1 or 2, got {layout}")
+        iq = np.concatenate([[0], np.cumsum(self.layout)[:-1]]).astype(int)
+        lay = np.array(self.layout)
+        self.nv, self.nq = len(self.layout), int(lay.sum())
+        self.lin_v = np.flatnonzero(lay == 1)
+        self.lin_q = iq[self.lin_v]
+        self.cont_v = np.flatnonzero(lay == 2)
+        self.cont_q = iq[self.cont_v]
+        self.vector_space = self.cont_v.size == 0
+
+    def angles(self, Q: np.ndarray) -> np.ndarray:
+        """(N, nq) -> (N, nv), continuous angles unwrapped along the rows."""
+        if self.vector_space:
+            return np.array(Q, float)
+        X = np.empty((Q.shape[0], self.nv))
+        X[:, self.lin_v] = Q[:, self.lin_q]
+        a = np.arctan2(Q[:, self.cont_q + 1], Q[:, self.cont_q])
+        X[:, self.cont_v] = np.unwrap(a, axis=0)
+        return X
+
+    def configurations(self, X: np.ndarray) -> np.ndarray:
+        """(N, nv) -> (N, nq)."""
+        if self.vector_space:
+            return np.array(X, float)
+        Q = np.empty((X.shape[0], self.nq))
+        Q[:, self.lin_q] = X[:, self.lin_v]
+        a = X[:, self.cont_v]
+        Q[:, self.cont_q] = np.cos(a)
+        Q[:, self.cont_q + 1] = np.sin(a)
+        return Q
+
+
+@dataclass(frozen=True, eq=False)
+class Trajectory:
+    """A timed joint trajectory, at rest at both ends.
+
+    ``t`` (K,) [s] from 0; ``q`` (K, nq) configurations (a continuous joint as cos, sin);
+    ``qd`` (K, nv) [rad/s or m/s] and ``qdd`` (K, nv) [rad/s² or m/s²], one column per name
+    in ``joint_names``; ``q_layout`` says, per joint, whether it takes 1 column of ``q`` or 2
+    (a continuous joint's cos, sin; default: 1 each). :meth:`positions_nv` gives one
+    coordinate per joint (the angle of a continuous joint, unwrapped). ``stretch`` is the
+    factor by which time was stretched after TOPP-RA to keep every limit between its grid
+    points (1 = none); ``speed`` the speed scale used.
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+    joint_names: tuple[str, ...]
+    q_layout: tuple[int, ...] | None = None
+    speed: float = 1.0
+    stretch: float = 1.0
+    _positions: np.ndarray | None = field(default=None, repr=False)
+    _spline: Any = field(default=None, repr=False)
+
+    def __post_init__(self) -> None:
+        t = np.asarray(self.t, float).reshape(-1)
+        K = t.shape[0]
+        q = np.asarray(self.q, float).reshape(K, -1)
+        qd = np.asarray(self.qd, float).reshape(K, -1)
+        qdd = np.asarray(self.qdd, float).reshape(K, -1)
+        names = tuple(self.joint_names)
+        if qd.shape != qdd.shape or qd.shape[1] != len(names):
+            raise InvalidTimingOptionError(
+                f"a Trajectory needs qd and qdd of shape (K, {len(names)}) (one column per"
+                f" joint name), got {qd.shape} and {qdd.shape}"
+            )
+        if K and np.any(np.diff(t) <= 0):
+            raise InvalidTimingOptionError("Trajectory.t must be strictly increasing [s]")
+        for name, a in (("t", t), ("q", q), ("qd", qd), ("qdd", qdd)):
+            a.setflags(write=False)
+            object.__setattr__(self, name, a)
+        object.__setattr__(self, "joint_names", names)
+        layout = (1,) * len(names) if self.q_layout is None else tuple(self.q_layout)
+        coords = _Coordinates(layout)
+        if coords.nv != len(names) or coords.nq != q.shape[1]:
+            raise InvalidTimingOptionError(
+                f"q_layout {layout} does not fit q of shape {q.shape} and {len(names)} joints"
+            )
+        object.__setattr__(self, "q_layout", layout)
+        object.__setattr__(self, "_coords", coords)
+        p = coords.angles(q) if self._positions is None else np.array(self._positions, float)
+        if p.shape != qd.shape:
+            raise InvalidTimingOptionError(
+                f"positions of shape {p.shape} do not fit qd of shape {qd.shape}"
+            )
+        p.setflags(write=False)
+        object.__setattr__(self, "_positions", p)
+
+    @property
+    def duration(self) -> float:
+        """[s]"""
+        return float(self.t[-1]) if len(self.t) else 0.0
+
+    def __len__(self) -> int:
+        return int(self.t.shape[0])
+
+    def positions_nv(self) -> np.ndarray:
+        """(K, nv) one coordinate per velocity coordinate [rad or m]: for a continuous joint
+        its angle (unwrapped along the trajectory), for the others ``q`` itself."""
+        return self._positions
+
+    def sample(self, rate_hz: float) -> Trajectory:
+        """The same motion sampled every ``1 / rate_hz`` [s] from 0, plus its end.
+
+        Exact (TOPP-RA's profile on the path, time-stretched) for a trajectory from
+        :func:`time_parameterize`; otherwise a cubic Hermite interpolation of the samples."""
+        if not (_real(rate_hz) and rate_hz > 0):
+            raise InvalidTimingOptionError(f"rate_hz must be a finite number > 0, got {rate_hz!r}")
+        ts = _sample_times(self.duration, rate_hz)
+        if self._spline is not None:
+            X, Xd, Xdd = self._spline(ts)
+        else:
+            from scipy.interpolate import CubicHermiteSpline
+
+            P = self.positions_nv()
+            if len(self.t) < 2:
+                X = np.repeat(P[:1], len(ts), axis=0)
+                Xd = Xdd = np.zeros_like(X)
+            else:
+                h = CubicHermiteSpline(self.t, P, self.qd, axis=0)
+                X, Xd, Xdd = h(ts), h(ts, 1), h(ts, 2)
+        return Trajectory(
+            t=ts,
+            q=self._coords.configurations(X),
+            qd=Xd,
+            qdd=Xdd,
+            joint_names=self.joint_names,
+            q_layout=self.q_layout,
+            speed=self.speed,
+            stretch=self.stretch,
+            _positions=X,
+            _spline=self._spline,
+        )
+
+    def to_json(self) -> dict:
+        """``{"t", "q", "positions", "qd", "qdd", "joint_names", "q_layout", "speed",
+        "stretch"}``: ``q`` (nq columns), ``positions`` (one per joint)."""
+        return {
+            "t": self.t.tolist(),
+            "q": self.q.tolist(),
+            "positions": self.positions_nv().tolist(),
+            "qd": self.qd.tolist(),
+            "qdd": self.qdd.tolist(),
+            "joint_names": list(self.joint_names),
+            "q_layout": list(self.q_layout),
+            "speed": self.speed,
+            "stretch": self.stretch,
+        }
+
+    @classmethod
+    def from_json(cls, d: dict) -> Trajectory:
+        """The inverse of :meth:`to_json`."""
+        try:
+            return cls(
+                t=d["t"],
+                q=d["q"],
+                qd=d["qd"],
+                qdd=d["qdd"],
+                joint_names=tuple(d["joint_names"]),
+                q_layout=d.get("q_layout"),
+                speed=float(d.get("speed", 1.0)),
+                stretch=float(d.get("stretch", 1.0)),
+                _positions=d.get("positions"),
+            )
+        except (KeyError, TypeError, ValueError) as exc:
+            raise InvalidTimingOptionError(
+                f"not a trajectory dict (needs t, q, qd, qdd, joint_names): {exc}"
+            ) from exc
+
+
+def _sample_times(duration: float, rate_hz: float) -> np.ndarray:
+    if duration <= 0.0:
+        return np.zeros(1)
+    dt = 1.0 / rate_hz
+    n = math.floor(duration / dt + 1e-9)
+    ts = np.arange(n + 1) * dt
+    if duration - ts[-1] > 1e-9:
+        ts = np.append(ts, duration)
+    else:
+        ts[-1] = duration
+    return ts
+
+
+# --- limits ------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class LimitReport:
+    """The worst use of each kind of limit over a trajectory, as ratios (1 = on the limit).
+
+    ``position`` is the largest excess beyond a position limit relative to the joint's range
+    (≤ 0 inside); ``velocity`` / ``acceleration`` the largest |value| / limit. ``*_joint``
+    name where each is reached."""
+
+    position: float
+    position_joint: str
+    velocity: float
+    velocity_joint: str
+    acceleration: float
+    acceleration_joint: str
+
+    def ok(self, tolerance: float = 1e-6) -> bool:
+        return (
+            self.position <= tolerance
+            and self.velocity <= 1.0 + tolerance
+            and self.acceleration <= 1.0 + tolerance
+        )
+
+
+def check_limits(
+    robot,
+    trajectory: Trajectory,
+    *,
+    rate_hz: float = 1000.0,
+    v_max: np.ndarray | None = None,
+    a_max: np.ndarray | None = None,
+) -> LimitReport:
+    """Resample ``trajectory`` at ``rate_hz`` and measure it against the robot's position
+    limits and ``v_max`` / ``a_max`` (default the robot's, (nv,))."""
+    s = trajectory.sample(rate_hz)
+    names = tuple(robot.joint_names)
+    v = np.asarray(robot.v_max if v_max is None else v_max, float)
+    a = np.asarray(robot.a_max if a_max is None else a_max, float)
+    lo, hi = robot.angle_limits()
+    X = s.positions_nv()
+    pos, pos_j = -np.inf, names[0] if names else ""
+    finite = np.isfinite(lo) & np.isfinite(hi)
+    if finite.any():
+        span = (hi - lo)[finite]
+        excess = np.maximum(lo[finite] - X[:, finite], X[:, finite] - hi[finite]) / span
+        j = int(np.argmax(excess.max(axis=0)))
+        pos, pos_j = float(excess[:, j].max()), names[int(np.flatnonzero(finite)[j])]
+    rv = np.abs(s.qd) / v
+    ra = np.abs(s.qdd) / a
+    jv, ja = int(rv.max(axis=0).argmax()), int(ra.max(axis=0).argmax())
+    return LimitReport(pos, pos_j, float(rv.max()), names[jv], float(ra.max()), names[ja])
+
+
+# --- TOPP-RA -------------------------------------------------------------------------------------
+
+
+def _toppra():
+    import toppra
+    import toppra.algorithm
+    import toppra.constraint as constraint
+
+    if not getattr(_toppra, "quiet", False):
+        # toppra logs every solve at INFO; keep our users' logs readable.
+        logging.getLogger("toppra").setLevel(logging.WARNING)
+        _toppra.quiet = True
+    return toppra, toppra.algorithm, constraint
+
+
+def _constraints(v: np.ndarray, a: np.ndarray):
+    """toppra's joint velocity and acceleration constraints, built without the eager string
+    formatting of their constructors (about 1.5 ms each)."""
+    _, _, constraint = _toppra()
+
+    class _Velocity(constraint.JointVelocityConstraint):
+        def _assert_valid_limits(self):
+            self._format_string = ""
+
+    class _Acceleration(constraint.JointAccelerationConstraint):
+        def __init__(self, alim):
+            constraint.LinearConstraint.__init__(self)
+            self.alim = np.array(alim, float)
+            self.dof = self.alim.shape[0]
+            self.set_discretization_type(constraint.DiscretizationType.Interpolation)
+            self._format_string = ""
+            self.identical = True
+
+    return _Velocity(np.stack([-v, v], axis=1)), _Acceleration(np.stack([-a, a], axis=1))
+
+
+class _PchipPath:
+    """A toppra geometric path through the points by shape-preserving PCHIP (no overshoot)."""
+
+    def __init__(self, s: np.ndarray, X: np.ndarray):
+        from scipy.interpolate import PchipInterpolator
+
+        self._p = PchipInterpolator(s, X, axis=0)
+        self._d = self._p.derivative()
+        self._dd = self._d.derivative()
+        self._s = s
+        self._X = X
+
+    def __call__(self, path_positions, order: int = 0):
+        return (self._p, self._d, self._dd)[order](path_positions)
+
+    @property
+    def dof(self) -> int:
+        return self._X.shape[1]
+
+    @property
+    def path_interval(self) -> np.ndarray:
+        return np.array([self._s[0], self._s[-1]])
+
+    @property
+    def waypoints(self):
+        return self._s, self._X
+
+    def eval(self, s):
+        return self(s, 0)
+
+    def evald(self, s):
+        return self(s, 1)
+
+    def evaldd(self, s):
+        return self(s, 2)
+
+
+def _cubic_range(pp) -> tuple[np.ndarray, np.ndarray]:
+    """Exact per-column (min, max), each (n,), of a scipy cubic PPoly (coefficients
+    (4, m, n)): the piece ends and the real roots of the derivative inside each piece."""
+    c = pp.c  # c[0] τ³ + c[1] τ² + c[2] τ + c[3] on [x_i, x_i+1]
+    h = np.diff(pp.x)[:, None]
+    a3, a2, a1, a0 = c[0], c[1], c[2], c[3]
+    p1 = ((a3 * h + a2) * h + a1) * h + a0
+    lo = np.minimum(a0, p1).min(axis=0)
+    hi = np.maximum(a0, p1).max(axis=0)
+    A, B, C = 3 * a3, 2 * a2, a1
+    disc = B * B - 4 * A * C
+    with np.errstate(divide="ignore", invalid="ignore"):
+        sq = np.sqrt(np.maximum(disc, 0.0))
+        roots = ((-B + sq) / (2 * A), (-B - sq) / (2 * A), np.where(B != 0, -C / B, -1.0))
+    for r in roots:
+        ok = (disc >= 0) & (r > 0) & (r < h) & np.isfinite(r)
+        r = np.where(ok, r, 0.0)
+        pr = ((a3 * r + a2) * r + a1) * r + a0
+        lo = np.minimum(lo, np.where(ok, pr, np.inf).min(axis=0))
+        hi = np.maximum(hi, np.where(ok, pr, -np.inf).max(axis=0))
+    return lo, hi
+
+
+class _Profile:
+    """The TOPP-RA solution as a trajectory on the geometric path: between grid points the
+    path acceleration is constant (s̈ = u_k, ṡ² linear in s), as TOPP-RA assumes, so the
+    positions lie exactly on the path and the joint accelerations are exact quadratics in s.
+
+    ``path`` is a cubic PPoly-backed path (``cspl`` of toppra's spline, or PCHIP) whose knots
+    are all grid points; ``sd`` (N + 1,) the path speeds at the grid points."""
+
+    def __init__(self, path, grid: np.ndarray, sd: np.ndarray):
+        self.path = path
+        pp = path.cspl if hasattr(path, "cspl") else path._p
+        self.g = grid
+        x = sd * sd
+        ds = np.diff(grid)
+        self.u = (x[1:] - x[:-1]) / (2.0 * ds)
+        den = sd[:-1] + sd[1:]
+        with np.errstate(divide="ignore"):
+            dt = np.where(den > 0, 2.0 * ds / den, np.inf)
+        self.t = np.concatenate([[0.0], np.cumsum(dt)])
+        self.duration = float(self.t[-1])
+        self.sd = sd
+        self.pp = pp
+        # Spline piece of every grid interval, and the interval in that piece's variable.
+        j = np.clip(np.searchsorted(pp.x, grid[:-1], side="right") - 1, 0, len(pp.x) - 2)
+        self.piece = j
+        self.sig0 = grid[:-1] - pp.x[j]
+        self.sig1 = grid[1:] - pp.x[j]
+
+    def __call__(self, ts: np.ndarray):
+        """Positions, velocities, accelerations (K, n) at times ``ts`` (K,) [s]."""
+        ts = np.clip(ts, 0.0, self.duration)
+        k = np.clip(np.searchsorted(self.t, ts, side="right") - 1, 0, len(self.g) - 2)
+        tau = ts - self.t[k]
+        u = self.u[k]
+        sdk = self.sd[k]
+        s = np.minimum(self.g[k] + sdk * tau + 0.5 * u * tau * tau, self.g[k + 1])
+        sdot = np.maximum(sdk + u * tau, 0.0)
+        p = self.path
+        d1 = p(s, 1)
+        X = p(s, 0)
+        Xd = d1 * sdot[:, None]
+        Xdd = p(s, 2) * (sdot * sdot)[:, None] + d1 * u[:, None]
+        return X, Xd, Xdd
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Maxima (n,) of |joint velocity| and |joint acceleration| over the whole profile.
+
+        Accelerations exactly: on each grid interval ``q''(s) ṡ² + q'(s) s̈`` is a quadratic
+        in s (ends and vertex). Velocities ``|q'(s)| √(ṡ²(s))`` on 9 points an interval (the
+        final check at ``check_rate_hz`` is what guarantees them)."""
+        c = self.pp.c[:, self.piece, :]  # (4, N, n): a3 σ³ + a2 σ² + a1 σ + a0
+        a3, a2, a1 = c[0], c[1], c[2]
+        s0, s1 = self.sig0[:, None], self.sig1[:, None]
+        u = self.u[:, None]
+        x0 = (self.sd[:-1] ** 2)[:, None]
+        X0 = x0 - 2 * u * s0  # ṡ² = X0 + 2 u σ
+        A, B, C = 15 * a3 * u, 6 * a3 * X0 + 6 * a2 * u, 2 * a2 * X0 + a1 * u
+        f0 = (A * s0 + B) * s0 + C
+        f1 = (A * s1 + B) * s1 + C
+        with np.errstate(divide="ignore", invalid="ignore"):
+            sv = np.where(A != 0, -B / (2 * A), s0)
+        inside = (sv > s0) & (sv < s1)
+        fv = np.where(inside, (A * sv + B) * sv + C, 0.0)
+        acc = np.maximum.reduce([np.abs(f0), np.abs(f1), np.abs(fv)]).max(axis=0)
+        f = np.linspace(0.0, 1.0, 9)[None, :, None]
+        sig = s0[:, None, :] + (s1 - s0)[:, None, :] * f  # (N, 9, 1)
+        dq = (3 * a3[:, None, :] * sig + 2 * a2[:, None, :]) * sig + a1[:, None, :]
+        x = np.maximum(X0[:, None, :] + 2 * u[:, None, :] * sig, 0.0)
+        vel = (np.abs(dq) * np.sqrt(x)).max(axis=(0, 1))
+        return vel, acc
+
+
+def _path_input(robot, path) -> np.ndarray:
+    Q = path.reached_dense() if hasattr(path, "reached_dense") else path
+    try:
+        Q = np.array(Q, float)
+    except (TypeError, ValueError) as exc:
+        raise InvalidTimingOptionError(
+            f"the joint path must be a JointPath or an (N, nq) array, got {type(path).__name__}"
+        ) from exc
+    nq = robot.model.nq
+    if Q.ndim != 2 or Q.shape[1] != nq or Q.shape[0] < 1:
+        raise InvalidTimingOptionError(
+            f"the joint path must be (N >= 1, {nq}) configurations of {robot.name}, got"
+            f" shape {Q.shape}"
+        )
+    if not np.isfinite(Q).all():
+        row = int(np.flatnonzero(~np.isfinite(Q).all(axis=1))[0])
+        raise InvalidTimingOptionError(f"joint path row {row} is not finite: {Q[row].tolist()}")
+    return Q
+
+
+def _merge(X: np.ndarray, tol: float) -> np.ndarray:
+    """Drop rows closer than ``tol`` (max norm) to the previous kept row; the last row is kept
+    (replacing a kept row within ``tol`` of it)."""
+    keep = [0]
+    for i in range(1, len(X)):
+        if np.abs(X[i] - X[keep[-1]]).max() >= tol:
+            keep.append(i)
+    last = len(X) - 1
+    if keep[-1] != last:
+        if len(keep) > 1:
+            keep[-1] = last  # the end point is exact; the one it replaces was within tol
+        elif np.abs(X[last] - X[0]).max() > 0.0:
+            keep.append(last)  # a path shorter than tol still ends where it should
+    return X[keep]
+
+
+def _grid(s: np.ndarray, o: TimingOptions, per_segment: int) -> np.ndarray:
+    """Every knot of the path, each segment cut into ``per_segment`` equal parts, more (up to
+    ``min_gridpoints`` intervals in all) for short paths, fewer (down to 1, at most
+    ``max_gridpoints`` in all) for long ones."""
+    n_seg = len(s) - 1
+    m = per_segment
+    m = max(m, math.ceil(o.min_gridpoints / n_seg))
+    m = max(1, min(m, o.max_gridpoints // n_seg))
+    f = np.arange(m) / m
+    return np.append((s[:-1, None] + np.diff(s)[:, None] * f).ravel(), s[-1])
+
+
+def _solve(toppra, algorithm, vel, acc, geometric, grid) -> _Profile | None:
+    """TOPP-RA on ``grid``: the profile, or None when it finds none (or an absurd one)."""
+    solver = algorithm.TOPPRA([vel, acc], geometric, gridpoints=grid, solver_wrapper="seidel")
+    with np.errstate(all="ignore"):
+        solver.compute_parameterization(0.0, 0.0)
+    data = solver.problem_data
+    if data.return_code != toppra.algorithm.ParameterizationReturnCode.Ok or data.sd_vec is None:
+        return None
+    sd = np.asarray(data.sd_vec, float)
+    if not np.isfinite(sd).all():
+        return None
+    profile = _Profile(geometric, grid, np.maximum(sd, 0.0))
+    if not math.isfinite(profile.duration) or profile.duration > MAX_DURATION:
+        return None
+    return profile
+
+
+def _binding_joint(names, path, grid, v, a) -> tuple[str, float]:
+    """The joint whose limits allow the least path speed along the path: min over the grid of
+    min(v_i / |q_i'(s)|, sqrt(a_i / |q_i''(s)|)); returns (name, that speed [1/s])."""
+    d1 = np.abs(path(grid, 1))
+    d2 = np.abs(path(grid, 2))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        sv = np.where(d1 > 1e-12, v / d1, np.inf)
+        sa = np.where(d2 > 1e-12, np.sqrt(a / d2), np.inf)
+    speed = np.minimum(sv, sa).min(axis=0)
+    j = int(np.argmin(speed))
+    return names[j], float(speed[j])
+
+
+def time_parameterize(robot, path, options: TimingOptions | None = None) -> Trajectory:
+    """Time ``path`` (a :class:`retarget.ik.JointPath`, whose reached prefix is used, or an
+    (N, nq) array of configurations) for ``robot`` with TOPP-RA; see the module doc.
+
+    Raises :class:`TimingInfeasibleError` (naming the binding joint) when the limits allow no
+    motion along the path, :class:`InvalidTimingOptionError` for malformed input, and
+    :class:`TrajectoryLimitError` rather than return a trajectory that breaks a limit.
+    """
+    o = options if options is not None else TimingOptions()
+    if not isinstance(o, TimingOptions):
+        raise InvalidTimingOptionError(f"options must be TimingOptions, got {type(o).__name__}")
+    names = tuple(robot.joint_names)
+    coords = _Coordinates(_layout(robot.model))
+    Q = _path_input(robot, path)
+    X = _merge(coords.angles(Q), o.merge_tolerance)
+    v = np.asarray(robot.v_max, float) * o.velocity_scale
+    a = np.asarray(robot.a_max, float) * o.accel_scale
+    if len(X) < 2:
+        return _at_rest(X[0], coords, names, o)
+
+    moving = np.abs(X - X[0]).max(axis=0) > o.merge_tolerance
+    for lim, kind in ((v, "velocity"), (a, "acceleration")):
+        bad = moving & ~(np.isfinite(lim) & (lim > 0))
+        if bad.any():
+            j = int(np.flatnonzero(bad)[0])
+            raise TimingInfeasibleError(
+                f"joint {names[j]!r} moves {np.ptp(X[:, j]):.3g} along the path but its"
+                f" {kind} limit is {lim[j]!r}: give it a positive {kind} limit",
+                joint=names[j],
+            )
+    # A joint that does not move needs no limit: a large finite one keeps toppra's maths sane.
+    v = np.where(moving, v, 1e6)
+    a = np.where(moving, a, 1e6)
+
+    toppra, algorithm, _ = _toppra()
+    d = np.diff(X, axis=0)
+    s = np.concatenate([[0.0], np.cumsum(np.sqrt(np.einsum("ij,ij->i", d, d)))])
+    geometric = toppra.SplineInterpolator(s, X)
+    lo, hi = robot.angle_limits()
+    finite = np.isfinite(lo)
+    if finite.any():
+        p_lo, p_hi = _cubic_range(geometric.cspl)
+        span = (hi - lo)[finite]
+        over = np.maximum(lo[finite] - p_lo[finite], p_hi[finite] - hi[finite]) / span
+        if over.max() > o.tolerance:
+            log.debug("cubic path overshoots a position limit by %.3g; using PCHIP", over.max())
+            geometric = _PchipPath(s, X)
+    vel, acc = _constraints(v, a)
+    per_segment = o.grid_per_segment
+    while True:
+        grid = _grid(s, o, per_segment)
+        profile = _solve(toppra, algorithm, vel, acc, geometric, grid)
+        if profile is None:
+            joint, speed = _binding_joint(names, geometric, grid, v, a)
+            raise TimingInfeasibleError(
+                f"TOPP-RA found no timing of the path within the limits (speed {o.speed},"
+                f" acceleration scale {o.accel_scale}); the binding joint is {joint!r}, whose"
+                f" velocity / acceleration limits allow a path speed of only {speed:.3g}"
+                f" rad/s along the path: raise its limits or the speed scale",
+                joint=joint,
+            )
+        d_max, dd_max = profile.bounds()
+        stretch = max(1.0, float((d_max / v).max()), math.sqrt(float((dd_max / a).max())))
+        finer = min(2 * per_segment, max(1, o.max_gridpoints // (len(s) - 1)))
+        if o.refine_stretch is None or stretch <= o.refine_stretch or finer <= per_segment:
+            break
+        if per_segment > o.grid_per_segment:
+            break  # refined once already
+        # The limits are exceeded between grid points by more than refine_stretch allows:
+        # solve again on a grid twice as fine (once), rather than slow the whole motion down.
+        per_segment = finer
+    for _ in range(4):
+        traj = _trajectory(profile, stretch, coords, names, o)
+        rep = check_limits(robot, traj, rate_hz=o.check_rate_hz, v_max=v, a_max=a)
+        if rep.ok(0.0) or rep.position > o.tolerance:
+            break
+        # Between the 9 points an interval the velocity peaked higher: slow down that much.
+        stretch *= max(rep.velocity, math.sqrt(rep.acceleration), 1.0) * (1.0 + 1e-9)
+    if not rep.ok(o.tolerance):
+        raise TrajectoryLimitError(
+            f"the timed trajectory breaks a limit at {o.check_rate_hz:g} Hz (position"
+            f" {rep.position:.3g} of the range at {rep.position_joint}, velocity"
+            f" {rep.velocity:.6f}× at {rep.velocity_joint}, acceleration"
+            f" {rep.acceleration:.6f}× at {rep.acceleration_joint}); it is not returned"
+        )
+    return traj
+
+
+def _trajectory(profile: _Profile, c: float, coords, names, o: TimingOptions) -> Trajectory:
+    """The profile with time stretched by ``c``, sampled at ``o.rate_hz``."""
+
+    def evaluate(ts: np.ndarray):
+        X_, Xd_, Xdd_ = profile(np.asarray(ts, float) / c)
+        return X_, Xd_ / c, Xdd_ / (c * c)
+
+    ts = _sample_times(profile.duration * c, o.rate_hz)
+    Xs, Xd, Xdd = evaluate(ts)
+    return Trajectory(
+        t=ts,
+        q=coords.configurations(Xs),
+        qd=Xd,
+        qdd=Xdd,
+        joint_names=names,
+        q_layout=coords.layout,
+        speed=o.speed,
+        stretch=c,
+        _positions=Xs,
+        _spline=evaluate,
+    )
+
+
+def _at_rest(x0: np.ndarray, coords: _Coordinates, names, o: TimingOptions) -> Trajectory:
+    """A one-sample trajectory for a path that does not move."""
+    X = x0[None, :]
+    zeros = np.zeros_like(X)
+
+    def evaluate(ts: np.ndarray):
+        n = len(np.atleast_1d(ts))
+        return np.repeat(X, n, axis=0), np.zeros((n, X.shape[1])), np.zeros((n, X.shape[1]))
+
+    return Trajectory(
+        t=np.zeros(1),
+        q=coords.configurations(X),
+        qd=zeros,
+        qdd=zeros,
+        joint_names=names,
+        q_layout=coords.layout,
+        speed=o.speed,
+        stretch=1.0,
+        _positions=X,
+        _spline=evaluate,
+    )
