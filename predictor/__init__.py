@@ -2,12 +2,15 @@
 
 This package's top level is torch-free: the Table I vocabulary and command parser
 (:mod:`predictor.vocabulary`, :mod:`predictor.command`), the :class:`Prediction` contract
-(:mod:`predictor.prediction`) and the motion templates (:mod:`predictor.templates`). The network
+(:mod:`predictor.prediction`), the motion templates (:mod:`predictor.templates`), the camera
+model (:mod:`predictor.camera`), interaction regions (:mod:`predictor.region`), metrics, data
+sets and demonstration extraction. The network
 lives in :mod:`predictor.net` and is imported explicitly.
 """
 
 from __future__ import annotations
 
+from predictor.camera import Intrinsics, depth_to_metres, robust_depth
 from predictor.command import Command
 from predictor.errors import (
     AmbiguousCommandError,
@@ -21,6 +24,7 @@ from predictor.errors import (
     VocabularyError,
 )
 from predictor.prediction import PREDICTION_SCHEMA, Prediction
+from predictor.region import CropBox, crop_image, region_box, region_centre, square_crop
 from predictor.templates import (
     TEMPLATE_DEFAULTS,
     MotionTemplate,
@@ -53,7 +57,9 @@ __all__ = [
     "TEMPLATE_DEFAULTS",
     "AmbiguousCommandError",
     "Command",
+    "CropBox",
     "EmptyHeatmapError",
+    "Intrinsics",
     "InvalidPredictionError",
     "MotionFileError",
     "MotionSpec",
@@ -66,10 +72,16 @@ __all__ = [
     "UnknownWordError",
     "Vocabulary",
     "VocabularyError",
+    "crop_image",
     "default_vocabulary",
+    "depth_to_metres",
     "load_user_motions",
     "motion_template",
+    "region_box",
+    "region_centre",
+    "robust_depth",
     "save_user_motion",
+    "square_crop",
     "table_i_vocabulary",
     "template_defaults",
     "template_heatmap",
