@@ -1,0 +1,184 @@
+"""``irmt reach``: a reachability study over robots × commands × placements × point counts."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from ._common import console, fail
+
+
+def register(app: typer.Typer) -> None:
+    @app.command("reach")
+    def reach(
+        out: Annotated[Path, typer.Option("--out", help="Output folder.")],
+        robot: Annotated[
+            list[str], typer.Option("--robot", help="Built-in arm or URDF path (repeat).")
+        ],
+        command: Annotated[
+            list[str] | None,
+            typer.Option(
+                "--command", help="Interaction command, e.g. 'pull open drawer' (repeat)."
+            ),
+        ] = None,
+        distances: Annotated[
+            str, typer.Option(help="Object distances in m: start:stop:step, a,b,c or one value.")
+        ] = "0.3:1.0:0.05",
+        heights: Annotated[
+            str | None,
+            typer.Option(
+                help="Object heights above the base in m (same forms); default: the standard "
+                "scene's height (retarget.scene.STANDARD_HEIGHT)."
+            ),
+        ] = None,
+        bearings: Annotated[
+            str,
+            typer.Option(
+                help="Object bearings in rad, or degrees with a 'deg' suffix (-30:30:15deg)."
+            ),
+        ] = "0",
+        points: Annotated[str, typer.Option(help="Point counts among 32,16,8,4.")] = "32,16,8,4",
+        prediction: Annotated[
+            list[Path] | None,
+            typer.Option(
+                "--prediction",
+                help="Prediction JSON (irmt.prediction/1) used instead of its command's "
+                "template (repeat).",
+            ),
+        ] = None,
+        backend: Annotated[str, typer.Option(help="pool (all cores), ray or serial.")] = "pool",
+        address: Annotated[
+            str | None, typer.Option(help="Ray cluster address (with --backend ray).")
+        ] = None,
+        workers: Annotated[
+            int | None, typer.Option(help="Processes (pool) or CPUs of a local Ray.")
+        ] = None,
+        resume: Annotated[
+            bool, typer.Option("--resume", help="Continue the study in --out.")
+        ] = False,
+        threshold: Annotated[
+            float | None,
+            typer.Option(help="Fidelity threshold for every motion (default: per motion)."),
+        ] = None,
+        scene: Annotated[
+            str,
+            typer.Option(
+                help="placement: the object's front at each distance (as irmt plan"
+                " --distance); camera: deproject the region centre through the standard"
+                " scene's camera."
+            ),
+        ] = "placement",
+        maps: Annotated[bool, typer.Option("--maps/--no-maps", help="Write the PNG maps.")] = True,
+    ) -> None:
+        """Reachability study: plan every robot × command × placement × point count.
+
+        Appends DIR/results.csv as runs finish (--resume continues it), then writes
+        DIR/summary.md (Table VII's shape per robot) and DIR/reach_<robot>_<command>.png maps.
+        """
+        from rich.progress import (
+            BarColumn,
+            MofNCompleteColumn,
+            Progress,
+            ProgressColumn,
+            TextColumn,
+            TimeElapsedColumn,
+            TimeRemainingColumn,
+        )
+        from rich.text import Text
+
+        from retarget.errors import PlanningError
+        from retarget.reach import Runner, StudyGrid, parse_range, study
+        from retarget.scene import STANDARD_HEIGHT
+
+        try:
+            grid = StudyGrid.build(
+                robot,
+                command or [],
+                parse_range(distances),
+                parse_range(heights) if heights else (STANDARD_HEIGHT,),
+                parse_range(bearings, angle=True),
+                points,
+                prediction or [],
+            )
+            run_fn = Runner(threshold=threshold, scene=scene)
+            _check_robots(grid.robots)
+        except PlanningError as exc:
+            fail(str(exc))
+
+        class RateColumn(ProgressColumn):
+            def render(self, task) -> Text:  # type: ignore[no-untyped-def]
+                speed = task.finished_speed or task.speed
+                return Text("— runs/s" if speed is None else f"{speed:.0f} runs/s", style="cyan")
+
+        progress = Progress(
+            TextColumn("[bold]reach[/bold]"),
+            BarColumn(),
+            MofNCompleteColumn(),
+            RateColumn(),
+            TextColumn("ok {task.fields[ok]}"),
+            TimeElapsedColumn(),
+            TextColumn("left"),
+            TimeRemainingColumn(),
+            console=console,
+        )
+        state = {"task": None, "ok": 0}
+
+        def on_start(todo: int, done: int) -> None:
+            if done:
+                console.print(f"resuming: {done} runs already in {out / 'results.csv'}")
+            state["task"] = progress.add_task("reach", total=todo, ok=0)
+
+        def on_row(row: dict) -> None:
+            state["ok"] += int(bool(row["task_success"]))
+            progress.update(state["task"], advance=1, ok=state["ok"])
+
+        try:
+            with progress:
+                result = study(
+                    grid,
+                    out,
+                    run_fn=run_fn,
+                    backend=backend,
+                    workers=workers,
+                    address=address,
+                    resume=resume,
+                    threshold=threshold,
+                    maps=maps,
+                    on_start=on_start,
+                    on_row=on_row,
+                )
+        except KeyboardInterrupt:
+            console.print(
+                f"[yellow]interrupted[/yellow]: finished runs are in {out / 'results.csv'}; "
+                "continue with the same command and --resume"
+            )
+            raise typer.Exit(130) from None
+        except PlanningError as exc:
+            fail(str(exc))
+
+        rows = result.rows
+        task = sum(bool(r["task_success"]) for r in rows)
+        planned = sum(bool(r["success"]) for r in rows)
+        errors = sum(r["status"] == "error" for r in rows)
+        console.print(
+            f"{len(rows)} runs ({result.ran} now, {result.runs_per_second:.1f} runs/s on "
+            f"{backend}): {planned} planned, {task} task-successful, {errors} errors"
+        )
+        console.print(f"results: {out / 'results.csv'}")
+        console.print(f"summary: {out / 'summary.md'}")
+        if result.maps:
+            console.print(f"maps:    {len(result.maps)} × {out}/reach_<robot>_<command>.png")
+
+
+def _check_robots(names: tuple[str, ...]) -> None:
+    """Fail early, in the parent, on a robot that does not load (not once per run)."""
+    from retarget.reach import ReachSpecError
+    from robots import RobotError, load_robot
+
+    for name in names:
+        try:
+            load_robot(name, geometry="none")
+        except RobotError as exc:
+            raise ReachSpecError(f"--robot {name!r}: {exc}") from exc
