@@ -168,8 +168,9 @@ def test_motions_add_and_plan_with_it(recorded, extracted, tmp_path, monkeypatch
     assert Command.parse("yank drawer").motion == "yank"
     np.testing.assert_allclose(motion_template("yank").points, spec["trajectory"])
     res = _plan_or_skip(["--command", "yank drawer", "--out", str(tmp_path / "plan")])
-    assert res.exit_code in (0, 1), res.output  # 1: written, not successful
-    _check_plan_follows(tmp_path / "plan", np.array(spec["trajectory"]))
+    assert res.exit_code == 0, res.output
+    plan = _check_plan_follows(tmp_path / "plan", np.array(spec["trajectory"]))
+    assert plan["success"] and plan["fraction"] == 1.0
 
 
 def test_extracted_prediction_feeds_plan(extracted, tmp_path):
@@ -183,5 +184,6 @@ def test_extracted_prediction_feeds_plan(extracted, tmp_path):
         str(tmp_path / "p"),
     ]
     res = _plan_or_skip(args)
-    assert res.exit_code in (0, 1), res.output
-    _check_plan_follows(tmp_path / "p", np.array(json.loads(pred.read_text())["trajectory"]))
+    assert res.exit_code == 0, res.output
+    plan = _check_plan_follows(tmp_path / "p", np.array(json.loads(pred.read_text())["trajectory"]))
+    assert plan["success"] and plan["fraction"] == 1.0
