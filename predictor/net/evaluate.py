@@ -1,0 +1,375 @@
+"""Scoring a trained IRMT-Net on a data set split: Tables II, III and V of the paper.
+
+- Table II (interaction region): KLD, SIM, AUC-J of the center-bias baseline and of eq. 4's two
+  variants, "grad. from v" and "grad. from v and c", averaged over the samples that have a
+  positive image and a region ground truth.
+- Table III (trajectory): average RMS_t and RMS_p (eqs. 8–9) of IRMT-Net, and of the per-motion
+  mean trajectory of a reference split (the training split by default) as a baseline.
+- Table V: average RMS_p per motion.
+
+Only what the test time of the paper uses goes in: the static object image and the command
+(action, object, motion); the clips are not read.
+
+Two scoring protocols (:mod:`predictor.metrics`):
+
+- ``"mit"``: maps at the ground truth's resolution (the heatmap resized bilinearly to the positive
+  image), the MIT saliency benchmark's reference metrics; AUC-J's fixations are the sample's
+  fixation points (or, without a fixation file, the pixels of the ground-truth heatmap at half its
+  maximum or more); center bias :func:`predictor.metrics.center_bias`.
+- ``"hotspots"``: the evaluation of the Hotspots code, which scored Table II's Hotspot and HAG-Net
+  rows: every map resized to 28 × 28 first, prediction normalised by its max and blurred, AUC-J
+  against the ground-truth heatmap binarised at half its max; center bias
+  :func:`predictor.metrics.hotspots_center_bias`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+from predictor import dataset as ds
+from predictor import metrics
+from predictor.net.data import Labels, to_tensor_image
+from predictor.net.heatmap import VARIANTS, Variant, heatmap_from_features, resize_heatmap
+from predictor.net.model import IRMTNet, NetError
+from predictor.net.train import load_model
+
+__all__ = [
+    "CENTER_BIAS",
+    "METHOD_NAMES",
+    "Evaluation",
+    "RegionScores",
+    "TrajectoryScores",
+    "evaluate",
+    "evaluate_checkpoint",
+    "per_motion_mean_trajectories",
+]
+
+CENTER_BIAS = "Center bias"
+#: Table II's row names of the two eq. 4 variants.
+METHOD_NAMES: dict[str, str] = {
+    "v": "IRMT-Net (grad. from v)",
+    "v+c": "IRMT-Net (grad. from v and c)",
+}
+NET = "IRMT-Net"
+MEAN_BASELINE = "Per-motion mean"
+_HOTSPOTS_RES = (28, 28)
+
+
+@dataclass(frozen=True)
+class RegionScores:
+    """Mean KLD (↓), SIM (↑), AUC-J (↑) over ``count`` samples (NaN scores are skipped)."""
+
+    kld: float
+    sim: float
+    auc_j: float
+    count: int
+
+    def to_json(self) -> dict[str, float | int]:
+        """JSON-able dict."""
+        return {"kld": self.kld, "sim": self.sim, "auc_j": self.auc_j, "count": self.count}
+
+
+@dataclass(frozen=True)
+class TrajectoryScores:
+    """Mean RMS_t and RMS_p [m] (eqs. 8–9) over ``count`` samples."""
+
+    rms_t: float
+    rms_p: float
+    count: int
+
+    def to_json(self) -> dict[str, float | int]:
+        """JSON-able dict, [m]."""
+        return {"rms_t_m": self.rms_t, "rms_p_m": self.rms_p, "count": self.count}
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """Tables II, III and V for one split.
+
+    Attributes:
+        split: the split scored.
+        protocol: ``"mit"`` or ``"hotspots"``.
+        region: Table II rows, keyed :data:`CENTER_BIAS` and :data:`METHOD_NAMES` values.
+        trajectory: Table III rows, keyed ``"IRMT-Net"`` and ``"Per-motion mean"`` (the latter
+            when the reference split has trajectories).
+        per_motion: Table V: motion -> method -> mean RMS_p [m].
+        motion_counts: motion -> number of scored trajectories.
+        object_accuracy: top-1 accuracy of Fc_o on the positive images.
+        action_accuracy: top-1 accuracy of Fc_v(h_p) on the positive images.
+    """
+
+    split: str
+    protocol: str
+    region: dict[str, RegionScores]
+    trajectory: dict[str, TrajectoryScores]
+    per_motion: dict[str, dict[str, float]]
+    motion_counts: dict[str, int]
+    object_accuracy: float
+    action_accuracy: float
+    meta: dict[str, Any] = field(default_factory=dict)
+
+    def to_json(self) -> dict[str, Any]:
+        """JSON-able dict (trajectory errors in [m])."""
+        return {
+            "split": self.split,
+            "protocol": self.protocol,
+            "table_ii": {k: v.to_json() for k, v in self.region.items()},
+            "table_iii": {k: v.to_json() for k, v in self.trajectory.items()},
+            "table_v_rms_p_m": self.per_motion,
+            "motion_counts": self.motion_counts,
+            "object_accuracy": self.object_accuracy,
+            "action_accuracy": self.action_accuracy,
+            "meta": self.meta,
+        }
+
+    def tables(self) -> list[tuple[str, list[str], list[list[str]]]]:
+        """The three tables as (title, header, rows) of strings (cm for trajectories)."""
+        t2 = [
+            [name, f"{s.kld:.3f}", f"{s.sim:.3f}", f"{s.auc_j:.3f}", str(s.count)]
+            for name, s in self.region.items()
+        ]
+        t3 = [
+            [name, f"{100 * s.rms_t:.2f}", f"{100 * s.rms_p:.2f}", str(s.count)]
+            for name, s in self.trajectory.items()
+        ]
+        methods = list(self.trajectory)
+        t5 = [
+            [
+                motion,
+                *(f"{100 * row.get(m, math.nan):.2f}" for m in methods),
+                str(self.motion_counts.get(motion, 0)),
+            ]
+            for motion, row in self.per_motion.items()
+        ]
+        return [
+            (
+                f"Table II — interaction region ({self.split} split, {self.protocol} protocol)",
+                ["method", "KLD ↓", "SIM ↑", "AUC-J ↑", "n"],
+                t2,
+            ),
+            (
+                f"Table III — trajectory ({self.split} split)",
+                ["method", "Avg. RMS_t (cm)", "Avg. RMS_p (cm)", "n"],
+                t3,
+            ),
+            (
+                "Table V — avg. RMS_p (cm) per motion",
+                ["motion", *methods, "n"],
+                t5,
+            ),
+        ]
+
+    def format_text(self) -> str:
+        """The three tables as plain text (benchmarks, logs)."""
+        lines: list[str] = []
+        for title, header, rows in self.tables():
+            widths = [max(len(str(c)) for c in col) for col in zip(header, *rows, strict=True)]
+            lines.append(title)
+            lines.append("  ".join(h.ljust(w) for h, w in zip(header, widths, strict=True)))
+            for row in rows:
+                lines.append("  ".join(c.ljust(w) for c, w in zip(row, widths, strict=True)))
+            lines.append("")
+        lines.append(
+            f"object accuracy (Fc_o on images) {self.object_accuracy:.3f}; action accuracy "
+            f"(Fc_v on h_p) {self.action_accuracy:.3f}"
+        )
+        return "\n".join(lines)
+
+
+def per_motion_mean_trajectories(
+    folder: str | Path, split: str | None = "train"
+) -> dict[str, np.ndarray]:
+    """The mean (31, 3) trajectory [m] of each motion over a split (the Table III baseline)."""
+    root = Path(folder)
+    groups: dict[str, list[np.ndarray]] = {}
+    for s in ds.load_samples(root, split):
+        if s.trajectory is not None:
+            groups.setdefault(s.motion, []).append(ds.load_trajectory(root, s))
+    return {m: np.mean(trajs, axis=0) for m, trajs in groups.items()}
+
+
+def _fixations(root: Path, s: ds.Sample, gt: np.ndarray | None, hw: tuple[int, int]) -> Any:
+    if s.fixations is not None:
+        return ds.fixation_map(ds.load_fixations(root, s), hw)
+    if gt is not None and gt.max() > 0:
+        return (gt >= 0.5 * gt.max()).astype(np.float64)
+    return None
+
+
+def _region_scores(
+    pred: np.ndarray,
+    gt: np.ndarray | None,
+    fix: np.ndarray | None,
+    protocol: str,
+) -> tuple[float, float, float]:
+    if protocol == "hotspots":
+        if gt is None:
+            return math.nan, math.nan, math.nan
+        p = metrics.resize_bilinear(pred, _HOTSPOTS_RES)
+        g = metrics.resize_bilinear(gt, _HOTSPOTS_RES)
+        return (
+            metrics.kld(p, g, protocol="hotspots"),
+            metrics.sim(p, g, protocol="hotspots"),
+            metrics.auc_judd(p, g, protocol="hotspots"),
+        )
+    k = metrics.kld(pred, gt) if gt is not None else math.nan
+    s = metrics.sim(pred, gt) if gt is not None else math.nan
+    a = metrics.auc_judd(pred, fix) if fix is not None else math.nan
+    return k, s, a
+
+
+def _mean_scores(rows: list[tuple[float, float, float]]) -> RegionScores:
+    arr = np.array(rows, dtype=float).reshape(-1, 3)
+    with np.errstate(invalid="ignore"):
+        means = [float(np.nanmean(c)) if np.any(np.isfinite(c)) else math.nan for c in arr.T]
+    return RegionScores(*means, count=int(np.isfinite(arr).all(axis=1).sum()))
+
+
+def evaluate(
+    model: IRMTNet,
+    labels: Labels,
+    data: str | Path,
+    split: str = "test",
+    *,
+    protocol: str = "mit",
+    variants: Sequence[Variant] = VARIANTS,
+    reference_split: str | None = "train",
+    batch_size: int = 16,
+) -> Evaluation:
+    """Score ``model`` on ``split`` of a data set (see the module docstring).
+
+    Args:
+        model: the network (used in eval mode; its mode is restored).
+        labels: the model's class names; the data set's labels are looked up by name.
+        data: the data set folder.
+        split: the split to score.
+        protocol: ``"mit"`` or ``"hotspots"``.
+        variants: eq. 4 variants to score.
+        reference_split: split whose per-motion mean trajectories form the Table III baseline
+            (``None``: no baseline).
+        batch_size: images a forward pass.
+    """
+    if protocol not in ("mit", "hotspots"):
+        raise NetError(f"protocol {protocol!r} is not known; use 'mit' or 'hotspots'")
+    root = Path(data)
+    samples = [s for s in ds.load_samples(root, split) if s.positive is not None]
+    if not samples:
+        raise NetError(f"{root} split {split!r} has no sample with a positive image to score")
+    means = per_motion_mean_trajectories(root, reference_split) if reference_split else {}
+    overall = np.mean(list(means.values()), axis=0) if means else None
+    size = model.config.image_size
+    region_rows: dict[str, list[tuple[float, float, float]]] = {CENTER_BIAS: []}
+    region_rows.update({METHOD_NAMES[v]: [] for v in variants})
+    traj_rows: dict[str, list[tuple[str, float, float]]] = {NET: []}
+    if means:
+        traj_rows[MEAN_BASELINE] = []
+    correct_obj = correct_act = classified = 0
+    was_training = model.training
+    model.eval()
+    try:
+        for start in range(0, len(samples), batch_size):
+            chunk = samples[start : start + batch_size]
+            images = [ds.load_positive(root, s) for s in chunk]
+            x = torch.stack([to_tensor_image(img, size) for img in images])
+            action = torch.tensor([_lookup(labels.actions, s.action) for s in chunk])
+            obj = torch.tensor([_lookup(labels.objects, s.object) for s in chunk])
+            motion = torch.tensor([_lookup(labels.motions, s.motion) for s in chunk])
+            with torch.no_grad():
+                o_p = model.features(x)
+                out = model.static_from_features(o_p)
+            known = (action >= 0) & (obj >= 0)
+            classified += int(known.sum())
+            correct_obj += int(((out.y_o.argmax(1) == obj) & known).sum())
+            correct_act += int(((out.y_v.argmax(1) == action) & known).sum())
+            heat = {
+                v: heatmap_from_features(model, o_p, action.clamp_min(0), obj.clamp_min(0), v)
+                for v in variants
+            }
+            with torch.no_grad():
+                traj = model.trajectory(out.h, motion.clamp_min(0)).double().numpy()
+            for i, s in enumerate(chunk):
+                hw = images[i].shape[:2]
+                gt = ds.load_heatmap(root, s) if s.heatmap is not None else None
+                fix = _fixations(root, s, gt, hw)
+                if gt is not None or fix is not None:
+                    cb = (
+                        metrics.resize_bilinear(metrics.hotspots_center_bias(), hw)
+                        if protocol == "hotspots"
+                        else metrics.center_bias(hw)
+                    )
+                    region_rows[CENTER_BIAS].append(_region_scores(cb, gt, fix, protocol))
+                    for v in variants:
+                        if not known[i]:
+                            continue
+                        pred = resize_heatmap(heat[v][i : i + 1], hw)[0].double().numpy()
+                        region_rows[METHOD_NAMES[v]].append(_region_scores(pred, gt, fix, protocol))
+                if s.trajectory is None:
+                    continue
+                truth = ds.load_trajectory(root, s)
+                if motion[i] >= 0:
+                    p = traj[i] - traj[i, 0]
+                    traj_rows[NET].append(
+                        (s.motion, metrics.rms_t(p, truth), metrics.rms_p(p, truth))
+                    )
+                if means:
+                    base = means.get(s.motion, overall)
+                    traj_rows[MEAN_BASELINE].append(
+                        (s.motion, metrics.rms_t(base, truth), metrics.rms_p(base, truth))
+                    )
+    finally:
+        model.train(was_training)
+    region = {name: _mean_scores(rows) for name, rows in region_rows.items()}
+    trajectory: dict[str, TrajectoryScores] = {}
+    per_motion: dict[str, dict[str, float]] = {}
+    counts: dict[str, int] = {}
+    for name, rows in traj_rows.items():
+        if not rows:
+            continue
+        trajectory[name] = TrajectoryScores(
+            rms_t=float(np.mean([r[1] for r in rows])),
+            rms_p=float(np.mean([r[2] for r in rows])),
+            count=len(rows),
+        )
+        for m in sorted({r[0] for r in rows}, key=_motion_order(labels)):
+            vals = [r[2] for r in rows if r[0] == m]
+            per_motion.setdefault(m, {})[name] = float(np.mean(vals))
+            if name == NET:
+                counts[m] = len(vals)
+    per_motion = dict(sorted(per_motion.items(), key=lambda kv: _motion_order(labels)(kv[0])))
+    return Evaluation(
+        split=split,
+        protocol=protocol,
+        region=region,
+        trajectory=trajectory,
+        per_motion=per_motion,
+        motion_counts=counts,
+        object_accuracy=correct_obj / classified if classified else math.nan,
+        action_accuracy=correct_act / classified if classified else math.nan,
+        meta={"data": str(root), "samples": len(samples)},
+    )
+
+
+def _lookup(names: tuple[str, ...], name: str) -> int:
+    return names.index(name) if name in names else -1
+
+
+def _motion_order(labels: Labels) -> Any:
+    order = {m: i for i, m in enumerate(labels.motions)}
+    return lambda m: (order.get(m, len(order)), m)
+
+
+def evaluate_checkpoint(
+    checkpoint: str | Path, data: str | Path, split: str = "test", **kwargs: Any
+) -> Evaluation:
+    """:func:`evaluate` with the network of a checkpoint."""
+    model, labels, _ = load_model(checkpoint)
+    result = evaluate(model, labels, data, split, **kwargs)
+    result.meta["checkpoint"] = str(checkpoint)
+    return result

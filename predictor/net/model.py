@@ -1,0 +1,431 @@
+"""IRMT-Net (Section V, Fig. 4): backbone, video action branch, region branch, trajectory branch.
+
+Shapes (B batch, T frames, S input pixels, n = S / stride, d backbone channels, M points)::
+
+    frames  (B, T, 3, S, S) ─ backbone ─► b (B, T, d, n, n) ─ L2-pool ─► l (B, T, d)
+            ─ transformer encoder ─► Q (B, T, d) ─ Fc_e over T (eq. 1) ─► h_v (B, d)
+            ─ Fc_v (eq. 2) ─► y_v (B, A)
+    image   (B, 3, S, S) ─ backbone ─► o_p (B, d, n, n) ─ Projection (2 convs) ─ L2-pool
+            ─ Fc_p ─► h_p (B, d) ─ Fc_o ─► y_o (B, O);  Fc_v(h_p) ─► y_v of the image (Fig. 5)
+    motion  one-hot (B, K) ─ semantic embedding ─► h_c (B, e);  Fc_m(h_p) ─► h_m (B, e)
+            h_tra = h_c ⊙ h_m (eq. 5) ─ Fc_t (three FC layers) ─► J (B, M, 3) [m]
+
+Fc_t's M × 3 outputs are made relative to their first point (J ← J − J[0]), the convention of
+the trajectories (Section IV.B: "we subtract the starting coordinate").
+
+The backbone is a torchvision ResNet cut after stage ``stage`` (the paper: ResNet-50 cut after its
+third stage, 448 px, n = 28, d = 1024).  Its weights come from a local file when
+``NetConfig.backbone_weights`` names one (torchvision's ImageNet ``.pth`` file, for instance);
+otherwise the backbone starts from random weights and a warning is logged.  Nothing is downloaded.
+
+Input images are float tensors in [0, 1], RGB, channel first; the network normalises them with
+the ImageNet mean and standard deviation itself.  Class outputs are logits (the ``g`` of eq. 2
+is the softmax inside the cross entropy).
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import asdict, dataclass, fields, replace
+from pathlib import Path
+from typing import Any
+
+import torch
+import torchvision
+from torch import Tensor, nn
+
+from predictor.errors import PredictionError
+
+__all__ = [
+    "BACKBONES",
+    "Backbone",
+    "ConfigError",
+    "IRMTNet",
+    "NetConfig",
+    "NetError",
+    "NetOutput",
+    "StaticOutput",
+    "l2_pool",
+    "load_backbone_weights",
+]
+
+log = logging.getLogger(__name__)
+
+#: ResNet depth name -> (torchvision constructor name, channels after stage 1..4).
+BACKBONES: dict[str, tuple[str, tuple[int, int, int, int]]] = {
+    "resnet18": ("resnet18", (64, 128, 256, 512)),
+    "resnet34": ("resnet34", (64, 128, 256, 512)),
+    "resnet50": ("resnet50", (256, 512, 1024, 2048)),
+    "resnet101": ("resnet101", (256, 512, 1024, 2048)),
+}
+
+_IMAGENET_MEAN = (0.485, 0.456, 0.406)
+_IMAGENET_STD = (0.229, 0.224, 0.225)
+_ACTIVATIONS = ("relu", "gelu", "tanh", "identity")
+
+
+class NetError(PredictionError):
+    """Base of the errors of :mod:`predictor.net` (wrong shapes, bad checkpoints, ...)."""
+
+
+class ConfigError(NetError):
+    """A network or training setting is out of range; the message names the setting."""
+
+
+@dataclass(frozen=True)
+class NetConfig:
+    """Every setting of the network.  Defaults are the paper's configuration (Section VI.A).
+
+    Attributes:
+        backbone: one of :data:`BACKBONES` (``resnet50`` in the paper, ``resnet18`` for CPU).
+        stage: the ResNet stage after which the backbone is cut (1..4; the paper: 3).
+        image_size: side S [px] of the square network input (448 in the paper).
+        frames: number of video frames T (16).
+        points: number of trajectory points M (31).
+        num_actions, num_objects, num_motions: class counts (Table I vocabulary).
+        transformer_layers, transformer_heads, transformer_ff: the encoder over the T frames.
+        dropout: dropout in the transformer encoder.
+        projection_channels: channels of the first Projection convolution (0: d).
+        embedding_dim: size e of h_c and h_m (0: d).
+        trajectory_hidden: widths of the two hidden layers of Fc_t.
+        activation: the ``g`` of eqs. 1 and 2 applied to h_v and h_p (``relu``, ``gelu``,
+            ``tanh`` or ``identity``).
+        backbone_weights: path of a local torchvision state dict for the full ResNet (keys
+            ``conv1.weight``, ``layer1.0...``; ``fc.*`` is ignored), or ``""`` for random init.
+    """
+
+    backbone: str = "resnet50"
+    stage: int = 3
+    image_size: int = 448
+    frames: int = 16
+    points: int = 31
+    num_actions: int = 20
+    num_objects: int = 31
+    num_motions: int = 26
+    transformer_layers: int = 2
+    transformer_heads: int = 8
+    transformer_ff: int = 2048
+    dropout: float = 0.1
+    projection_channels: int = 0
+    embedding_dim: int = 0
+    trajectory_hidden: tuple[int, int] = (512, 256)
+    activation: str = "relu"
+    backbone_weights: str = ""
+
+    def __post_init__(self) -> None:
+        if self.backbone not in BACKBONES:
+            raise ConfigError(
+                f"model.backbone = {self.backbone!r} is not known; use one of {sorted(BACKBONES)}"
+            )
+        if self.stage not in (1, 2, 3, 4):
+            raise ConfigError(f"model.stage = {self.stage} must be 1, 2, 3 or 4")
+        stride = self.stride
+        if self.image_size < stride or self.image_size % stride:
+            raise ConfigError(
+                f"model.image_size = {self.image_size} must be a positive multiple of the "
+                f"backbone stride {stride} (stage {self.stage})"
+            )
+        for name in ("frames", "points", "num_actions", "num_objects", "num_motions"):
+            if getattr(self, name) < 1:
+                raise ConfigError(f"model.{name} = {getattr(self, name)} must be >= 1")
+        if self.feature_dim % self.transformer_heads:
+            raise ConfigError(
+                f"model.transformer_heads = {self.transformer_heads} must divide the feature "
+                f"dimension d = {self.feature_dim}"
+            )
+        if self.activation not in _ACTIVATIONS:
+            raise ConfigError(
+                f"model.activation = {self.activation!r}; use one of {list(_ACTIVATIONS)}"
+            )
+        if len(self.trajectory_hidden) != 2:
+            raise ConfigError(
+                f"model.trajectory_hidden = {self.trajectory_hidden} must hold two widths"
+            )
+        object.__setattr__(self, "trajectory_hidden", tuple(int(w) for w in self.trajectory_hidden))
+
+    @classmethod
+    def tiny(cls, **changes: Any) -> NetConfig:
+        """A CPU test configuration: ResNet-18 cut after stage 3, 64 px (n = 4, d = 256), T = 4."""
+        base = cls(
+            backbone="resnet18",
+            stage=3,
+            image_size=64,
+            frames=4,
+            transformer_layers=1,
+            transformer_heads=4,
+            transformer_ff=256,
+            dropout=0.0,
+            trajectory_hidden=(64, 64),
+        )
+        return replace(base, **changes)
+
+    @property
+    def feature_dim(self) -> int:
+        """d, the channels of the backbone output (1024 for ResNet-50 stage 3)."""
+        return BACKBONES[self.backbone][1][self.stage - 1]
+
+    @property
+    def stride(self) -> int:
+        """Backbone output stride [px]: 4, 8, 16, 32 after stages 1..4."""
+        return 2 ** (self.stage + 1)
+
+    @property
+    def grid(self) -> int:
+        """n, the side of the backbone feature map (28 for 448 px at stride 16)."""
+        return self.image_size // self.stride
+
+    def to_dict(self) -> dict[str, Any]:
+        """A JSON-able dict of every field."""
+        out = asdict(self)
+        out["trajectory_hidden"] = list(self.trajectory_hidden)
+        return out
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> NetConfig:
+        """Build from a dict; unknown keys raise :class:`ConfigError` naming them."""
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(data) - known)
+        if unknown:
+            raise ConfigError(f"unknown [model] settings {unknown}; known: {sorted(known)}")
+        data = dict(data)
+        if "trajectory_hidden" in data:
+            data["trajectory_hidden"] = tuple(data["trajectory_hidden"])
+        return cls(**data)
+
+    def with_(self, **changes: Any) -> NetConfig:
+        """A copy with some fields changed."""
+        return replace(self, **changes)
+
+
+def l2_pool(x: Tensor) -> Tensor:
+    """L2 pooling over the spatial grid: (..., d, n, n) -> (..., d), sqrt(mean(x²) + 1e-6).
+
+    The mean (not the sum) keeps the scale independent of n.
+    """
+    return torch.sqrt(x.pow(2).mean(dim=(-2, -1)) + 1e-6)
+
+
+def _activation(name: str) -> nn.Module:
+    return {
+        "relu": nn.ReLU(),
+        "gelu": nn.GELU(),
+        "tanh": nn.Tanh(),
+        "identity": nn.Identity(),
+    }[name]
+
+
+class Backbone(nn.Module):
+    """A torchvision ResNet cut after stage ``config.stage``.
+
+    (N, 3, S, S) images in [0, 1] -> (N, d, n, n) features.
+    """
+
+    def __init__(self, config: NetConfig) -> None:
+        super().__init__()
+        ctor = getattr(torchvision.models, BACKBONES[config.backbone][0])
+        resnet = ctor(weights=None)
+        if config.backbone_weights:
+            load_backbone_weights(resnet, config.backbone_weights)
+        else:
+            log.warning(
+                "backbone %s starts from random weights (no model.backbone_weights file given)",
+                config.backbone,
+            )
+        layers: list[nn.Module] = [resnet.conv1, resnet.bn1, resnet.relu, resnet.maxpool]
+        layers += [resnet.layer1, resnet.layer2, resnet.layer3, resnet.layer4][: config.stage]
+        self.body = nn.Sequential(*layers)
+        self.register_buffer("mean", torch.tensor(_IMAGENET_MEAN).view(1, 3, 1, 1), False)
+        self.register_buffer("std", torch.tensor(_IMAGENET_STD).view(1, 3, 1, 1), False)
+
+    def forward(self, images: Tensor) -> Tensor:
+        return self.body((images - self.mean) / self.std)
+
+
+def load_backbone_weights(resnet: nn.Module, path: str | Path) -> None:
+    """Load a torchvision ResNet state dict from a local file into ``resnet`` (``fc`` skipped)."""
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(
+            f"model.backbone_weights = {str(path)!r} is not a file; give the path of a local "
+            "torchvision ResNet .pth file or leave it empty for random weights"
+        )
+    state = torch.load(path, map_location="cpu", weights_only=True)
+    if isinstance(state, dict) and "state_dict" in state:
+        state = state["state_dict"]
+    state = {k.removeprefix("module."): v for k, v in state.items() if not k.startswith("fc.")}
+    try:
+        missing, unexpected = resnet.load_state_dict(state, strict=False)
+    except RuntimeError as exc:  # tensor size mismatch
+        raise ConfigError(
+            f"{path} does not fit this ResNet ({str(exc).splitlines()[-1].strip()}); give the "
+            "weights file of the same depth as model.backbone"
+        ) from exc
+    missing = [k for k in missing if not k.startswith("fc.")]
+    if missing or unexpected:
+        raise ConfigError(
+            f"{path} does not fit this ResNet: missing {missing[:5]}, unexpected "
+            f"{unexpected[:5]}; give the weights file of the same depth as model.backbone"
+        )
+    log.info("backbone weights loaded from %s", path)
+
+
+@dataclass(frozen=True)
+class StaticOutput:
+    """The region branch on static images: o (B, d, n, n), h (B, d), y_o, y_v logits."""
+
+    o: Tensor
+    h: Tensor
+    y_o: Tensor
+    y_v: Tensor
+
+
+@dataclass(frozen=True)
+class NetOutput:
+    """Everything one training forward pass yields (see the module docstring for shapes).
+
+    ``h_n`` is ``None`` when no negative images were given; ``trajectory`` is (B, M, 3) [m] in
+    the interaction frame, relative to its start.
+    """
+
+    y_v: Tensor
+    h_v: Tensor
+    o_p: Tensor
+    h_p: Tensor
+    y_o: Tensor
+    h_n: Tensor | None
+    trajectory: Tensor
+
+
+class IRMTNet(nn.Module):
+    """IRMT-Net: three branches over one shared backbone (Fig. 4)."""
+
+    def __init__(self, config: NetConfig) -> None:
+        super().__init__()
+        self.config = config
+        d = config.feature_dim
+        e = config.embedding_dim or d
+        p = config.projection_channels or d
+        self.backbone = Backbone(config)
+        # video action classification branch
+        self.position = nn.Parameter(torch.zeros(1, config.frames, d))
+        nn.init.normal_(self.position, std=0.02)
+        layer = nn.TransformerEncoderLayer(
+            d_model=d,
+            nhead=config.transformer_heads,
+            dim_feedforward=config.transformer_ff,
+            dropout=config.dropout,
+            batch_first=True,
+        )
+        self.encoder = nn.TransformerEncoder(
+            layer, num_layers=config.transformer_layers, enable_nested_tensor=False
+        )
+        self.fc_e = nn.Linear(config.frames, 1)  # W_e of eq. 1, 1 x T
+        self.fc_v = nn.Linear(d, config.num_actions)  # W_v of eq. 2
+        self.g = _activation(config.activation)
+        # interaction region branch
+        self.projection = nn.Sequential(
+            nn.Conv2d(d, p, kernel_size=3, padding=1),
+            nn.ReLU(),
+            nn.Conv2d(p, d, kernel_size=1),
+        )
+        self.fc_p = nn.Linear(d, d)
+        self.fc_o = nn.Linear(d, config.num_objects)
+        # motion trajectory branch
+        self.motion_embedding = nn.Linear(config.num_motions, e, bias=False)
+        self.fc_m = nn.Linear(d, e)
+        h1, h2 = config.trajectory_hidden
+        self.fc_t = nn.Sequential(
+            nn.Linear(e, h1),
+            nn.ReLU(),
+            nn.Linear(h1, h2),
+            nn.ReLU(),
+            nn.Linear(h2, config.points * 3),
+        )
+
+    # -- branches ---------------------------------------------------------------------------------
+
+    def features(self, images: Tensor) -> Tensor:
+        """Backbone features (N, d, n, n) of images (N, 3, S, S) in [0, 1]."""
+        self._check_images(images, "images")
+        return self.backbone(images)
+
+    def video(self, frames: Tensor) -> tuple[Tensor, Tensor]:
+        """Video branch: frames (B, T, 3, S, S) -> (y_v logits (B, A), h_v (B, d))."""
+        if frames.ndim != 5 or frames.shape[1] != self.config.frames:
+            raise ConfigError(
+                f"frames have shape {tuple(frames.shape)}; expected (B, {self.config.frames}, 3, "
+                f"{self.config.image_size}, {self.config.image_size})"
+            )
+        b, t = frames.shape[:2]
+        feats = self.features(frames.flatten(0, 1))  # (B T, d, n, n)
+        pooled = l2_pool(feats).view(b, t, -1)  # (B, T, d)
+        q = self.encoder(pooled + self.position)  # (B, T, d)
+        h_v = self.g(self.fc_e(q.transpose(1, 2)).squeeze(-1))  # eq. 1
+        return self.fc_v(h_v), h_v  # eq. 2 (logits)
+
+    def interaction(self, o: Tensor) -> Tensor:
+        """Projection + L2 pooling + Fc_p: o (B, d, n, n) -> h (B, d)."""
+        return self.g(self.fc_p(l2_pool(self.projection(o))))
+
+    def static_from_features(self, o: Tensor) -> StaticOutput:
+        """Region branch from backbone features o (B, d, n, n) (Fig. 5)."""
+        h = self.interaction(o)
+        return StaticOutput(o=o, h=h, y_o=self.fc_o(h), y_v=self.fc_v(h))
+
+    def static(self, images: Tensor) -> StaticOutput:
+        """Region branch on static object images (B, 3, S, S) in [0, 1]."""
+        return self.static_from_features(self.features(images))
+
+    def trajectory(self, h_p: Tensor, motion: Tensor) -> Tensor:
+        """Trajectory branch: h_p (B, d) and motion indices (B,) -> J (B, M, 3) [m] (eq. 5)."""
+        onehot = nn.functional.one_hot(motion.long(), self.config.num_motions).to(h_p.dtype)
+        h_c = self.motion_embedding(onehot)
+        h_m = torch.relu(self.fc_m(h_p))
+        h_tra = h_c * h_m  # eq. 5
+        raw = self.fc_t(h_tra).view(-1, self.config.points, 3)
+        return raw - raw[:, :1]  # relative to its first point, as the data are (J[0] = 0)
+
+    # -- whole network ----------------------------------------------------------------------------
+
+    def forward(
+        self,
+        frames: Tensor,
+        positive: Tensor,
+        motion: Tensor,
+        negative: Tensor | None = None,
+    ) -> NetOutput:
+        """One training pass.
+
+        Args:
+            frames: (B, T, 3, S, S) video frames in [0, 1].
+            positive: (B, 3, S, S) static images of the video's object category.
+            motion: (B,) motion class indices.
+            negative: (B, 3, S, S) static images of another category, or ``None``.
+        """
+        b = positive.shape[0]
+        y_v, h_v = self.video(frames)
+        statics = positive if negative is None else torch.cat([positive, negative])
+        o = self.features(statics)
+        h = self.interaction(o)
+        h_p, h_n = (h, None) if negative is None else (h[:b], h[b:])
+        return NetOutput(
+            y_v=y_v,
+            h_v=h_v,
+            o_p=o[:b],
+            h_p=h_p,
+            y_o=self.fc_o(h_p),
+            h_n=h_n,
+            trajectory=self.trajectory(h_p, motion),
+        )
+
+    def _check_images(self, images: Tensor, name: str) -> None:
+        s = self.config.image_size
+        if images.ndim != 4 or tuple(images.shape[1:]) != (3, s, s):
+            raise ConfigError(
+                f"{name} have shape {tuple(images.shape)}; expected (N, 3, {s}, {s}) "
+                "(resize to model.image_size first)"
+            )
+
+    def parameter_count(self) -> int:
+        """Number of trainable parameters."""
+        return sum(p.numel() for p in self.parameters() if p.requires_grad)

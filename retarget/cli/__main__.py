@@ -1,0 +1,5 @@
+"""``python -m retarget.cli`` (e.g. under ``torchrun -m retarget.cli train ...``)."""
+
+from retarget.cli import main
+
+main()
