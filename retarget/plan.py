@@ -27,7 +27,7 @@ from .grasp import GraspPreset, grasp_presets
 from .ik import IkOptions, JointPath, solve_path
 from .objects import ObjectSolid, object_solid
 from .scene import STANDARD_HEIGHT, Scene, locate_start
-from .timing import TimingOptions, Trajectory, time_parameterize
+from .timing import TimingOptions, Trajectory, ensure_toppra, time_parameterize
 from .waypoints import CartesianPath, build_waypoints
 
 __all__ = ["PLAN_SCHEMA", "Placement", "Plan", "PlanOptions", "plan_interaction"]
@@ -323,6 +323,7 @@ def plan_interaction(
     options = options or PlanOptions()
     scene = scene if scene is not None else Placement()
     timings: dict[str, float] = {}
+    ensure_toppra()  # its first import would count as TOPP-RA time
     t0 = time.perf_counter()
     pixel = None
     if isinstance(scene, Placement):

@@ -44,6 +44,7 @@ __all__ = [
     "TimingOptions",
     "Trajectory",
     "check_limits",
+    "ensure_toppra",
     "time_parameterize",
 ]
 
@@ -386,6 +387,12 @@ def check_limits(
 
 
 # --- TOPP-RA -------------------------------------------------------------------------------------
+
+
+def ensure_toppra() -> None:
+    """Import toppra now (about 0.4 s the first time: it imports matplotlib), so that a timed
+    stage measures TOPP-RA, not its import."""
+    _toppra()
 
 
 def _toppra():
