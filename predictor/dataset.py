@@ -44,6 +44,7 @@ from typing import Any
 
 import numpy as np
 
+from predictor.atomic import atomic_write, atomic_write_bytes
 from predictor.errors import (
     DatasetError,
     DatasetFormatError,
@@ -790,29 +791,17 @@ def verify_dataset(folder: str | os.PathLike[str]) -> int:
 
 
 def _atomic_write_bytes(path: Path, data: bytes) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".tmp-{path.name}-")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
-        raise
+    atomic_write_bytes(path, data)
 
 
 def _atomic_write(path: Path, writer: Any) -> None:
     """Write through ``writer(file_object)`` to a temp file next to ``path``, then replace."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".tmp-{path.name}-")
-    try:
-        with os.fdopen(fd, "wb") as fh:
+
+    def through_file(tmp: Path) -> None:
+        with open(tmp, "wb") as fh:
             writer(fh)
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
-        raise
+
+    atomic_write(path, through_file)
 
 
 def _as_rgb(image: Any, where: str) -> np.ndarray:

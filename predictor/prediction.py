@@ -24,7 +24,6 @@ from __future__ import annotations
 import json
 import math
 import os
-import tempfile
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -32,6 +31,7 @@ from typing import Any
 
 import numpy as np
 
+from predictor.atomic import atomic_write_text
 from predictor.command import Command
 from predictor.errors import (
     EmptyHeatmapError,
@@ -247,18 +247,8 @@ class Prediction:
 
     def save(self, path: str | os.PathLike[str]) -> Path:
         """Write the JSON form to ``path`` atomically (temp file + ``os.replace``)."""
-        target = Path(path)
         text = json.dumps(self.to_json(), allow_nan=False)
-        folder = target.parent if str(target.parent) else Path(".")
-        fd, tmp = tempfile.mkstemp(dir=folder, prefix=f".{target.name}.", suffix=".tmp")
-        try:
-            with os.fdopen(fd, "w", encoding="utf-8") as handle:
-                handle.write(text)
-            os.replace(tmp, target)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
-        return target
+        return atomic_write_text(path, text)
 
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> Prediction:

@@ -38,7 +38,6 @@ import json
 import logging
 import math
 import os
-import tempfile
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -46,6 +45,7 @@ from typing import Any
 
 import numpy as np
 
+from predictor.atomic import atomic_write
 from predictor.camera import Intrinsics
 from predictor.errors import (
     HandBoxesError,
@@ -364,15 +364,7 @@ def _load_npz(path: Path, intrinsics: Intrinsics | None) -> Recording:
 
 
 def _atomic(path: Path, write: Callable[[Path], None]) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=path.suffix)
-    os.close(fd)
-    try:
-        write(Path(tmp))
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    atomic_write(path, write)
 
 
 def save_recording(recording: Recording, path: str | os.PathLike[str]) -> Path:

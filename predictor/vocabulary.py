@@ -29,7 +29,6 @@ import json
 import logging
 import math
 import os
-import tempfile
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -37,6 +36,7 @@ from typing import Any
 
 import numpy as np
 
+from predictor.atomic import atomic_write_text
 from predictor.errors import MotionFileError, UnknownWordError, VocabularyError
 
 __all__ = [
@@ -396,15 +396,7 @@ def save_user_motion(spec: MotionSpec, folder: str | os.PathLike[str] | None = N
     path.mkdir(parents=True, exist_ok=True)
     target = path / (spec.name.replace(" ", "_") + ".json")
     text = json.dumps(spec.to_json(), indent=1)
-    fd, tmp = tempfile.mkstemp(dir=path, prefix=".motion-", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as handle:
-            handle.write(text)
-        os.replace(tmp, target)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return target
+    return atomic_write_text(target, text)
 
 
 def default_vocabulary(*, user_motions: bool = True) -> Vocabulary:

@@ -5,10 +5,10 @@ from __future__ import annotations
 import csv
 import io
 import json
-import os
-import tempfile
 from collections.abc import Mapping
 from pathlib import Path
+
+from predictor.atomic import atomic_write_text  # re-exported: callers import it from here
 
 from .errors import PlanningError
 
@@ -17,20 +17,6 @@ __all__ = ["PlanFileError", "atomic_write_text", "load_plan", "save_plan", "traj
 
 class PlanFileError(PlanningError):
     """A plan file that does not parse or is of another schema."""
-
-
-def atomic_write_text(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` through a temporary file in the same folder and a rename."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", newline="") as f:
-            f.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def trajectory_csv(plan_json: Mapping) -> str:

@@ -27,8 +27,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import tempfile
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -37,6 +35,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from predictor.atomic import atomic_write
 from predictor.camera import DEFAULT_DEPTH_RANGE, DEFAULT_DEPTH_WINDOW, Intrinsics, depth_in_window
 from predictor.errors import PredictionError
 from predictor.region import DEFAULT_REGION_THRESHOLD, CropBox, region_centre
@@ -492,14 +491,13 @@ def _read_array(value: Any, base: Path, key: str, dtype: Any) -> np.ndarray | No
 
 
 def _atomic_write(path: Path, write: Callable[[Any], Any], *, binary: bool) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb" if binary else "w") as f:
+    """Write ``path`` whole or not at all through ``write(open_file)`` (binary or text)."""
+
+    def through_file(tmp: Path) -> None:
+        with open(tmp, "wb" if binary else "w") as f:
             write(f)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+
+    atomic_write(path, through_file)
 
 
 # ---------------------------------------------------------------------- the start point

@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import sys
 import sysconfig
+import tomllib
 from dataclasses import dataclass
 from functools import cache
 from importlib import resources
 from pathlib import Path
 
 import numpy as np
-import tomllib
 
 __all__ = ["BuiltinArm", "builtin_arms", "erd_share"]
 

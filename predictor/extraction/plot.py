@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
+from predictor.atomic import atomic_write_bytes
 from predictor.camera import Intrinsics
 from predictor.extraction.pipeline import Extraction
 from predictor.recording import as_pose_matrix
@@ -92,16 +93,5 @@ def plot_extraction(
     return data
 
 
-def write_bytes_atomic(path: Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` whole or not at all (temp file + ``os.replace``)."""
-    import tempfile
-
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+# the name retarget.cli.extract imports; one implementation for every whole-or-nothing write
+write_bytes_atomic = atomic_write_bytes

@@ -11,8 +11,6 @@ and the prediction records ``crop_box`` and ``image_size`` so the planner maps t
 from __future__ import annotations
 
 import logging
-import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -20,6 +18,7 @@ import numpy as np
 import torch
 from torch.nn import functional as F
 
+from predictor.atomic import atomic_write
 from predictor.command import Command
 from predictor.net.data import Labels, to_tensor_image
 from predictor.net.heatmap import Variant, heatmap_from_features
@@ -205,14 +204,4 @@ def save_overlay(
     arm = max(2, min(h, w) // 30)
     out[max(0, cv - arm) : cv + arm + 1, min(max(cu, 0), w - 1)] = 255
     out[min(max(cv, 0), h - 1), max(0, cu - arm) : cu + arm + 1] = 255
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".tmp-{path.name}-", suffix=".png")
-    os.close(fd)
-    try:
-        Image.fromarray(out).save(tmp, format="PNG")
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
+    return atomic_write(Path(path), lambda tmp: Image.fromarray(out).save(tmp, format="PNG"))

@@ -14,12 +14,12 @@ backend are untouched; files are written whole or not at all.
 from __future__ import annotations
 
 import math
-import os
 import re
-import tempfile
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
+
+from predictor.atomic import atomic_write
 
 __all__ = ["OUTCOME_COLOURS", "map_height", "map_name", "outcome", "plot_map", "write_maps"]
 
@@ -168,13 +168,6 @@ def write_maps(rows: Iterable[Mapping[str, Any]], out: str | Path) -> list[Path]
         fig = plot_map(sel, title=f"{robot}: {command}")
         FigureCanvasAgg(fig)
         path = out / map_name(robot, command)
-        fd, tmp = tempfile.mkstemp(dir=out, prefix=f".{path.name}.", suffix=".png")
-        try:
-            with os.fdopen(fd, "wb") as f:
-                fig.savefig(f, format="png", dpi=110)
-            os.replace(tmp, path)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
+        atomic_write(path, lambda tmp, fig=fig: fig.savefig(tmp, format="png", dpi=110))
         written.append(path)
     return written

@@ -19,14 +19,14 @@ from __future__ import annotations
 
 import logging
 import os
-import tempfile
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from ._io import file_mode
+from predictor.atomic import atomic_write
+
 from .planio import read_plan
 
 __all__ = ["plot_heatmap", "plot_joints", "plot_plan", "plot_waypoints"]
@@ -44,18 +44,7 @@ def _figure(width: float, height: float, layout: str | None = "constrained"):
 
 
 def _save(fig, path: str | os.PathLike[str]) -> Path:
-    target = Path(path)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".png")
-    os.close(fd)
-    try:
-        fig.savefig(tmp, format="png")
-        os.chmod(tmp, file_mode())
-        os.replace(tmp, target)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return target
+    return atomic_write(path, lambda tmp: fig.savefig(tmp, format="png"))
 
 
 def _limits(plan: Mapping[str, Any], robot=None) -> dict[str, list[float | None]]:
