@@ -1,5 +1,6 @@
-"""``irmt view PLAN.json [B.json ...]``: replay plans in a live Meshcat viewer, or ``--html
-FILE`` to write one self-contained page instead."""
+"""``irmt view PLAN.json|STUDY_DIR [...]``: replay plans, or show reachability studies'
+placements, in a live Meshcat viewer, or ``--html FILE`` to write one self-contained page
+instead."""
 
 from __future__ import annotations
 
@@ -38,7 +39,10 @@ def register(app: typer.Typer) -> None:
     def view(
         plans: Annotated[
             list[Path],
-            typer.Argument(help="plan.json file(s); several are shown side by side."),
+            typer.Argument(
+                help="plan.json file(s) and/or study folders (irmt reach --out DIR, or their"
+                " results.csv); several are shown side by side."
+            ),
         ],
         html: Annotated[
             Path | None,
@@ -64,19 +68,43 @@ def register(app: typer.Typer) -> None:
             typer.Option(help="Stop the live viewer after this many seconds (default: Ctrl-C)."),
         ] = None,
     ) -> None:
-        """Replay plans in Meshcat (live, or one offline page with --html).
+        """Replay plans, or show studies' placements, in Meshcat (live, or one offline page
+        with --html).
 
-        Shows the robot, the object, the waypoints, the executed tool path, the failure, and
-        the timed motion: the viewer's Animations panel plays, pauses and scrubs it. Several
-        plans are shown side by side, each robot in its own lane.
+        A plan: the robot, the object, the waypoints, the executed tool path, the failure, and
+        the timed motion (the viewer's Animations panel plays, pauses and scrubs it). A study
+        folder: each robot at home and every run as a sphere at its start point (green: task
+        success, orange: planned but not faithful, red: not planned, grey: raised), one scene
+        node per (command, point count) that the viewer's scene tree toggles. Several are
+        shown side by side, each robot in its own lane.
         """
         from retarget.viz import PlanInputError, PlanRobotError, VizError
         from retarget.viz.planio import load_plan_robot, read_plan
+        from retarget.viz.study import (
+            StudyInputError,
+            is_study_path,
+            load_study_robots,
+            read_study,
+        )
 
         if mesh_resolution < 0:
             fail(f"--mesh-resolution {mesh_resolution}: must be >= 0 [m]")
         dicts, robots = [], []
+        studies = False
         for path in plans:
+            if is_study_path(path):
+                try:
+                    study = read_study(path)
+                    vrs = load_study_robots(study)
+                except (StudyInputError, PlanRobotError) as exc:
+                    fail(str(exc))
+                for vr in vrs.values():
+                    for w in vr.warnings:
+                        err_console.print(f"[yellow]warning:[/yellow] {path}: {w}", highlight=False)
+                dicts.append(study)
+                robots.append(vrs)
+                studies = True
+                continue
             try:
                 plan = read_plan(path)
                 vr = load_plan_robot(plan)
@@ -87,6 +115,19 @@ def register(app: typer.Typer) -> None:
             dicts.append(plan)
             robots.append(vr)
         img = _read_image(image) if image is not None else None
+
+        if html is not None and studies:
+            from retarget.viz.static import write_text_atomic
+            from retarget.viz.study import views_html
+
+            page, _ = views_html(dicts, image=img, view_robots=robots, resolution=mesh_resolution)
+            try:
+                out = write_text_atomic(html, page)
+            except OSError as exc:
+                fail(f"--html {html}: cannot write the page ({exc})")
+            size = out.stat().st_size
+            console.print(f"wrote {out} ({size / 1e6:.2f} MB); open it in any browser")
+            return
 
         if html is not None:
             from retarget.viz.static import plans_html, write_text_atomic
@@ -108,13 +149,25 @@ def register(app: typer.Typer) -> None:
         except VizError as exc:
             fail(str(exc))
         with viewer:
-            add_plans(
-                viewer.visualizer,
-                dicts,
-                view_robots=robots,
-                image=img,
-                resolution=mesh_resolution,
-            )
+            if studies:
+                from retarget.viz.study import add_views, views_caption
+
+                lanes, _ = add_views(
+                    viewer.visualizer,
+                    dicts,
+                    view_robots=robots,
+                    image=img,
+                    resolution=mesh_resolution,
+                )
+                console.print(views_caption(lanes), highlight=False)
+            else:
+                add_plans(
+                    viewer.visualizer,
+                    dicts,
+                    view_robots=robots,
+                    image=img,
+                    resolution=mesh_resolution,
+                )
             if port is not None and viewer.port != port:
                 err_console.print(
                     f"[yellow]warning:[/yellow] port {port} is taken; using {viewer.port}",

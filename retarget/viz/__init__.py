@@ -7,6 +7,8 @@ submodules do: :mod:`~retarget.viz.scene` (one plan into a Meshcat scene),
 :mod:`~retarget.viz.animation` (its timed motion), :mod:`~retarget.viz.static` (the offline
 page), :mod:`~retarget.viz.compare` (several plans side by side), :mod:`~retarget.viz.live`
 (a live viewer on a free port), :mod:`~retarget.viz.plots` (matplotlib PNGs).
+:mod:`~retarget.viz.study` shows a reachability study's folder (``irmt reach --out DIR``): each
+robot at home and every run as a sphere at its start point, coloured by outcome.
 """
 
 from __future__ import annotations
@@ -16,10 +18,12 @@ from pathlib import Path
 from typing import Any
 
 from .errors import PlanInputError, PlanRobotError, VizError
+from .study import StudyInputError
 
 __all__ = [
     "PlanInputError",
     "PlanRobotError",
+    "StudyInputError",
     "VizError",
     "plan_page",
     "write_plan_outputs",
