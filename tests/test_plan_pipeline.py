@@ -12,18 +12,9 @@ from limits_check import limit_violation, waypoint_errors
 
 from predictor.templates import template_prediction
 from retarget.plan import Placement, PlanOptions, plan_interaction
+from retarget.reach.spec import TABLE_VII_COMMANDS as TABLE_VII
 from retarget.scene import Scene
 from robots import builtin_arms, load_robot
-
-TABLE_VII = (
-    "pull open drawer",
-    "revolute open cupboard",
-    "push close drawer",
-    "revolute close cupboard",
-    "take cup",
-    "mix bowl",
-    "shake bottle",
-)
 
 
 @pytest.fixture(scope="module")
