@@ -23,7 +23,6 @@ import pytest
 from PIL import Image
 
 from retarget.viz import write_plan_outputs
-from retarget.viz._synthetic import synthetic_plan
 from retarget.viz.static import write_html
 from robots import load_robot
 
@@ -175,8 +174,35 @@ def changed(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.abs(a - b).sum(axis=2) > DIFF
 
 
+def _demo_plan() -> dict:
+    """The plan ``irmt demo`` makes: Panda, "pull open drawer", the camera scene at 60 cm."""
+    from predictor.templates import template_prediction
+    from retarget.plan import PlanOptions, plan_interaction
+    from retarget.scene import Scene
+
+    plan = plan_interaction(
+        load_robot("panda"),
+        template_prediction("pull open drawer"),
+        Scene.standard(0.6),
+        PlanOptions(),
+    )
+    assert plan.success
+    return plan.to_json()
+
+
+def _planned(name: str) -> dict:
+    from predictor.templates import template_prediction
+    from retarget.plan import Placement, plan_interaction
+
+    plan = plan_interaction(
+        load_robot(name), template_prediction("pull open drawer"), Placement(0.6)
+    )
+    assert plan.success, (name, plan.failure)
+    return plan.to_json()
+
+
 def test_demo_page_shows_the_robot_moving(browser, tmp_path):
-    plan = synthetic_plan(load_robot("panda", geometry="none"))
+    plan = _demo_plan()
     (page,) = write_plan_outputs(plan, tmp_path, plots=False)
     end = plan["trajectory"]["t"][-1]
     robot = "hide=meshcat/plans/0_panda/robot"
@@ -196,7 +222,7 @@ def test_demo_page_shows_the_robot_moving(browser, tmp_path):
 
 
 def test_side_by_side_panda_ur5_xarm7_renders(browser, tmp_path):
-    plans = [synthetic_plan(load_robot(n, geometry="none")) for n in ("panda", "ur5", "xarm7")]
+    plans = [_planned(n) for n in ("panda", "ur5", "xarm7")]
     page = write_html(tmp_path / "compare.html", plans)
     full = browser.shot(page, "t=1&ui=0", tmp_path / "all.png")
     roots = ["0_panda", "1_ur5", "2_xarm7"]
