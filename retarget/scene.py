@@ -68,7 +68,8 @@ STANDARD_HEIGHT = 0.10
 The robot stands on the table (its base frame at the table top), so this is the height of a
 drawer handle or a cupboard knob low on a cabinet standing on the same table. Chosen by
 measurement: over the seven Table VII motions at 0.6 and 0.8 m, heights of 0.10–0.20 m suit the
-built-in arms best (at 0.30 m a horizontal Panda hand cannot reach 0.35–0.8 m ahead at all)."""
+built-in arms best (at 0.30 m, damped least squares from 8 starts found no horizontal-hand
+Panda pose anywhere 0.3–0.9 m ahead)."""
 
 STANDARD_CAMERA_BACK = 0.10
 """How far [m] behind the base (against the object's bearing) the standard camera sits."""
