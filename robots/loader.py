@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Mapping, Sequence
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -288,7 +289,7 @@ def load_robot(
         has_position_limit=has_limit,
         v_max=v_max,
         a_max=a_max,
-        q_home=np.zeros(model.nq),
+        q_home=np.zeros(model.nq),  # set below, once robot.configuration can convert it
         locked=lock_values,
         root_link=info.urdf.robot.links[0].name if info.urdf.robot.links else "",
         description=arm.description if arm is not None else f"URDF {path.name}",
@@ -308,8 +309,7 @@ def load_robot(
             f"home posture {robot.angles(q_home).round(4).tolist()} of {robot.name} is outside"
             " the joint limits; give one within them (home=...)"
         )
-    object.__setattr__(robot, "q_home", q_home)
-    object.__setattr__(robot, "notes", tuple(notes))
+    robot = replace(robot, q_home=q_home, notes=tuple(notes))
     if collision is not None:
         _collision_pairs(model, collision, q_home)
     return robot
