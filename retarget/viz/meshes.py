@@ -16,6 +16,7 @@ from __future__ import annotations
 import logging
 import warnings
 from functools import lru_cache
+from typing import Any
 
 import meshcat.geometry as mg
 import numpy as np
@@ -29,6 +30,7 @@ __all__ = [
     "CompactMeshcatVisualizer",
     "cluster_vertices",
     "link_shapes",
+    "load_robot_meshes",
     "read_mesh_file",
 ]
 
@@ -250,3 +252,22 @@ def link_shapes(
             placement = pin.SE3(_rotation_z_to(p), p / 2.0)
             add(f"link{j}_{k}_cylinder", j, coal.Cylinder(radius, length), placement)
     return geom
+
+
+def load_robot_meshes(node: Any, view_robot: Any, resolution: float = DEFAULT_RESOLUTION):
+    """Put a robot's meshes under ``node/robot``: its visual model, its collision model, or
+    simple shapes per link, as ``view_robot.geometry`` says. Returns the visualizer, ready for
+    ``display(q)``."""
+    robot = view_robot.robot
+    if view_robot.geometry == "visual":
+        geom = robot.visual_model
+    elif view_robot.geometry == "collision":
+        geom = robot.collision_model
+    else:
+        geom = link_shapes(robot.model, robot.tool_frame_id)
+    viz = CompactMeshcatVisualizer(
+        robot.model, None, geom, copy_models=False, resolution=resolution
+    )
+    viz.initViewer(viewer=node)
+    viz.loadViewerModel(rootNodeName="robot")
+    return viz

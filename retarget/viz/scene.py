@@ -34,7 +34,7 @@ import meshcat.geometry as mg
 import numpy as np
 import pinocchio as pin
 
-from .meshes import DEFAULT_RESOLUTION, CompactMeshcatVisualizer, link_shapes
+from .meshes import DEFAULT_RESOLUTION, CompactMeshcatVisualizer, load_robot_meshes
 from .planio import Motion, ViewRobot, load_plan_robot, plan_motion, read_plan
 
 __all__ = [
@@ -244,17 +244,7 @@ def add_plan(
     node = vis[root]
 
     # -- the robot -----------------------------------------------------------------------
-    if vr.geometry == "visual":
-        geom = robot.visual_model
-    elif vr.geometry == "collision":
-        geom = robot.collision_model
-    else:
-        geom = link_shapes(robot.model, robot.tool_frame_id)
-    viz = CompactMeshcatVisualizer(
-        robot.model, None, geom, copy_models=False, resolution=resolution
-    )
-    viz.initViewer(viewer=node)
-    viz.loadViewerModel(rootNodeName="robot")
+    viz = load_robot_meshes(node, vr, resolution)
     motion = plan_motion(plan, fps=fps)
     if motion is not None:
         q0 = robot.configuration(motion.angles[0])

@@ -298,21 +298,10 @@ an arm at home a lane a few centimetres wide, and its meshes are wider."""
 
 
 def _draw_robot(node: Any, vr: ViewRobot, resolution: float) -> Any:
-    from .meshes import CompactMeshcatVisualizer, link_shapes
+    from .meshes import load_robot_meshes
 
-    robot = vr.robot
-    if vr.geometry == "visual":
-        geom = robot.visual_model
-    elif vr.geometry == "collision":
-        geom = robot.collision_model
-    else:
-        geom = link_shapes(robot.model, robot.tool_frame_id)
-    viz = CompactMeshcatVisualizer(
-        robot.model, None, geom, copy_models=False, resolution=resolution
-    )
-    viz.initViewer(viewer=node)
-    viz.loadViewerModel(rootNodeName="robot")
-    viz.display(robot.q_home)
+    viz = load_robot_meshes(node, vr, resolution)
+    viz.display(vr.robot.q_home)
     return viz
 
 
