@@ -183,7 +183,7 @@ class Plan:
             return {
                 "waypoint": int(jp.first_failure),
                 "reason": str(jp.failure_reason),
-                "detail": str(getattr(jp, "failure_detail", "")),
+                "detail": jp.failure_detail,
             }
         return {"waypoint": -1, "reason": "timing", "detail": "no trajectory could be timed"}
 
@@ -262,17 +262,17 @@ def _f(x: float) -> float | None:
 
 def _settled_quaternions(plan: Plan) -> np.ndarray:
     """The tool orientation per waypoint: the target's, or where the preset leaves an axis
-    free, the one the solver settled on (FK at the reached configuration)."""
+    free, the one the solver settled on (``JointPath.tool_poses``, FK at the reached
+    configuration)."""
     quat = plan.path.quaternions_xyzw().copy()
     if not np.any(plan.path.free_axes):
         return quat
     import pinocchio as pin
 
-    data = plan.robot.new_data()
-    for i, (q, ok) in enumerate(zip(plan.joint_path.q, plan.joint_path.reached, strict=True)):
+    jp = plan.joint_path
+    for i, ok in enumerate(jp.reached):
         if ok:
-            pose = plan.robot.tool_pose(q, data)
-            quat[i] = pin.Quaternion(pose.rotation).coeffs()
+            quat[i] = pin.Quaternion(jp.tool_poses[i].rotation).coeffs()
     return quat
 
 
