@@ -36,6 +36,8 @@ from predictor.templates import (
 )
 from predictor.vocabulary import (
     ACTIONS,
+    DATA_OBJECTS,
+    EXTRA_OBJECTS,
     MOTIONS,
     OBJECTS,
     TABLE_I,
@@ -43,6 +45,7 @@ from predictor.vocabulary import (
     Vocabulary,
     default_vocabulary,
     load_user_motions,
+    motion_for,
     save_user_motion,
     table_i_vocabulary,
     user_motion_folder,
@@ -50,6 +53,8 @@ from predictor.vocabulary import (
 
 __all__ = [
     "ACTIONS",
+    "DATA_OBJECTS",
+    "EXTRA_OBJECTS",
     "MOTIONS",
     "OBJECTS",
     "PREDICTION_SCHEMA",
@@ -76,6 +81,7 @@ __all__ = [
     "default_vocabulary",
     "depth_to_metres",
     "load_user_motions",
+    "motion_for",
     "motion_template",
     "region_box",
     "region_centre",

@@ -59,6 +59,7 @@ except ImportError:  # pragma: no cover - Windows
 
 __all__ = [
     "DATASET_FILE",
+    "FRAME_SUFFIXES",
     "SAMPLES_FILE",
     "SCHEMA",
     "SPLITS",
@@ -91,6 +92,7 @@ SPLITS = ("train", "val", "test")
 TRAJECTORY_POINTS = 31
 _TRAJECTORY_START_TOL = 1e-3  # [m]; J[0] must be the origin (as predictor.prediction)
 _ID_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.\-]{0,127}$")
+FRAME_SUFFIXES = (".png", ".jpg", ".jpeg")
 _PATH_FIELDS = ("trajectory", "clip", "positive", "negative", "heatmap", "fixations")
 _SAMPLE_KEYS = (
     "id",
@@ -239,7 +241,7 @@ class Sample:
         action, object, motion: Table I names (verb, noun, motion category).
         trajectory: ``.npy`` of shape (31, 3) float [m] in the interaction frame (x from the
             robot towards the object, z up, y = z × x), relative to its first point (J[0] = 0).
-        clip: Folder of ``num_frames`` PNG frames (RGB), read in file-name order.
+        clip: Folder of ``num_frames`` PNG or JPEG frames (RGB), read in file-name order.
         num_frames: Frame count T of ``clip`` (``None`` when there is no clip).
         positive: PNG (RGB) of the static object the clip acts on.
         negative: PNG (RGB) of a static object of category ``negative_object``.
@@ -406,8 +408,8 @@ def create_dataset(
         folder: The data set folder.
         image_size: Nominal (height, width) [px] of images and frames.
         frames: Frames T of every clip.
-        actions, objects, motions: The vocabulary in index order; ``None`` takes the full
-            Table I vocabulary of :mod:`predictor.vocabulary`.
+        actions, objects, motions: The vocabulary in index order; ``None`` takes Table I's
+            actions and motions and the 31 objects of :data:`predictor.vocabulary.DATA_OBJECTS`.
         name, description, meta: Recorded in ``dataset.json``.
         exist_ok: If the folder already holds a data set, return its info instead of raising
             (its ``dataset.json`` is left untouched, whatever the arguments say).
@@ -452,7 +454,7 @@ def _default_vocab() -> tuple[tuple[str, ...], tuple[str, ...], tuple[str, ...]]
     """The Table I vocabulary (actions, objects, motions) from :mod:`predictor.vocabulary`."""
     from predictor import vocabulary
 
-    return vocabulary.ACTIONS, vocabulary.OBJECTS, vocabulary.MOTIONS
+    return vocabulary.ACTIONS, vocabulary.DATA_OBJECTS, vocabulary.MOTIONS
 
 
 def load_info(folder: str | os.PathLike[str]) -> DatasetInfo:
@@ -663,7 +665,7 @@ def load_negative(folder: str | os.PathLike[str], sample: Sample) -> np.ndarray:
 
 
 def load_clip(folder: str | os.PathLike[str], sample: Sample) -> np.ndarray:
-    """The clip's frames in file-name order, (T, H, W, 3) uint8 RGB.
+    """The clip's frames (PNG or JPEG) in file-name order, (T, H, W, 3) uint8 RGB.
 
     Raises:
         MissingDataError: No clip, folder absent, or a frame unreadable.
@@ -675,10 +677,10 @@ def load_clip(folder: str | os.PathLike[str], sample: Sample) -> np.ndarray:
     path = root / rel
     if not path.is_dir():
         raise MissingDataError(f"sample {sample.id!r}: clip folder {rel!r} not found in {root}")
-    names = sorted(p.name for p in path.iterdir() if p.suffix.lower() == ".png")
+    names = sorted(p.name for p in path.iterdir() if p.suffix.lower() in FRAME_SUFFIXES)
     if len(names) != sample.num_frames:
         raise DatasetFormatError(
-            f"sample {sample.id!r}: clip folder {rel!r} holds {len(names)} PNG frames, "
+            f"sample {sample.id!r}: clip folder {rel!r} holds {len(names)} PNG/JPEG frames, "
             f"num_frames says {sample.num_frames}"
         )
     frames = [_read_png(root, f"{rel}/{n}", sample, "clip frame") for n in names]
@@ -918,6 +920,7 @@ class DatasetWriter:
         negative: Any = None,
         heatmap: np.ndarray | None = None,
         fixations: np.ndarray | None = None,
+        clip_files: Sequence[str | os.PathLike[str]] | None = None,
     ) -> Sample:
         """Write the given data for ``sample`` and queue its line; return the sample as stored.
 
@@ -936,6 +939,8 @@ class DatasetWriter:
             positive, negative: (H, W, 3) uint8 arrays or PIL images.
             heatmap: (H, W) float >= 0, the positive image's size.
             fixations: (K, 2) int (row, col) inside the positive image.
+            clip_files: Instead of ``clip``, T encoded PNG / JPEG frame files, copied
+                byte for byte (no re-encoding) as ``frame_0000.jpg`` ... in this order.
 
         Raises:
             DuplicateSampleError: The id is already in the data set (or queued).
@@ -956,7 +961,25 @@ class DatasetWriter:
         traj = None if trajectory is None else _check_trajectory(trajectory, f"{where}: trajectory")
         pos = None if positive is None else _as_rgb(positive, f"{where}: positive")
         neg = None if negative is None else _as_rgb(negative, f"{where}: negative")
-        frames = None
+        frames: Any = None
+        if clip is not None and clip_files is not None:
+            raise DatasetError(f"{where}: give clip or clip_files, not both")
+        if clip_files is not None:
+            files = [Path(f) for f in clip_files]
+            if len(files) != self.info.frames:
+                raise DatasetFormatError(
+                    f"{where}: clip_files has {len(files)} frames, the data set's clips have "
+                    f"{self.info.frames} (dataset.json 'frames')"
+                )
+            bad = [str(f) for f in files if f.suffix.lower() not in FRAME_SUFFIXES]
+            absent = [str(f) for f in files if not f.is_file()]
+            if bad or absent:
+                raise MissingDataError(
+                    f"{where}: clip_files must be existing PNG/JPEG files; not an image name: "
+                    f"{bad[:3]}, missing: {absent[:3]}"
+                )
+            frames = files
+            updates["num_frames"] = len(files)
         if clip is not None:
             frames = [_as_rgb(f, f"{where}: clip frame {i}") for i, f in enumerate(clip)]
             if len(frames) != self.info.frames:
@@ -1025,7 +1048,9 @@ class DatasetWriter:
         written: list[Path] = []
         try:
             for key, path, data in jobs:
-                if key == "clip":
+                if key == "clip" and clip_files is not None:
+                    self._copy_clip(path, data)
+                elif key == "clip":
                     self._write_clip(path, data)
                 elif key in ("positive", "negative"):
                     _save_png(path, data, self.png_compress_level)
@@ -1055,6 +1080,20 @@ class DatasetWriter:
                 )
             if path.exists():  # an orphan left by an earlier failed run (no line refers to it)
                 logger.debug("replacing orphan clip folder %s", path)
+                shutil.rmtree(path)
+            os.replace(tmp, path)
+        except BaseException:
+            shutil.rmtree(tmp, ignore_errors=True)
+            raise
+
+    def _copy_clip(self, path: Path, files: list[Path]) -> None:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(dir=path.parent, prefix=f".tmp-{path.name}-"))
+        try:
+            for i, f in enumerate(files):
+                suffix = ".png" if f.suffix.lower() == ".png" else ".jpg"
+                shutil.copyfile(f, tmp / f"frame_{i:04d}{suffix}")
+            if path.exists():
                 shutil.rmtree(path)
             os.replace(tmp, path)
         except BaseException:
@@ -1113,6 +1152,7 @@ def append_sample(
     negative: Any = None,
     heatmap: np.ndarray | None = None,
     fixations: np.ndarray | None = None,
+    clip_files: Sequence[str | os.PathLike[str]] | None = None,
 ) -> Sample:
     """Write one sample's files and append its line to ``samples.jsonl``, atomically.
 
@@ -1133,4 +1173,5 @@ def append_sample(
             negative=negative,
             heatmap=heatmap,
             fixations=fixations,
+            clip_files=clip_files,
         )

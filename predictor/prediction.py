@@ -31,6 +31,7 @@ from typing import Any
 
 import numpy as np
 
+from predictor import jsonfile
 from predictor.atomic import atomic_write_text
 from predictor.command import Command
 from predictor.errors import (
@@ -40,11 +41,70 @@ from predictor.errors import (
     PredictionFileError,
 )
 
-__all__ = ["PREDICTION_SCHEMA", "TRAJECTORY_POINTS", "Prediction"]
+__all__ = [
+    "MAX_HEATMAP_PIXELS",
+    "MAX_TRAJECTORY_EXTENT",
+    "PREDICTION_SCHEMA",
+    "TRAJECTORY_POINTS",
+    "Prediction",
+    "max_heatmap_pixels",
+]
 
 PREDICTION_SCHEMA = "irmt.prediction/1"
 TRAJECTORY_POINTS = 31
 START_TOLERANCE = 1e-3  # [m] how far J[0] may be from 0
+
+MAX_HEATMAP_PIXELS = 4096 * 4096
+"""Largest heatmap accepted [cells], checked before any array is allocated; raise it with the
+environment variable ``IRMT_MAX_HEATMAP_PIXELS`` (see :func:`max_heatmap_pixels`)."""
+
+MAX_TRAJECTORY_EXTENT = 1000.0
+"""[m] Largest coordinate a trajectory may hold: a human demonstration spans about a metre;
+beyond this the file is in other units or broken (a robot's own reach is checked when planning).
+"""
+
+_TEXT_LIMIT = 200  # characters of command words / source kept
+
+
+def max_heatmap_pixels() -> int:
+    """The heatmap size cap [cells]: ``$IRMT_MAX_HEATMAP_PIXELS`` or :data:`MAX_HEATMAP_PIXELS`."""
+    raw = os.environ.get("IRMT_MAX_HEATMAP_PIXELS", "")
+    try:
+        return max(1, int(raw)) if raw.strip() else MAX_HEATMAP_PIXELS
+    except ValueError:
+        return MAX_HEATMAP_PIXELS
+
+
+def _checked_list(value: Any, path: str, ndim: int, shape: Any, max_size: int | None = None):
+    """Validate nested JSON lists of numbers (paths like ``trajectory[3][1]``) before building
+    an array: the shape (cheap, from the lengths) first, then every element."""
+    dims = jsonfile.shape_of(value, path, InvalidPredictionError, ndim)
+    if max_size is not None and len(dims) == ndim and math.prod(dims) > max_size:
+        raise InvalidPredictionError(
+            f"{path} has shape {dims} = {math.prod(dims):,} cells, more than the cap of"
+            f" {max_size:,}; downsample it, or raise the cap with IRMT_MAX_HEATMAP_PIXELS"
+        )
+    if math.prod(dims) <= 100_000:  # small (a trajectory, a typical heatmap): every element
+        jsonfile.numbers(value, path, InvalidPredictionError, ndim=ndim, shape=shape)
+        return np.array(value, dtype=float)
+    try:  # large: numpy reads a clean rectangular list at C speed (no dtype: "0.1" stays text)
+        raw = np.array(value)
+        ok_kind = raw.dtype.kind in "iuf"
+        arr = raw.astype(float) if ok_kind else raw
+        if (
+            ok_kind
+            and arr.ndim == ndim
+            and (
+                shape is None
+                or all(w is None or g == w for g, w in zip(arr.shape, shape, strict=True))
+            )
+            and np.isfinite(arr).all()
+        ):
+            return arr
+    except (TypeError, ValueError, OverflowError):
+        pass
+    jsonfile.numbers(value, path, InvalidPredictionError, ndim=ndim, shape=shape)
+    raise InvalidPredictionError(f"{path}: not an array of numbers of shape {shape}")
 
 
 def _array(value: Any, what: str) -> np.ndarray:
@@ -93,6 +153,14 @@ class Prediction:
             raise InvalidPredictionError(
                 f"trajectory holds NaN or inf at point(s) {sorted(set(bad.tolist()))}"
             )
+        extent = float(np.abs(traj).max())
+        if extent > MAX_TRAJECTORY_EXTENT:
+            row = int(np.argmax(np.abs(traj).max(axis=1)))
+            raise InvalidPredictionError(
+                f"trajectory[{row}] = {traj[row].tolist()} lies {extent:.3g} m from the start;"
+                f" a trajectory is in metres and spans about a metre (cap"
+                f" {MAX_TRAJECTORY_EXTENT:g} m): check its units"
+            )
         offset = float(np.linalg.norm(traj[0]))
         if offset > START_TOLERANCE:
             raise InvalidPredictionError(
@@ -107,6 +175,15 @@ class Prediction:
                 f"command must be a Command, got {self.command!r}; use Command.parse(text)"
             )
         if self.heatmap is not None:
+            cap = max_heatmap_pixels()
+            size = getattr(self.heatmap, "size", None)
+            if isinstance(size, (int, np.integer)) and size > cap:
+                raise InvalidPredictionError(
+                    f"heatmap has {int(size):,} cells (shape {np.shape(self.heatmap)}), more than"
+                    f" the cap of {cap:,}; downsample it, or raise IRMT_MAX_HEATMAP_PIXELS"
+                )
+            if isinstance(self.heatmap, (list, tuple)):
+                _checked_list(self.heatmap, "heatmap", 2, None, cap)
             heat = _array(self.heatmap, "heatmap")
             if heat.ndim != 2 or min(heat.shape) < 1:
                 raise InvalidPredictionError(
@@ -153,6 +230,8 @@ class Prediction:
             object.__setattr__(self, "image_size", (int(size[0]), int(size[1])))
         if not isinstance(self.source, str):
             raise InvalidPredictionError(f"source must be a string, got {self.source!r}")
+        if len(self.source) > 10 * _TEXT_LIMIT:
+            object.__setattr__(self, "source", self.source[: 10 * _TEXT_LIMIT])
 
     # --- derived -----------------------------------------------------------------------------
 
@@ -228,15 +307,46 @@ class Prediction:
         missing = [k for k in ("command", "trajectory") if k not in data]
         if missing:
             raise PredictionFileError(f"{origin}: missing key(s) {missing}")
-        image_size = data.get("image_size")
+        err = InvalidPredictionError
         try:
+            cmd = data["command"]
+            if not isinstance(cmd, Mapping):
+                raise PredictionFileError(
+                    f"command: expected an object with action, object and motion, got"
+                    f" {type(cmd).__name__}"
+                )
+            for key in ("action", "object", "motion"):
+                if key in cmd and (not isinstance(cmd[key], str) or len(cmd[key]) > _TEXT_LIMIT):
+                    raise PredictionFileError(
+                        f"command.{key}: expected a word of the vocabulary (text), got"
+                        f" {type(cmd[key]).__name__}"
+                    )
+            trajectory = _checked_list(data["trajectory"], "trajectory", 2, (TRAJECTORY_POINTS, 3))
+            heatmap = data.get("heatmap")
+            if heatmap is not None:
+                heatmap = _checked_list(heatmap, "heatmap", 2, None, max_heatmap_pixels())
+            crop = data.get("crop_box")
+            if crop is not None:
+                crop = tuple(_checked_list(crop, "crop_box", 1, (4,)).tolist())
+            image_size = data.get("image_size")
+            if image_size is not None:
+                jsonfile.shape_of(image_size, "image_size", err, 1)
+                if len(image_size) != 2:
+                    raise err(f"image_size: expected [width, height] [px], got {image_size!r}")
+                image_size = tuple(
+                    jsonfile.integer(v, f"image_size[{i}]", err, low=1)
+                    for i, v in enumerate(image_size)
+                )
+            source = data.get("source", "unknown")
+            if not isinstance(source, str):
+                raise err(f"source: expected text, got {type(source).__name__}")
             return cls(
-                trajectory=data["trajectory"],
-                command=Command.from_json(data["command"]),
-                heatmap=data.get("heatmap"),
-                crop_box=None if data.get("crop_box") is None else tuple(data["crop_box"]),
-                image_size=None if image_size is None else tuple(image_size),
-                source=data.get("source", "unknown"),
+                trajectory=trajectory,
+                command=Command.from_json(cmd),
+                heatmap=heatmap,
+                crop_box=crop,
+                image_size=image_size,
+                source=source,
             )
         except EmptyHeatmapError as exc:
             raise EmptyHeatmapError(f"{origin}: {exc}") from exc
@@ -253,16 +363,5 @@ class Prediction:
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> Prediction:
         """Read a file written by :meth:`save` (or any ``irmt.prediction/1`` JSON)."""
-        file = Path(path)
-        try:
-            text = file.read_text(encoding="utf-8")
-        except (OSError, UnicodeDecodeError) as exc:
-            raise PredictionFileError(f"{file}: cannot read the prediction file: {exc}") from exc
-        try:
-            data = json.loads(text)
-        except json.JSONDecodeError as exc:
-            raise PredictionFileError(
-                f"{file}: not valid JSON ({exc}); a prediction file is written by "
-                "Prediction.save (schema irmt.prediction/1)"
-            ) from exc
-        return cls.from_json(data, origin=str(file))
+        data = jsonfile.read_json(path, what="prediction file", error=PredictionFileError)
+        return cls.from_json(data, origin=str(path))

@@ -6,6 +6,10 @@ the paper's order and spelling. A :class:`Vocabulary` is an immutable set of mot
 optionally extended by *user motions*, each a JSON file in a user motion folder
 (:func:`user_motion_folder`: ``$IRMT_HOME/motions``, default ``~/.local/share/irmt/motions``).
 
+The data the paper was built from (EPIC-KITCHENS, Section VI.A) has 31 object categories:
+:data:`DATA_OBJECTS` is Table I's 20 (:data:`OBJECTS`) then :data:`EXTRA_OBJECTS`; the default
+vocabulary knows all 31, and :func:`motion_for` maps an (action, object) pair onto its motion.
+
 A user motion file (schema ``irmt.motion/1``, written by :func:`save_user_motion`, read by
 :func:`load_user_motions`)::
 
@@ -41,6 +45,8 @@ from predictor.errors import MotionFileError, UnknownWordError, VocabularyError
 
 __all__ = [
     "ACTIONS",
+    "DATA_OBJECTS",
+    "EXTRA_OBJECTS",
     "MOTIONS",
     "MOTION_SCHEMA",
     "OBJECTS",
@@ -52,6 +58,7 @@ __all__ = [
     "closest",
     "default_vocabulary",
     "load_user_motions",
+    "motion_for",
     "save_user_motion",
     "table_i_vocabulary",
     "user_motion_folder",
@@ -258,6 +265,28 @@ ACTIONS: tuple[str, ...] = tuple(dict.fromkeys(spec.action for spec in TABLE_I))
 OBJECTS: tuple[str, ...] = tuple(dict.fromkeys(o for spec in TABLE_I for o in spec.objects))
 """The 20 object categories of Table I, in order of first appearance."""
 
+EXTRA_OBJECTS: tuple[str, ...] = (
+    "onion",
+    "fork",
+    "glass",
+    "sponge",
+    "spatula",
+    "pot",
+    "board",
+    "bag",
+    "tomato",
+    "potato",
+    "meat",
+)
+"""Eleven more EPIC-KITCHENS nouns, so that the objects number the data's 31 categories
+(Section VI.A: "20 action, 31 object categories"). The paper does not list its 31 nouns; these
+are frequent EPIC-KITCHENS nouns outside Table I. They belong to no Table I motion: a command on
+one of them takes its motion from the action when the action has a single motion ("take fork",
+"wash sponge"). An imported data set records the nouns its own annotation file names."""
+
+DATA_OBJECTS: tuple[str, ...] = OBJECTS + EXTRA_OBJECTS
+"""The 31 object categories: Table I's 20, then :data:`EXTRA_OBJECTS`."""
+
 
 def closest(word: str, candidates: Iterable[str], n: int = 3, cutoff: float = 0.5) -> list[str]:
     """The ``n`` candidates closest to ``word`` (``difflib``), best first; may be empty."""
@@ -273,8 +302,13 @@ class Vocabulary:
     """
 
     motions: tuple[MotionSpec, ...]
+    extra_objects: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
+        extra = tuple(_normalise_phrase(o) for o in self.extra_objects)
+        if not all(extra):
+            raise VocabularyError(f"extra_objects must be non-empty names, got {extra!r}")
+        object.__setattr__(self, "extra_objects", tuple(dict.fromkeys(extra)))
         specs = tuple(self.motions)
         seen: dict[str, MotionSpec] = {}
         for spec in specs:
@@ -301,8 +335,9 @@ class Vocabulary:
 
     @property
     def objects(self) -> tuple[str, ...]:
-        """All object categories, in order of first appearance."""
-        return tuple(dict.fromkeys(o for spec in self.motions for o in spec.objects))
+        """All object categories, in order of first appearance (then the extra objects)."""
+        listed = (o for spec in self.motions for o in spec.objects)
+        return tuple(dict.fromkeys((*listed, *self.extra_objects)))
 
     def __contains__(self, motion: object) -> bool:
         return motion in self._by_name  # type: ignore[attr-defined]
@@ -326,7 +361,7 @@ class Vocabulary:
 
     def extend(self, specs: Iterable[MotionSpec]) -> Vocabulary:
         """A new vocabulary with ``specs`` added (a name already present raises)."""
-        return Vocabulary((*self.motions, *specs))
+        return Vocabulary((*self.motions, *specs), self.extra_objects)
 
     def with_user_motions(self, folder: str | os.PathLike[str] | None = None) -> Vocabulary:
         """A new vocabulary extended by the motions of ``folder`` (strict, see
@@ -335,6 +370,26 @@ class Vocabulary:
 
 
 _TABLE_I_VOCABULARY = Vocabulary(TABLE_I)
+_DATA_VOCABULARY = Vocabulary(TABLE_I, EXTRA_OBJECTS)
+
+
+def motion_for(action: str, obj: str, vocabulary: Vocabulary | None = None) -> str | None:
+    """The motion of ``action`` done on ``obj``, or ``None`` when the vocabulary has none.
+
+    The motion of ``action`` that lists ``obj`` (Table I's rows: "open" + "drawer" -> "pull
+    open", "open" + "fridge" -> "revolute open"); when no motion lists it and the action has a
+    single motion, that one ("take" + "fork" -> "take"). ``None`` when the action is unknown,
+    or when it has several motions and none (or more than one) lists the object ("open" +
+    "onion"). This is how imported clips get their motion (the trajectory attachment).
+    """
+    vocab = vocabulary if vocabulary is not None else _DATA_VOCABULARY
+    specs = vocab.motions_for_action(_normalise_phrase(action))
+    listing = [s for s in specs if _normalise_phrase(obj) in s.objects]
+    if len(listing) == 1:
+        return listing[0].name
+    if not listing and len(specs) == 1:
+        return specs[0].name
+    return None
 
 
 def table_i_vocabulary() -> Vocabulary:
@@ -400,11 +455,12 @@ def save_user_motion(spec: MotionSpec, folder: str | os.PathLike[str] | None = N
 
 
 def default_vocabulary(*, user_motions: bool = True) -> Vocabulary:
-    """Table I plus (with ``user_motions``) the motions of :func:`user_motion_folder`.
+    """Table I's motions and the 31 objects of :data:`DATA_OBJECTS`, plus (with
+    ``user_motions``) the motions of :func:`user_motion_folder`.
 
     The folder is read at each call; broken files are skipped with a logged warning.
     """
     if not user_motions:
-        return _TABLE_I_VOCABULARY
+        return _DATA_VOCABULARY
     extra = load_user_motions(None, strict=False)
-    return _TABLE_I_VOCABULARY.extend(extra) if extra else _TABLE_I_VOCABULARY
+    return _DATA_VOCABULARY.extend(extra) if extra else _DATA_VOCABULARY

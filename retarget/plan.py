@@ -9,6 +9,7 @@ what each produced. An unreachable waypoint is a result (``success`` False, ``fr
 
 from __future__ import annotations
 
+import functools
 import logging
 import math
 import time
@@ -26,8 +27,11 @@ from .errors import PlanningError
 from .grasp import GraspPreset, grasp_presets
 from .ik import IkOptions, JointPath, solve_path
 from .objects import ObjectSolid, object_solid
+from .path_tolerance import PathQuality, PathTolerance, keep_on_path
+from .phases import CollisionReport, Phase, PhaseOptions
 from .scene import STANDARD_HEIGHT, Scene, locate_start
-from .timing import TimingOptions, Trajectory, ensure_toppra, time_parameterize
+from .timing import TimingOptions, Trajectory, check_rate, ensure_toppra, time_parameterize
+from .transit import Transit, TransitOptions
 from .waypoints import CartesianPath, build_waypoints
 
 __all__ = ["PLAN_SCHEMA", "Placement", "Plan", "PlanOptions", "plan_interaction"]
@@ -59,6 +63,9 @@ class Placement:
     anchor: str = "object"
 
     def __post_init__(self) -> None:
+        from .validate import check_placement
+
+        check_placement(self)  # types first: PlanningError naming the field
         vals = (self.distance, self.height, self.bearing)
         if not all(math.isfinite(v) for v in vals) or self.distance <= 0:
             raise PlanningError(
@@ -91,7 +98,17 @@ class PlanOptions:
     trajectory. ``approach``: start from a pre-grasp pose backed off along the approach.
     ``region_method``: "box" (centre of the box enclosing the heatmap above ``region_threshold``
     × max, the paper) or "peak". ``grasp_overrides``: preset fields by motion name, or a TOML
-    path. ``ik`` / ``timing``: the stages' own options.
+    path. ``ik`` / ``timing``: the stages' own options. ``path_tolerance``: how far the tool
+    may leave the straight segments between waypoints (default 2 mm, 2°; the joint path is
+    densified to keep it, a plan that cannot says so with failure reason "path_tolerance"),
+    None: neither densified nor measured. ``jerk_limit``: a jerk-bounded trajectory (the
+    robot's ``jerk_limits()``) instead of TOPP-RA's piecewise-constant accelerations.
+    ``collisions``: check the arm against itself and its world (the fixture, its support, the
+    scene's obstacles) along every motion, no arm point moving more than 5 mm between checks
+    (a contact makes failure reason "collision"). ``transit`` / ``phases``: how the transit
+    from a start posture is searched and how the phased plan dwells and retreats (used when
+    ``plan_interaction`` gets ``start_q``). ``fixture_overrides``: fixture sizes (a mapping or
+    a TOML path, :func:`retarget.fixtures.build_fixture`).
     """
 
     points: int = 32
@@ -103,19 +120,39 @@ class PlanOptions:
     grasp_overrides: Any = None
     ik: IkOptions = field(default_factory=IkOptions)
     timing: TimingOptions | None = None
+    path_tolerance: PathTolerance | None = field(default_factory=PathTolerance)
+    jerk_limit: bool = False
+    collisions: bool = True
+    transit: TransitOptions = field(default_factory=TransitOptions)
+    phases: PhaseOptions = field(default_factory=PhaseOptions)
+    fixture_overrides: Any = None
 
     def __post_init__(self) -> None:
+        from .validate import check_plan_options
+
+        check_plan_options(self)  # types first: PlanningError naming the field
         if self.points not in POINT_COUNTS:
             raise PlanningError(f"points={self.points!r}: choose one of 32, 16, 8, 4")
         if not (0 < self.speed <= 1):
             raise PlanningError(f"speed={self.speed!r}: must lie in (0, 1]")
-        if not (self.rate_hz > 0):
-            raise PlanningError(f"rate_hz={self.rate_hz!r}: must be positive [Hz]")
+        check_rate(self.rate_hz, "rate_hz")
+        if self.path_tolerance is not None and not isinstance(self.path_tolerance, PathTolerance):
+            raise PlanningError(
+                f"path_tolerance={self.path_tolerance!r}: give a PathTolerance or None"
+            )
+        if not isinstance(self.jerk_limit, bool):
+            raise PlanningError(f"jerk_limit={self.jerk_limit!r}: give True or False")
+        if not isinstance(self.collisions, bool):
+            raise PlanningError(f"collisions={self.collisions!r}: give True or False")
+        if not isinstance(self.transit, TransitOptions):
+            raise PlanningError(f"transit={self.transit!r}: give a retarget.transit.TransitOptions")
+        if not isinstance(self.phases, PhaseOptions):
+            raise PlanningError(f"phases={self.phases!r}: give a retarget.phases.PhaseOptions")
 
     def timing_options(self) -> TimingOptions:
         if self.timing is not None:
             return self.timing
-        return TimingOptions(speed=self.speed, rate_hz=self.rate_hz)
+        return TimingOptions(speed=self.speed, rate_hz=self.rate_hz, jerk_limit=self.jerk_limit)
 
     def to_json(self) -> dict:
         return {
@@ -126,6 +163,11 @@ class PlanOptions:
             "region_method": self.region_method,
             "region_threshold": self.region_threshold,
             "ik": _plain(self.ik),
+            "path_tolerance": None if self.path_tolerance is None else _plain(self.path_tolerance),
+            "jerk_limit": self.jerk_limit,
+            "collisions": self.collisions,
+            "transit": _plain(self.transit),
+            "phases": _plain(self.phases),
         }
 
 
@@ -146,7 +188,14 @@ class Plan:
     ``path`` the Cartesian waypoints; ``joint_path`` the IK result with per-waypoint
     diagnostics; ``trajectory`` the timed trajectory of the reached part (None when fewer than
     two waypoints were reached); ``failure`` None or (waypoint index, reason, detail).
-    ``timing_ms`` [ms] per stage.
+    ``timing_ms`` [ms] per stage. ``quality``: the tool's deviation from its path, the
+    smallest joint margin and the acceleration profile (None when not measured).
+
+    The world (issue 11): ``fixture`` the object's :class:`retarget.fixtures.Fixture`;
+    ``collision`` the check of the motions against it (None: not checked); ``transit`` the
+    motion from the start posture (None: planned without ``start_q``); ``phases`` the labelled
+    stretches of ``trajectory`` (None: the unphased approach + interaction of old);
+    ``notes`` what was left out and why.
     """
 
     robot: Robot
@@ -161,6 +210,12 @@ class Plan:
     object: ObjectSolid
     timing_ms: dict
     start_pixel: np.ndarray | None = None
+    quality: PathQuality | None = None
+    fixture: Any = None
+    collision: CollisionReport | None = None
+    transit: Transit | None = None
+    phases: tuple[Phase, ...] | None = None
+    notes: tuple[str, ...] = ()
 
     @property
     def command(self) -> Command:
@@ -172,12 +227,17 @@ class Plan:
 
     @property
     def success(self) -> bool:
-        return bool(self.joint_path.success and self.trajectory is not None)
+        ok = self.quality is None or self.quality.ok
+        if self.collision is not None and self.collision.hit is not None:
+            ok = False
+        if self.transit is not None and not self.transit.success:
+            ok = False
+        return bool(self.joint_path.success and self.trajectory is not None and ok)
 
     @property
     def failure(self) -> dict | None:
         jp = self.joint_path
-        if jp.success and self.trajectory is not None:
+        if self.success:
             return None
         if not jp.success:
             return {
@@ -185,7 +245,26 @@ class Plan:
                 "reason": str(jp.failure_reason),
                 "detail": jp.failure_detail,
             }
-        return {"waypoint": -1, "reason": "timing", "detail": "no trajectory could be timed"}
+        if self.collision is not None and self.collision.hit is not None:
+            h = self.collision.hit
+            a, b = h["bodies"]
+            return {
+                "waypoint": int(h["waypoint"]),
+                "reason": "collision",
+                "detail": f"{a} / {b} in contact ({h['phase']})",
+                "bodies": [a, b],
+                "phase": h["phase"],
+            }
+        if self.transit is not None and not self.transit.success:
+            return {
+                "waypoint": 0,
+                "reason": str(self.transit.reason),
+                "detail": self.transit.detail,
+                "phase": "transit",
+            }
+        if self.trajectory is None:
+            return {"waypoint": -1, "reason": "timing", "detail": "no trajectory could be timed"}
+        return self.quality.failure()
 
     def to_json(self) -> dict:
         """The ``plan.json`` form (schema ``irmt.plan/1``, docs/plan-format.md)."""
@@ -223,6 +302,8 @@ class Plan:
                 "qd": t.qd.tolist(),
                 "qdd": t.qdd.tolist(),
             }
+            if self.phases:
+                traj.update(_phase_columns(self.phases, len(t)))
         return {
             "schema": PLAN_SCHEMA,
             "success": self.success,
@@ -230,6 +311,7 @@ class Plan:
             "failure": self.failure,
             "robot": r.name,
             "urdf": r.urdf_path,
+            **_portable_urdf(r),
             "package_dirs": list(r.package_dirs),
             "tool_frame": r.tool_frame,
             "joint_names": list(r.joint_names),
@@ -252,7 +334,30 @@ class Plan:
             "prediction": self.prediction.to_json(),
             "timing_ms": dict(self.timing_ms),
             "options": self.options.to_json(),
+            **({} if self.quality is None else self.quality.to_json()),
+            **self._world_json(),
         }
+
+    def _world_json(self) -> dict:
+        """The issue-11 entries of plan.json: fixture, collision check, transit, phases."""
+        return {
+            "fixture": None if self.fixture is None else self.fixture.to_json(),
+            "collision_check": None if self.collision is None else self.collision.to_json(),
+            "transit": None if self.transit is None else self.transit.to_json(),
+            "phases": None if self.phases is None else [p.to_json() for p in self.phases],
+            "notes": list(self.notes),
+        }
+
+
+def _phase_columns(phases: tuple[Phase, ...], n: int) -> dict:
+    """Per trajectory sample, its phase name and the gripper command (1 close, 0 open)."""
+    label = [""] * n
+    grip = [0.0] * n
+    for p in phases:
+        for k in range(p.start, min(p.end, n - 1) + 1):
+            label[k] = p.name
+            grip[k] = 1.0 if p.gripper == "close" else 0.0
+    return {"phase": label, "gripper": grip}
 
 
 def _f(x: float) -> float | None:
@@ -311,8 +416,19 @@ def plan_interaction(
     options: PlanOptions | None = None,
     *,
     rng: np.random.Generator | None = None,
+    start_q: Any = None,
+    obstacles: Any = (),
 ) -> Plan:
     """Plan ``prediction`` on ``robot``: start point, grasp, waypoints, IK, TOPP-RA.
+
+    The world: the object's fixture, its support and the ``obstacles`` (a sequence of
+    :class:`retarget.world.Obstacle`, added to the scene's own) are checked against the arm
+    along the motions (``options.collisions``). ``start_q``: the arm's current posture
+    ("home", a JSON file path, joint values or ``{joint: value}``; see
+    :func:`retarget.transit.parse_start_q`); given, the plan is phased — transit from it to
+    the pregrasp (straight, else RRT-Connect), approach, grasp, interaction, release,
+    retreat — and a bad posture raises :class:`retarget.transit.StartPostureError`. None: the
+    approach and interaction only, as before.
 
     ``scene``: a camera :class:`Scene` (the region centre is deprojected through it), or a
     :class:`Placement` (the start point is stated), default ``Placement()`` (60 cm ahead).
@@ -320,6 +436,9 @@ def plan_interaction(
     that does not exist, limits that make TOPP-RA infeasible); an unreachable waypoint is not
     an error but a plan with ``success`` False.
     """
+    from .validate import check_plan_inputs
+
+    check_plan_inputs(robot, prediction, scene, options)  # types; a trajectory beyond reach
     options = options or PlanOptions()
     scene = scene if scene is not None else Placement()
     timings: dict[str, float] = {}
@@ -347,15 +466,41 @@ def plan_interaction(
         points=options.points,
         approach=options.approach,
     )
+    depth = grasp_depth(robot)
+    if depth:
+        path = insert_tool(path, robot.approach_axis, depth)
     t1 = time.perf_counter()
-    joint_path = solve_path(robot, path, options.ik, rng=rng)
+    q_start = None
+    if start_q is not None:  # the posture the arm is in: the IK tries it first
+        from .transit import check_start, parse_start_q
+
+        q_start = parse_start_q(robot, start_q)
+        check_start(robot, None, q_start)  # the limits now; contacts once the world is built
+    joint_path = solve_path(robot, path, options.ik, rng=rng, q_start=q_start)
+    path, joint_path = _approach_along_tool(robot, path, joint_path, options.ik, rng, depth)
     t2 = time.perf_counter()
-    trajectory = None
-    if joint_path.reached_count >= 2:
+    trajectory = quality = None
+    if joint_path.reached_count >= 2 and options.path_tolerance is not None:
+        on_path = keep_on_path(
+            robot, path, joint_path, options.timing_options(), options.path_tolerance, options.ik
+        )
+        joint_path, trajectory, quality = on_path.joint_path, on_path.trajectory, on_path.quality
+    elif joint_path.reached_count >= 2:
         trajectory = time_parameterize(robot, joint_path, options.timing_options())
     t3 = time.perf_counter()
+    world_out = _plan_world(
+        robot, prediction, scene, options, start, bearing, path, joint_path, obstacles, q_start
+    )
+    if world_out.get("trajectory") is not None:
+        trajectory = world_out["trajectory"]
+    t4 = time.perf_counter()
     timings.update(
-        waypoints=1e3 * (t1 - t0), ik=1e3 * (t2 - t1), toppra=1e3 * (t3 - t2), total=1e3 * (t3 - t0)
+        waypoints=1e3 * (t1 - t0),
+        ik=1e3 * (t2 - t1),
+        toppra=1e3 * (t3 - t2) + world_out.get("phase_ms", 0.0),
+        collision=world_out.get("collision_ms", 0.0),
+        transit=world_out.get("transit_ms", 0.0),
+        total=1e3 * (t4 - t0),
     )
     return Plan(
         robot=robot,
@@ -370,4 +515,216 @@ def plan_interaction(
         object=object_solid(prediction.command.object, start, bearing),
         timing_ms=timings,
         start_pixel=pixel,
+        quality=quality,
+        fixture=world_out.get("fixture"),
+        collision=world_out.get("collision"),
+        transit=world_out.get("transit"),
+        phases=world_out.get("phases"),
+        notes=world_out.get("notes", ()),
     )
+
+
+def _plan_world(
+    robot, prediction, scene, options, start, bearing, path, joint_path, obstacles, q_start
+) -> dict:
+    """The issue-11 stages after IK and timing: the fixture and collision world, the check
+    along the motions, the transit from ``start_q`` and the phased trajectory."""
+    from .fixtures import build_fixture
+    from .phases import build_phases, check_path_collisions
+    from .transit import check_start, plan_transit
+    from .world import CollisionWorld
+
+    out: dict[str, Any] = {}
+    cmd = prediction.command
+    fx = build_fixture(
+        cmd.object,
+        cmd.motion,
+        start,
+        bearing,
+        prediction.trajectory,
+        overrides=options.fixture_overrides,
+    )
+    out["fixture"] = fx
+    if not options.collisions and q_start is None:
+        return out
+    obs = tuple(getattr(scene, "obstacles", ()) or ()) + tuple(obstacles or ())
+    ta = time.perf_counter()
+    world = CollisionWorld(robot, fx, obs)
+    if q_start is not None:
+        check_start(robot, world if options.collisions else None, q_start)
+    report = None
+    if options.collisions:
+        report = check_path_collisions(world, joint_path, path.labels)
+        out["collision"] = report
+    tb = time.perf_counter()
+    out["collision_ms"] = 1e3 * (tb - ta)
+    if q_start is None or joint_path.reached_count < 1:
+        return out
+    if options.collisions:
+        transit = plan_transit(world, q_start, joint_path.q[0], options.transit)
+    else:  # nothing is checked: the straight segment
+        transit = Transit(q=np.array([q_start, joint_path.q[0]]), method="straight", success=True)
+    out["transit"] = transit
+    out["transit_ms"] = transit.planning_ms
+    tc = time.perf_counter()
+    if joint_path.success and transit.success and (report is None or report.hit is None):
+        phased, notes = build_phases(
+            robot,
+            world if options.collisions else None,
+            joint_path,
+            path.labels,
+            transit.q,
+            options.timing_options(),
+            options.phases,
+            _pregrasp(path),
+            options.ik,
+        )
+        out["notes"] = notes
+        out["trajectory"] = phased.trajectory
+        out["phases"] = phased.phases
+    out["phase_ms"] = 1e3 * (time.perf_counter() - tc)
+    return out
+
+
+def grasp_depth(robot: Robot) -> float:
+    """[m] How far past the grasp feature's axis the tool point goes along its approach axis:
+    the robot's ``grasp_depth`` attribute, else a built-in arm's ``grasp_depth`` in
+    ``robots/arms.toml`` (the Panda's: 5 mm, so a handle placed up to 1 cm too far still
+    meets the finger pads rather than their tips), else 0."""
+    value = getattr(robot, "grasp_depth", None)
+    if value is None:
+        value = _builtin_grasp_depth(str(robot.name), str(robot.urdf_path))
+    value = float(value)
+    if not (math.isfinite(value) and abs(value) < 0.1):
+        raise PlanningError(
+            f"grasp_depth={value!r} of robot {robot.name!r}: give a depth [m] under 0.1 in size"
+        )
+    return value
+
+
+@functools.cache
+def _builtin_grasp_depth(name: str, urdf_path: str) -> float:
+    """``grasp_depth`` of the built-in arm ``name`` when ``urdf_path`` is its URDF, else 0."""
+    import tomllib
+    from importlib import resources
+    from pathlib import Path
+
+    from robots import builtin_arms
+
+    arm = builtin_arms().get(name)
+    if arm is None or Path(arm.urdf).resolve() != Path(urdf_path).resolve():
+        return 0.0
+    table = tomllib.loads(resources.files("robots").joinpath("arms.toml").read_text())
+    return float(table.get(name, {}).get("grasp_depth", 0.0))
+
+
+def insert_tool(path: CartesianPath, approach_axis: Any, depth: float) -> CartesianPath:
+    """``path`` with every tool pose moved ``depth`` [m] further along its own approach axis
+    (``approach_axis``, tool frame): the tool point goes that far past the grasp feature,
+    the pregrasp → grasp line and the motion unchanged otherwise."""
+    import pinocchio as pin
+
+    a = np.asarray(approach_axis, float)
+    shift = pin.SE3(np.eye(3), depth * a / np.linalg.norm(a))
+    return replace(path, poses=tuple(T * shift for T in path.poses))
+
+
+#: [rad] Largest angle between the tool's settled approach axis at the grasp and the
+#: pregrasp → grasp direction before the pregrasp is moved onto that axis (2°).
+APPROACH_ALIGNMENT = math.radians(2.0)
+#: Re-solves at most, each from the last settled turn.
+_APPROACH_PASSES = 3
+
+
+def _approach_along_tool(
+    robot: Robot,
+    path: CartesianPath,
+    joint_path: JointPath,
+    ik_options: IkOptions,
+    rng: np.random.Generator | None,
+    depth: float = 0.0,
+) -> tuple[CartesianPath, JointPath]:
+    """The approach along the tool's *settled* approach axis when the preset leaves a
+    rotation free.
+
+    The pregrasp sits back from the grasp along the preset's nominal approach. With a free
+    axis that turns the approach axis (a cup's "normal": yaw about the vertical), the IK may
+    settle the hand at the grasp turned away from that direction (Panda: 58°), and the
+    pregrasp → grasp segment then runs sideways across the tool: open fingers sweep into the
+    object instead of closing in around it. Here, when the settled approach axis at the grasp
+    is more than :data:`APPROACH_ALIGNMENT` off the segment, the pregrasp is moved the same
+    distance back along that axis (at the settled grasp orientation) and the path solved
+    again from the grasp configuration; the new solution is kept when it reaches at least
+    as far, else the first one is. A tool point ``depth`` [m] past the grasp feature
+    (:func:`grasp_depth`) is kept that far along the settled axis (every pose moved by
+    ``depth`` × the change of the axis). Paths without a free axis, a pregrasp or a reached
+    grasp are returned as they are.
+    """
+    labels = path.labels
+    if (
+        not bool(np.any(path.free_axes))
+        or len(labels) < 2
+        or labels[0] != "pregrasp"
+        or labels[1] != "grasp"
+    ):
+        return path, joint_path
+    import pinocchio as pin
+
+    p_grasp = np.asarray(path.poses[1].translation, float)
+    dist = float(np.linalg.norm(p_grasp - path.poses[0].translation))
+    applied = np.asarray(path.poses[1].rotation, float) @ np.asarray(robot.approach_axis, float)
+    applied /= np.linalg.norm(applied)  # the axis along which the depth is applied now
+    first = None
+    for _ in range(_APPROACH_PASSES):  # the re-solve may settle a slightly different turn
+        if dist <= 0.0 or not bool(joint_path.reached[1]):
+            break
+        settled = np.asarray(joint_path.tool_poses[1].rotation, float)
+        axis = settled @ np.asarray(robot.approach_axis, float)
+        axis /= np.linalg.norm(axis)
+        off = p_grasp - np.asarray(path.poses[0].translation, float)
+        angle = math.acos(float(np.clip(axis @ off / dist, -1.0, 1.0)))
+        first = angle if first is None else first
+        if angle <= APPROACH_ALIGNMENT:
+            break
+        shift = depth * (axis - applied)
+        poses = [pin.SE3(T.rotation, T.translation + shift) for T in path.poses[1:]]
+        grasp_at = poses[0].translation.copy()
+        moved = replace(path, poses=(pin.SE3(settled, grasp_at - dist * axis), *poses))
+        again = solve_path(robot, moved, ik_options, rng=rng, q_start=joint_path.q[1])
+        if not (again.success or again.fraction > joint_path.fraction):
+            break
+        path, joint_path, p_grasp, applied = moved, again, grasp_at, axis
+    if first is not None and first > APPROACH_ALIGNMENT:
+        log.info(
+            "approach along the tool's settled approach axis (it was %.1f° off the preset's)",
+            math.degrees(first),
+        )
+    return path, joint_path
+
+
+def _pregrasp(path: CartesianPath) -> float:
+    """The pregrasp distance [m] of a path (its first two poses apart), 0 without one."""
+    labels = list(path.labels)
+    if "pregrasp" not in labels or "grasp" not in labels:
+        return 0.0
+    p = path.positions()
+    return float(np.linalg.norm(p[labels.index("grasp")] - p[labels.index("pregrasp")]))
+
+
+def _portable_urdf(robot: Robot) -> dict[str, str | None]:
+    """``urdf_ref`` (``builtin:<name>``, ``package://...`` or ``file://...``) and
+    ``urdf_sha256`` of the robot's URDF, resolved on load (:func:`robots.reference.resolve_urdf`);
+    both None when the file is gone."""
+    from pathlib import Path
+
+    from robots.reference import urdf_reference
+
+    path = Path(robot.urdf_path)
+    own = {str(p) for p in list(path.resolve().parents)[:3]}  # added by default, not packages
+    dirs = [d for d in robot.package_dirs if str(Path(d).resolve()) not in own]
+    try:
+        ref = urdf_reference(path, builtin_name=robot.name, package_dirs=dirs)
+    except OSError:
+        log.debug("no URDF reference for %s (not readable)", path)
+        return {"urdf_ref": None, "urdf_sha256": None}
+    return {"urdf_ref": ref.uri, "urdf_sha256": ref.sha256}

@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -35,6 +36,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from predictor import jsonfile
 from predictor.atomic import atomic_write
 from predictor.camera import DEFAULT_DEPTH_RANGE, DEFAULT_DEPTH_WINDOW, Intrinsics, depth_in_window
 from predictor.errors import PredictionError
@@ -78,6 +80,10 @@ STANDARD_CAMERA_HEIGHT = 0.70
 """Height [m] of the standard camera above the base frame (a mast or head camera)."""
 
 _ROTATION_TOLERANCE = 1e-6
+
+MAX_IMAGE_SIDE = 16384
+"""[px] Largest image width or height a scene file may declare (checked before any array is
+read, so a typo cannot allocate terabytes)."""
 
 WristPose = pin.SE3 | Callable[[str], pin.SE3]
 """The wrist link's pose in the base frame at capture time, or a function of the link's name."""
@@ -194,6 +200,8 @@ class Scene:
             object's detection in the image, if known (the square crop of Section VI.E is cut
             around it, :func:`predictor.region.square_crop`).
         object_point: the object point [m] in the base frame, where known (built-in scenes).
+        obstacles: user obstacles (:class:`retarget.world.Obstacle`, base frame) around the
+            object; the JSON ``obstacles`` list (see :mod:`retarget.world.obstacles`).
     """
 
     intrinsics: Intrinsics
@@ -206,6 +214,7 @@ class Scene:
     depth_range: tuple[float, float] = field(default=DEFAULT_DEPTH_RANGE)
     object_box: tuple[float, float, float, float] | None = None
     object_point: np.ndarray | None = None
+    obstacles: tuple = ()
 
     def __post_init__(self) -> None:
         if not isinstance(self.intrinsics, Intrinsics):
@@ -214,6 +223,7 @@ class Scene:
                 f"{type(self.intrinsics).__name__}."
             )
         object.__setattr__(self, "camera_pose", _as_se3(self.camera_pose, "Scene camera_pose"))
+        object.__setattr__(self, "obstacles", tuple(self.obstacles or ()))
         if self.mount not in ("fixed", "wrist"):
             raise SceneError(f"Scene mount={self.mount!r}; use 'fixed' or 'wrist'.")
         if self.mount == "wrist" and not self.wrist_frame:
@@ -312,6 +322,7 @@ class Scene:
             "object_point": None if self.object_point is None else self.object_point.tolist(),
             "depth": self.depth.tolist() if inline and self.depth is not None else None,
             "image": self.image.tolist() if inline and self.image is not None else None,
+            "obstacles": [o.to_json() for o in self.obstacles],
         }
 
     @classmethod
@@ -319,10 +330,7 @@ class Scene:
         """A scene from :meth:`to_json`'s dict (or JSON text); ``depth``/``image`` given as file
         names are read relative to ``base_dir`` (the JSON file's folder)."""
         if isinstance(data, str):
-            try:
-                data = json.loads(data)
-            except json.JSONDecodeError as exc:
-                raise SceneFileError(f"Scene JSON does not parse: {exc}.") from exc
+            data = jsonfile.loads(data, what="Scene JSON", error=SceneFileError)
         if not isinstance(data, Mapping):
             raise SceneFileError("A scene JSON must be an object (see retarget.scene's docstring).")
         schema = data.get("schema", SCENE_SCHEMA)
@@ -330,16 +338,22 @@ class Scene:
             raise SceneFileError(f"Scene schema {schema!r} is not {SCENE_SCHEMA!r}.")
         for key in ("intrinsics", "camera_pose"):
             if key not in data:
-                raise SceneFileError(f"Scene JSON lacks {key!r}; it holds {sorted(data)}.")
+                raise SceneFileError(
+                    f"Scene JSON lacks {key!r}; it holds {sorted(map(str, data))}."
+                )
+        shape = _validate_scene_json(data)
         base = Path(base_dir) if base_dir is not None else Path.cwd()
         try:
             intrinsics = Intrinsics.from_json(data["intrinsics"])
         except PredictionError as exc:
             raise SceneFileError(f"Scene intrinsics: {exc}") from exc
-        depth = _read_array(data.get("depth"), base, "depth", float)
-        image = _read_array(data.get("image"), base, "image", np.uint8)
+        depth = _read_array(data.get("depth"), base, "depth", float, shape)
+        image = _read_array(data.get("image"), base, "image", np.uint8, (*shape, 3))
         box = data.get("object_box")
         point = data.get("object_point")
+        from retarget.world.obstacles import obstacles_from_json  # obstacles: issue 11
+
+        obstacles = obstacles_from_json(data.get("obstacles"), base)
         return cls(
             intrinsics=intrinsics,
             camera_pose=_pose_from_json(data["camera_pose"], "Scene camera_pose"),
@@ -351,6 +365,7 @@ class Scene:
             depth_range=tuple(data.get("depth_range", DEFAULT_DEPTH_RANGE)),
             object_box=None if box is None else tuple(box),
             object_point=None if point is None else np.asarray(point, dtype=float),
+            obstacles=obstacles,
         )
 
     def save(self, path: str | Path) -> Path:
@@ -373,12 +388,17 @@ class Scene:
     @classmethod
     def load(cls, path: str | Path) -> Scene:
         """Read a scene written by :meth:`save` (or by hand, see the module docstring)."""
+        if not isinstance(path, (str, os.PathLike)):
+            raise SceneFileError(f"Scene.load(path=...): expected a file path, got {path!r}")
         path = Path(path)
         try:
-            text = path.read_text()
-        except OSError as exc:
-            raise SceneFileError(f"Cannot read scene file {str(path)!r}: {exc.strerror}.") from exc
-        return cls.from_json(text, base_dir=path.parent)
+            data = jsonfile.read_json(path, what="scene file", error=SceneFileError)
+        except SceneFileError as exc:
+            raise SceneFileError(f"Cannot read scene file: {exc}") from None
+        try:
+            return cls.from_json(data, base_dir=path.parent)
+        except SceneFileError as exc:
+            raise SceneFileError(f"scene file {str(path)!r}: {exc}") from exc
 
     # ------------------------------------------------------------------ the built-in scene
 
@@ -476,19 +496,102 @@ class Scene:
         )
 
 
-def _read_array(value: Any, base: Path, key: str, dtype: Any) -> np.ndarray | None:
+def _validate_scene_json(data: Mapping[str, Any]) -> tuple[int, int]:
+    """Check a scene dict's fields by path before anything is built; returns (H, W).
+
+    Unknown keys are kept for other readers (a scene may carry more, e.g. obstacles).
+    """
+    err = SceneFileError
+    intr = data["intrinsics"]
+    if not isinstance(intr, Mapping):
+        raise err(f"intrinsics: expected an object (fx, fy, cx, cy, width, height), got {intr!r}")
+    for key in ("width", "height"):
+        if key in intr:
+            jsonfile.integer(intr[key], f"intrinsics.{key}", err, low=1)
+            if intr[key] > MAX_IMAGE_SIDE:
+                raise err(
+                    f"intrinsics.{key}: {intr[key]} px is more than {MAX_IMAGE_SIDE} px; check the"
+                    " camera's image size"
+                )
+    for key in ("fx", "fy", "cx", "cy", "ppx", "ppy"):
+        if key in intr:
+            jsonfile.number(intr[key], f"intrinsics.{key}", err, unit="px")
+    for key in ("distortion", "coeffs", "dist_coeffs"):
+        if key in intr and intr[key] is not None:
+            jsonfile.numbers(intr[key], f"intrinsics.{key}", err, ndim=1, max_size=16)
+    if "camera_matrix" in intr:
+        jsonfile.numbers(
+            intr["camera_matrix"], "intrinsics.camera_matrix", err, ndim=2, shape=(3, 3)
+        )
+    pose = data["camera_pose"]
+    if not isinstance(pose, Mapping):
+        raise err(
+            f"camera_pose: expected an object with position [x, y, z] [m] and quaternion"
+            f" [x, y, z, w], got {type(pose).__name__}"
+        )
+    if "matrix" in pose:
+        jsonfile.numbers(pose["matrix"], "camera_pose.matrix", err, ndim=2, shape=(4, 4))
+    else:
+        for key, n in (("position", 3), ("quaternion", 4)):
+            if key in pose:
+                jsonfile.numbers(pose[key], f"camera_pose.{key}", err, ndim=1, shape=(n,))
+    for key, n in (("depth_range", 2), ("object_box", 4), ("object_point", 3)):
+        if data.get(key) is not None:
+            jsonfile.numbers(data[key], key, err, ndim=1, shape=(n,))
+    if "depth_window" in data:
+        jsonfile.integer(data["depth_window"], "depth_window", err, low=1)
+    for key in ("mount", "wrist_frame"):
+        if data.get(key) is not None and not isinstance(data[key], str):
+            raise err(f"{key}: expected text, got {type(data[key]).__name__}")
+    for key in ("depth", "image"):
+        v = data.get(key)
+        if v is not None and not isinstance(v, (str, list)):
+            raise err(
+                f"{key}: expected the file name of a .npy array beside the scene, inline nested"
+                f" lists, or null; got {type(v).__name__}"
+            )
+    w, h = intr.get("width"), intr.get("height")
+    return (int(h), int(w)) if w is not None and h is not None else (0, 0)
+
+
+def _read_array(
+    value: Any, base: Path, key: str, dtype: Any, shape: tuple[int, ...] = ()
+) -> np.ndarray | None:
+    """An array from a sibling ``.npy`` file name or inline lists; its shape is checked against
+    ``shape`` (from the intrinsics) before the data is read or converted."""
     if value is None:
         return None
+    check = bool(shape) and all(shape)
     if isinstance(value, str):
         path = base / value
         try:
-            return np.load(path, allow_pickle=False)
+            arr = np.load(path, allow_pickle=False, mmap_mode="r")
         except (OSError, ValueError) as exc:
             raise SceneFileError(f"Cannot read scene {key} file {str(path)!r}: {exc}.") from exc
+        if not isinstance(arr, np.ndarray):
+            raise SceneFileError(f"scene {key} file {str(path)!r} holds no single array")
+        if check and arr.shape != shape:
+            raise SceneFileError(
+                f"{key}: the array in {str(path)!r} has shape {arr.shape}, the intrinsics say"
+                f" {shape}"
+            )
+        return np.array(arr)
+    dims = jsonfile.shape_of(value, key, SceneFileError, len(shape) if shape else 2)
+    if check and dims != shape:
+        raise SceneFileError(f"{key}: inline array has shape {dims}, the intrinsics say {shape}")
     try:
-        return np.asarray(value, dtype=dtype)
-    except (TypeError, ValueError) as exc:
-        raise SceneFileError(f"Scene {key} inline array is not rectangular numbers.") from exc
+        raw = np.asarray(value)  # no dtype: numbers written as text are refused, not parsed
+        arr = raw.astype(float) if raw.dtype.kind in "iuf" else None
+    except (TypeError, ValueError, OverflowError):
+        arr = None
+    if arr is None or (check and arr.shape != shape) or not np.isfinite(arr).all():
+        jsonfile.numbers(value, key, SceneFileError, ndim=len(dims))
+        raise SceneFileError(f"Scene {key} inline array is not rectangular numbers.")
+    if np.dtype(dtype) == np.uint8:
+        if arr.size and (arr.min() < 0 or arr.max() > 255 or not np.all(arr == np.round(arr))):
+            raise SceneFileError(f"{key}: an image holds integers 0..255 (RGB)")
+        return arr.astype(np.uint8)
+    return arr.astype(dtype)
 
 
 def _atomic_write(path: Path, write: Callable[[Any], Any], *, binary: bool) -> None:

@@ -40,11 +40,15 @@ import pinocchio as pin
 from .errors import InvalidTimingOptionError, TimingInfeasibleError, TrajectoryLimitError
 
 __all__ = [
+    "MAX_RATE_HZ",
+    "GeometricPath",
     "LimitReport",
     "TimingOptions",
     "Trajectory",
     "check_limits",
+    "check_rate",
     "ensure_toppra",
+    "geometric_path",
     "time_parameterize",
 ]
 
@@ -52,6 +56,10 @@ log = logging.getLogger(__name__)
 
 #: Longest trajectory [s] accepted from TOPP-RA; beyond it the limits count as infeasible.
 MAX_DURATION = 3600.0
+#: Highest output sampling rate [Hz] accepted. The trajectory is exact at any time
+#: (``Trajectory.sample``); above the 1 kHz of the limit check the samples add nothing but
+#: size (a 5 s plan at 1e5 Hz would write a plan.json of about 60 MB).
+MAX_RATE_HZ = 1000.0
 
 
 @dataclass(frozen=True)
@@ -67,7 +75,10 @@ class TimingOptions:
     slower); when the limits are exceeded between grid points enough to need time stretched by
     more than ``refine_stretch`` (None: never), TOPP-RA runs once more on a grid twice as
     fine. ``check_rate_hz`` [Hz] and ``tolerance`` (relative; position limits relative to the
-    joint's range) define the final limit check.
+    joint's range) define the final limit check. ``jerk_limit``: smooth the TOPP-RA profile
+    into one whose joint jerks stay within the robot's jerk limits (``Robot.jerk_limits()``,
+    times ``speed³``), checked at ``check_rate_hz`` with the other limits (:mod:`retarget.jerk`);
+    off, the accelerations are piecewise constant (they jump at the TOPP-RA grid points).
     """
 
     speed: float = 1.0
@@ -80,6 +91,7 @@ class TimingOptions:
     max_gridpoints: int = 400
     check_rate_hz: float = 1000.0
     tolerance: float = 1e-6
+    jerk_limit: bool = False
 
     def __post_init__(self) -> None:
         def bad(name: str, expected: str) -> InvalidTimingOptionError:
@@ -93,7 +105,8 @@ class TimingOptions:
             _real(self.acceleration_scale) and 0.0 < self.acceleration_scale <= 1.0
         ):
             raise bad("acceleration_scale", "None or a number in (0, 1]")
-        for name in ("rate_hz", "check_rate_hz", "merge_tolerance", "tolerance"):
+        check_rate(self.rate_hz, "TimingOptions.rate_hz")
+        for name in ("check_rate_hz", "merge_tolerance", "tolerance"):
             v = getattr(self, name)
             if not (_real(v) and v > 0 and math.isfinite(v)):
                 raise bad(name, "a finite number > 0")
@@ -105,6 +118,8 @@ class TimingOptions:
             _real(self.refine_stretch) and self.refine_stretch >= 1.0
         ):
             raise bad("refine_stretch", "None or a number >= 1")
+        if not isinstance(self.jerk_limit, bool):
+            raise bad("jerk_limit", "True or False")
         if self.max_gridpoints < self.min_gridpoints:
             raise bad("max_gridpoints", f">= min_gridpoints ({self.min_gridpoints})")
 
@@ -120,6 +135,27 @@ class TimingOptions:
 
 def _real(v: object) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def check_rate(rate_hz: object, name: str = "rate_hz") -> float:
+    """``rate_hz`` as a float if it is a usable output rate: finite, > 0 and at most
+    :data:`MAX_RATE_HZ`; otherwise :class:`InvalidTimingOptionError` naming ``name``.
+
+    No lower floor is needed: every waypoint's time is among the samples whatever the rate
+    (``Trajectory.waypoint_times``), so even ``1e-6`` Hz keeps the waypoints, the start and
+    the end."""
+    if not (_real(rate_hz) and rate_hz > 0):
+        raise InvalidTimingOptionError(
+            f"{name}={rate_hz!r} is invalid: expected a finite number of samples per second > 0"
+        )
+    if rate_hz > MAX_RATE_HZ:
+        raise InvalidTimingOptionError(
+            f"{name}={rate_hz!r} is above the cap of {MAX_RATE_HZ:g} Hz: the limits are checked"
+            f" at 1 kHz and a higher rate only inflates the output (about 0.6 MB per second of"
+            f" motion per 1 kHz); give at most {MAX_RATE_HZ:g}, or resample the trajectory in"
+            f" memory with Trajectory.sample(rate_hz)"
+        )
+    return float(rate_hz)
 
 
 def _layout(model: pin.Model) -> tuple[int, ...]:
@@ -189,6 +225,13 @@ class Trajectory:
     coordinate per joint (the angle of a continuous joint, unwrapped). ``stretch`` is the
     factor by which time was stretched after TOPP-RA to keep every limit between its grid
     points (1 = none); ``speed`` the speed scale used.
+
+    ``waypoint_times`` (W,) [s], when known, are the times at which the trajectory passes its
+    waypoints (for a timed :class:`retarget.ik.JointPath`, its reached waypoints; for an array
+    of configurations, every row); they are always among the samples ``t``, whatever the rate.
+    ``profile`` says how the accelerations behave between samples: "piecewise constant" (path
+    acceleration constant between TOPP-RA grid points: the joint accelerations jump there) or
+    "jerk limited" (see :mod:`retarget.jerk`).
     """
 
     t: np.ndarray
@@ -199,6 +242,8 @@ class Trajectory:
     q_layout: tuple[int, ...] | None = None
     speed: float = 1.0
     stretch: float = 1.0
+    waypoint_times: np.ndarray | None = None
+    profile: str = "piecewise constant"
     _positions: np.ndarray | None = field(default=None, repr=False)
     _spline: Any = field(default=None, repr=False)
 
@@ -220,6 +265,10 @@ class Trajectory:
             a.setflags(write=False)
             object.__setattr__(self, name, a)
         object.__setattr__(self, "joint_names", names)
+        if self.waypoint_times is not None:
+            wt = np.asarray(self.waypoint_times, float).reshape(-1)
+            wt.setflags(write=False)
+            object.__setattr__(self, "waypoint_times", wt)
         layout = (1,) * len(names) if self.q_layout is None else tuple(self.q_layout)
         coords = _Coordinates(layout)
         if coords.nv != len(names) or coords.nq != q.shape[1]:
@@ -256,7 +305,15 @@ class Trajectory:
         :func:`time_parameterize`; otherwise a cubic Hermite interpolation of the samples."""
         if not (_real(rate_hz) and rate_hz > 0):
             raise InvalidTimingOptionError(f"rate_hz must be a finite number > 0, got {rate_hz!r}")
-        ts = _sample_times(self.duration, rate_hz)
+        cached = self.__dict__.get("_sampled")
+        if cached is not None and cached[0] == rate_hz:
+            return cached[1]  # the limit check and the path measure both sample at 1 kHz
+        out = self._sample(rate_hz)
+        object.__setattr__(self, "_sampled", (rate_hz, out))
+        return out
+
+    def _sample(self, rate_hz: float) -> Trajectory:
+        ts = _sample_times(self.duration, rate_hz, self.waypoint_times)
         if self._spline is not None:
             X, Xd, Xdd = self._spline(ts)
         else:
@@ -278,13 +335,16 @@ class Trajectory:
             q_layout=self.q_layout,
             speed=self.speed,
             stretch=self.stretch,
+            waypoint_times=self.waypoint_times,
+            profile=self.profile,
             _positions=X,
             _spline=self._spline,
         )
 
     def to_json(self) -> dict:
         """``{"t", "q", "positions", "qd", "qdd", "joint_names", "q_layout", "speed",
-        "stretch"}``: ``q`` (nq columns), ``positions`` (one per joint)."""
+        "stretch", "waypoint_times", "profile"}``: ``q`` (nq columns), ``positions`` (one per
+        joint)."""
         return {
             "t": self.t.tolist(),
             "q": self.q.tolist(),
@@ -295,6 +355,8 @@ class Trajectory:
             "q_layout": list(self.q_layout),
             "speed": self.speed,
             "stretch": self.stretch,
+            "waypoint_times": None if self.waypoint_times is None else self.waypoint_times.tolist(),
+            "profile": self.profile,
         }
 
     @classmethod
@@ -310,6 +372,8 @@ class Trajectory:
                 q_layout=d.get("q_layout"),
                 speed=float(d.get("speed", 1.0)),
                 stretch=float(d.get("stretch", 1.0)),
+                waypoint_times=d.get("waypoint_times"),
+                profile=str(d.get("profile", "piecewise constant")),
                 _positions=d.get("positions"),
             )
         except (KeyError, TypeError, ValueError) as exc:
@@ -318,7 +382,9 @@ class Trajectory:
             ) from exc
 
 
-def _sample_times(duration: float, rate_hz: float) -> np.ndarray:
+def _sample_times(duration: float, rate_hz: float, keep=None) -> np.ndarray:
+    """Every ``1 / rate_hz`` [s] from 0, the end ``duration``, and the times ``keep`` (the
+    waypoints'); a uniform sample closer than 1 µs to a kept time gives way to it."""
     if duration <= 0.0:
         return np.zeros(1)
     dt = 1.0 / rate_hz
@@ -328,7 +394,13 @@ def _sample_times(duration: float, rate_hz: float) -> np.ndarray:
         ts = np.append(ts, duration)
     else:
         ts[-1] = duration
-    return ts
+    if keep is None or len(keep) == 0:
+        return ts
+    kept = np.clip(np.asarray(keep, float), 0.0, duration)
+    kept = np.unique(np.concatenate([[0.0], kept, [duration]]))
+    i = np.clip(np.searchsorted(kept, ts), 1, len(kept) - 1)
+    near = np.minimum(np.abs(ts - kept[i - 1]), np.abs(ts - kept[i])) < 1e-6
+    return np.union1d(ts[~near], kept)
 
 
 # --- limits ------------------------------------------------------------------------------------
@@ -390,12 +462,48 @@ def check_limits(
 
 
 def ensure_toppra() -> None:
-    """Import toppra now (about 0.4 s the first time: it imports matplotlib), so that a timed
+    """Import toppra now (about 0.4 s the first time: scipy.interpolate), so that a timed
     stage measures TOPP-RA, not its import."""
     _toppra()
 
 
+def _import_toppra_without_pyplot() -> None:
+    """Import toppra without loading the ``matplotlib.pyplot`` its plotting helpers import
+    (0.3 s of the CLI's start-up).
+
+    While toppra loads (and only if nobody imported matplotlib yet), ``matplotlib`` and
+    ``matplotlib.pyplot`` are stand-ins that import the real module on first attribute use;
+    they leave ``sys.modules`` right after, so everyone else gets the real matplotlib, and
+    toppra's ``plot_*`` helpers, which irmt never calls, still work.
+    """
+    import importlib
+    import sys
+    import types
+
+    if "toppra" in sys.modules:
+        return
+
+    class _OnFirstUse(types.ModuleType):
+        def __getattr__(self, attr: str):
+            if attr.startswith("__") or sys.modules.get(self.__name__) is self:
+                raise AttributeError(attr)
+            return getattr(importlib.import_module(self.__name__), attr)
+
+    stand_ins = {m: _OnFirstUse(m) for m in ("matplotlib", "matplotlib.pyplot")}
+    stand_ins["matplotlib"].pyplot = stand_ins["matplotlib.pyplot"]
+    if any(m in sys.modules for m in stand_ins):
+        stand_ins = {}
+    sys.modules.update(stand_ins)
+    try:
+        import toppra  # noqa: F401
+    finally:
+        for m, mod in stand_ins.items():
+            if sys.modules.get(m) is mod:
+                del sys.modules[m]
+
+
 def _toppra():
+    _import_toppra_without_pyplot()
     import toppra
     import toppra.algorithm
     import toppra.constraint as constraint
@@ -468,12 +576,19 @@ class _PchipPath:
 def _cubic_range(pp) -> tuple[np.ndarray, np.ndarray]:
     """Exact per-column (min, max), each (n,), of a scipy cubic PPoly (coefficients
     (4, m, n)): the piece ends and the real roots of the derivative inside each piece."""
+    lo, hi = cubic_piece_range(pp)
+    return lo.min(axis=0), hi.max(axis=0)
+
+
+def cubic_piece_range(pp) -> tuple[np.ndarray, np.ndarray]:
+    """Exact (min, max), each (m, n), of every piece and column of a scipy cubic PPoly
+    (coefficients (4, m, n)): the piece ends and the real roots of the derivative inside."""
     c = pp.c  # c[0] τ³ + c[1] τ² + c[2] τ + c[3] on [x_i, x_i+1]
     h = np.diff(pp.x)[:, None]
     a3, a2, a1, a0 = c[0], c[1], c[2], c[3]
     p1 = ((a3 * h + a2) * h + a1) * h + a0
-    lo = np.minimum(a0, p1).min(axis=0)
-    hi = np.maximum(a0, p1).max(axis=0)
+    lo = np.minimum(a0, p1)
+    hi = np.maximum(a0, p1)
     A, B, C = 3 * a3, 2 * a2, a1
     disc = B * B - 4 * A * C
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -483,8 +598,8 @@ def _cubic_range(pp) -> tuple[np.ndarray, np.ndarray]:
         ok = (disc >= 0) & (r > 0) & (r < h) & np.isfinite(r)
         r = np.where(ok, r, 0.0)
         pr = ((a3 * r + a2) * r + a1) * r + a0
-        lo = np.minimum(lo, np.where(ok, pr, np.inf).min(axis=0))
-        hi = np.maximum(hi, np.where(ok, pr, -np.inf).max(axis=0))
+        lo = np.minimum(lo, np.where(ok, pr, np.inf))
+        hi = np.maximum(hi, np.where(ok, pr, -np.inf))
     return lo, hi
 
 
@@ -580,9 +695,10 @@ def _path_input(robot, path) -> np.ndarray:
     return Q
 
 
-def _merge(X: np.ndarray, tol: float) -> np.ndarray:
+def _merge(X: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray]:
     """Drop rows closer than ``tol`` (max norm) to the previous kept row; the last row is kept
-    (replacing a kept row within ``tol`` of it)."""
+    (replacing a kept row within ``tol`` of it). Returns the kept rows and, per input row,
+    the index of the kept row that stands for it."""
     keep = [0]
     for i in range(1, len(X)):
         if np.abs(X[i] - X[keep[-1]]).max() >= tol:
@@ -593,7 +709,9 @@ def _merge(X: np.ndarray, tol: float) -> np.ndarray:
             keep[-1] = last  # the end point is exact; the one it replaces was within tol
         elif np.abs(X[last] - X[0]).max() > 0.0:
             keep.append(last)  # a path shorter than tol still ends where it should
-    return X[keep]
+    kept = np.asarray(keep, int)
+    of = np.clip(np.searchsorted(kept, np.arange(len(X)), side="right") - 1, 0, len(kept) - 1)
+    return X[kept], of
 
 
 def _grid(s: np.ndarray, o: TimingOptions, per_segment: int) -> np.ndarray:
@@ -638,9 +756,72 @@ def _binding_joint(names, path, grid, v, a) -> tuple[str, float]:
     return names[j], float(speed[j])
 
 
+@dataclass(frozen=True, eq=False)
+class GeometricPath:
+    """The joint-space curve a trajectory follows (what TOPP-RA times), before timing.
+
+    ``s`` (M,) [rad]: the joint-space chord length at the kept (merged) points ``X`` (M, nv,
+    one coordinate per velocity coordinate); ``row_s`` (N,) the path parameter of every input
+    row (a merged row takes its kept neighbour's); ``kind`` "cubic" (a C² cubic spline through
+    the points) or "pchip" (shape-preserving, used when the cubic would overshoot a position
+    limit between points); ``spline(s, order)`` evaluates positions (order 0) or their first
+    and second derivatives in s."""
+
+    s: np.ndarray
+    X: np.ndarray
+    row_s: np.ndarray
+    kind: str
+    spline: Any
+
+    def __call__(self, s: np.ndarray, order: int = 0) -> np.ndarray:
+        return self.spline(s, order)
+
+
+def geometric_path(robot, path, options: TimingOptions | None = None) -> GeometricPath:
+    """The curve :func:`time_parameterize` would time for ``path`` (JointPath or (N, nq)
+    array): merged points, chord-length parameter and the spline through them. A path of a
+    single distinct point has ``s == [0]`` and no spline (``spline`` None)."""
+    o = options if options is not None else TimingOptions()
+    coords = _Coordinates(_layout(robot.model))
+    Q = _path_input(robot, path)
+    X, of = _merge(coords.angles(Q), o.merge_tolerance)
+    if len(X) < 2:
+        return GeometricPath(np.zeros(1), X, np.zeros(len(Q)), "point", None)
+    toppra, _, _ = _toppra()
+    d = np.diff(X, axis=0)
+    s = np.concatenate([[0.0], np.cumsum(np.sqrt(np.einsum("ij,ij->i", d, d)))])
+    spline = toppra.SplineInterpolator(s, X)
+    kind = "cubic"
+    lo, hi = robot.angle_limits()
+    finite = np.isfinite(lo)
+    if finite.any():
+        p_lo, p_hi = _cubic_range(spline.cspl)
+        span = (hi - lo)[finite]
+        over = np.maximum(lo[finite] - p_lo[finite], p_hi[finite] - hi[finite]) / span
+        if over.max() > o.tolerance:
+            log.debug("cubic path overshoots a position limit by %.3g; using PCHIP", over.max())
+            spline = _PchipPath(s, X)
+            kind = "pchip"
+    return GeometricPath(s, X, s[of], kind, spline)
+
+
+def _waypoint_rows(path, n_rows: int) -> np.ndarray:
+    """Rows of the timed input that are waypoints: a JointPath's reached waypoints, else all."""
+    if hasattr(path, "reached_dense") and hasattr(path, "waypoint_index"):
+        n = int(path.reached_count)
+        return np.asarray(path.waypoint_index, int)[:n]
+    return np.arange(n_rows)
+
+
 def time_parameterize(robot, path, options: TimingOptions | None = None) -> Trajectory:
     """Time ``path`` (a :class:`retarget.ik.JointPath`, whose reached prefix is used, or an
     (N, nq) array of configurations) for ``robot`` with TOPP-RA; see the module doc.
+
+    The samples hold every waypoint's time (``Trajectory.waypoint_times``) and lie within
+    the position limits exactly (positions are clipped into them after interpolation; the
+    clip moves them by at most ``tolerance`` of the range, else the trajectory is refused).
+    With ``options.jerk_limit`` the TOPP-RA profile is smoothed into a jerk-bounded one on
+    the same path (:mod:`retarget.jerk`).
 
     Raises :class:`TimingInfeasibleError` (naming the binding joint) when the limits allow no
     motion along the path, :class:`InvalidTimingOptionError` for malformed input, and
@@ -651,8 +832,8 @@ def time_parameterize(robot, path, options: TimingOptions | None = None) -> Traj
         raise InvalidTimingOptionError(f"options must be TimingOptions, got {type(o).__name__}")
     names = tuple(robot.joint_names)
     coords = _Coordinates(_layout(robot.model))
-    Q = _path_input(robot, path)
-    X = _merge(coords.angles(Q), o.merge_tolerance)
+    geo = geometric_path(robot, path, o)
+    X, s = geo.X, geo.s
     v = np.asarray(robot.v_max, float) * o.velocity_scale
     a = np.asarray(robot.a_max, float) * o.accel_scale
     if len(X) < 2:
@@ -673,18 +854,7 @@ def time_parameterize(robot, path, options: TimingOptions | None = None) -> Traj
     a = np.where(moving, a, 1e6)
 
     toppra, algorithm, _ = _toppra()
-    d = np.diff(X, axis=0)
-    s = np.concatenate([[0.0], np.cumsum(np.sqrt(np.einsum("ij,ij->i", d, d)))])
-    geometric = toppra.SplineInterpolator(s, X)
-    lo, hi = robot.angle_limits()
-    finite = np.isfinite(lo)
-    if finite.any():
-        p_lo, p_hi = _cubic_range(geometric.cspl)
-        span = (hi - lo)[finite]
-        over = np.maximum(lo[finite] - p_lo[finite], p_hi[finite] - hi[finite]) / span
-        if over.max() > o.tolerance:
-            log.debug("cubic path overshoots a position limit by %.3g; using PCHIP", over.max())
-            geometric = _PchipPath(s, X)
+    geometric = geo.spline
     vel, acc = _constraints(v, a)
     per_segment = o.grid_per_segment
     while True:
@@ -709,31 +879,72 @@ def time_parameterize(robot, path, options: TimingOptions | None = None) -> Traj
         # The limits are exceeded between grid points by more than refine_stretch allows:
         # solve again on a grid twice as fine (once), rather than slow the whole motion down.
         per_segment = finer
+    lo, hi = robot.angle_limits()
+    wp_s = geo.row_s[_waypoint_rows(path, len(geo.row_s))]
+    if o.jerk_limit:
+        from .jerk import jerk_limited
+
+        return jerk_limited(robot, profile, stretch, coords, names, o, v, a, wp_s, (lo, hi))
+    knots = np.searchsorted(grid, s)  # every knot is a grid point (exactly)
+    knot_t = profile.t[knots]
+    wp_t0 = np.interp(wp_s, s, knot_t)  # waypoint rows are knots: exact
     for _ in range(4):
-        traj = _trajectory(profile, stretch, coords, names, o)
+        traj = _trajectory(profile, stretch, coords, names, o, wp_t0 * stretch, (lo, hi))
         rep = check_limits(robot, traj, rate_hz=o.check_rate_hz, v_max=v, a_max=a)
         if rep.ok(0.0) or rep.position > o.tolerance:
             break
         # Between the 9 points an interval the velocity peaked higher: slow down that much.
         stretch *= max(rep.velocity, math.sqrt(rep.acceleration), 1.0) * (1.0 + 1e-9)
-    if not rep.ok(o.tolerance):
+    if not rep.ok(o.tolerance) or _clip_excess(profile, lo, hi) > o.tolerance:
         raise TrajectoryLimitError(
             f"the timed trajectory breaks a limit at {o.check_rate_hz:g} Hz (position"
-            f" {rep.position:.3g} of the range at {rep.position_joint}, velocity"
-            f" {rep.velocity:.6f}× at {rep.velocity_joint}, acceleration"
-            f" {rep.acceleration:.6f}× at {rep.acceleration_joint}); it is not returned"
+            f" {max(rep.position, _clip_excess(profile, lo, hi)):.3g} of the range at"
+            f" {rep.position_joint}, velocity {rep.velocity:.6f}× at {rep.velocity_joint},"
+            f" acceleration {rep.acceleration:.6f}× at {rep.acceleration_joint}); it is not"
+            " returned"
         )
     return traj
 
 
-def _trajectory(profile: _Profile, c: float, coords, names, o: TimingOptions) -> Trajectory:
-    """The profile with time stretched by ``c``, sampled at ``o.rate_hz``."""
+def _clip_excess(profile: _Profile, lo: np.ndarray, hi: np.ndarray) -> float:
+    """The largest excess of the unclipped path over a position limit, relative to the range
+    (sampled at the grid points and the interval middles; ≤ 0 inside)."""
+    finite = np.isfinite(lo) & np.isfinite(hi)
+    if not finite.any():
+        return -np.inf
+    g = profile.g
+    ss = np.concatenate([g, 0.5 * (g[1:] + g[:-1])])
+    X = profile.path(ss, 0)[:, finite]
+    span = (hi - lo)[finite]
+    return float((np.maximum(lo[finite] - X, X - hi[finite]) / span).max())
+
+
+def _clipper(lo: np.ndarray, hi: np.ndarray):
+    """A function clipping (K, nv) positions into the finite position limits (in place)."""
+    finite = np.flatnonzero(np.isfinite(lo) & np.isfinite(hi))
+    if not finite.size:
+        return lambda X: X
+    lo_f, hi_f = lo[finite], hi[finite]
+
+    def clip(X: np.ndarray) -> np.ndarray:
+        X[:, finite] = np.minimum(np.maximum(X[:, finite], lo_f), hi_f)
+        return X
+
+    return clip
+
+
+def _trajectory(
+    profile: _Profile, c: float, coords, names, o: TimingOptions, waypoint_times, limits
+) -> Trajectory:
+    """The profile with time stretched by ``c``, sampled at ``o.rate_hz`` and at the
+    waypoint times, positions clipped into the limits."""
+    clip = _clipper(*limits)
 
     def evaluate(ts: np.ndarray):
         X_, Xd_, Xdd_ = profile(np.asarray(ts, float) / c)
-        return X_, Xd_ / c, Xdd_ / (c * c)
+        return clip(X_), Xd_ / c, Xdd_ / (c * c)
 
-    ts = _sample_times(profile.duration * c, o.rate_hz)
+    ts = _sample_times(profile.duration * c, o.rate_hz, waypoint_times)
     Xs, Xd, Xdd = evaluate(ts)
     return Trajectory(
         t=ts,
@@ -744,6 +955,7 @@ def _trajectory(profile: _Profile, c: float, coords, names, o: TimingOptions) ->
         q_layout=coords.layout,
         speed=o.speed,
         stretch=c,
+        waypoint_times=waypoint_times,
         _positions=Xs,
         _spline=evaluate,
     )
@@ -767,6 +979,7 @@ def _at_rest(x0: np.ndarray, coords: _Coordinates, names, o: TimingOptions) -> T
         q_layout=coords.layout,
         speed=o.speed,
         stretch=1.0,
+        waypoint_times=np.zeros(1),
         _positions=X,
         _spline=evaluate,
     )

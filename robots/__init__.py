@@ -7,30 +7,48 @@ limits and home posture. Importing this package never imports torch.
 
 from .builtin import builtin_arms, erd_share
 from .errors import (
+    BadMeshError,
+    BadUrdfValueError,
+    InvalidUrdfError,
     MeshNotFoundError,
+    MeshOutsideError,
     NoMovableJointError,
     NotUrdfError,
     NotXmlError,
+    PinocchioRejectedError,
+    RobotArgumentError,
     RobotError,
     UnknownFrameError,
     UnknownJointError,
     UnknownRobotError,
+    UnsupportedJointError,
+    UrdfEncodingError,
     UrdfNotFoundError,
+    UrdfTreeError,
 )
 from .loader import load_robot
 from .robot import Robot
 
 __all__ = [
+    "BadMeshError",
+    "BadUrdfValueError",
+    "InvalidUrdfError",
     "MeshNotFoundError",
+    "MeshOutsideError",
     "NoMovableJointError",
     "NotUrdfError",
     "NotXmlError",
+    "PinocchioRejectedError",
     "Robot",
+    "RobotArgumentError",
     "RobotError",
     "UnknownFrameError",
     "UnknownJointError",
     "UnknownRobotError",
+    "UnsupportedJointError",
+    "UrdfEncodingError",
     "UrdfNotFoundError",
+    "UrdfTreeError",
     "builtin_arms",
     "erd_share",
     "load_robot",

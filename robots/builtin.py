@@ -46,6 +46,7 @@ class BuiltinArm:
     closing_axis: np.ndarray
     home: np.ndarray
     acceleration: np.ndarray
+    jerk: np.ndarray | None = None
 
 
 @cache
@@ -68,5 +69,6 @@ def builtin_arms() -> dict[str, BuiltinArm]:
             closing_axis=np.asarray(d["closing_axis"], float),
             home=np.asarray(d["home"], float),
             acceleration=np.asarray(d["acceleration"], float),
+            jerk=np.asarray(d["jerk"], float) if "jerk" in d else None,
         )
     return out

@@ -6,15 +6,24 @@ from collections.abc import Iterable
 from difflib import get_close_matches
 
 __all__ = [
+    "BadMeshError",
+    "BadUrdfValueError",
+    "InvalidUrdfError",
     "MeshNotFoundError",
+    "MeshOutsideError",
     "NoMovableJointError",
     "NotUrdfError",
     "NotXmlError",
+    "PinocchioRejectedError",
+    "RobotArgumentError",
     "RobotError",
     "UnknownFrameError",
     "UnknownJointError",
     "UnknownRobotError",
+    "UnsupportedJointError",
+    "UrdfEncodingError",
     "UrdfNotFoundError",
+    "UrdfTreeError",
 ]
 
 
@@ -85,8 +94,9 @@ class MeshNotFoundError(RobotError, FileNotFoundError):
         folders = "\n  ".join(self.searched) or "(no folder)"
         super().__init__(
             f"{kind} mesh {mesh!r} of {path} was not found. Searched:\n  {folders}\n"
-            "Pass the folder that holds the package with package_dirs=[...] (CLI:"
-            " --package-dir), or pass geometry='none' to load kinematics only."
+            "Give the folder that holds the package with --package-dir DIR (Python:"
+            " package_dirs=[...]), or load kinematics only with --geometry none (Python:"
+            " geometry='none')."
         )
 
 
@@ -129,3 +139,66 @@ class UnknownJointError(RobotError, KeyError):
 
     def __str__(self) -> str:
         return self.args[0]
+
+
+class RobotArgumentError(RobotError, TypeError):
+    """A :func:`robots.load_robot` argument of the wrong type or value (``argument`` names it)."""
+
+    def __init__(self, argument: str, problem: str, fix: str):
+        self.argument = argument
+        super().__init__(f"load_robot({argument}=...): {problem}. {fix}")
+
+
+class InvalidUrdfError(RobotError, ValueError):
+    """A URDF whose content is wrong: the message names the file, the line, the element
+    (``joint 'j2'``, ``link 'l3'``, a mesh) and the fix."""
+
+    def __init__(self, path: str, line: int | None, element: str, problem: str, fix: str) -> None:
+        self.path, self.line, self.element, self.problem, self.fix = (
+            path,
+            line,
+            element,
+            problem,
+            fix,
+        )
+        where = f", line {line}" if line is not None else ""
+        super().__init__(f"{path}{where}: {element}: {problem}. Fix: {fix}.")
+
+
+class BadUrdfValueError(InvalidUrdfError):
+    """A number of the URDF that cannot be right: NaN / inf, a zero joint axis, a negative
+    velocity limit, a missing ``<limit>``, a zero or absurd mesh scale or shape size."""
+
+
+class UrdfTreeError(InvalidUrdfError):
+    """The links and joints do not form one tree: duplicate names, a joint that is its own
+    parent, a link with two parents, a loop, several roots, too deep or too many joints."""
+
+
+class UnsupportedJointError(InvalidUrdfError):
+    """A joint type that URDF does not define (or irmt cannot load)."""
+
+
+class UrdfEncodingError(InvalidUrdfError):
+    """The file is not UTF-8 (UTF-16, latin-1 with accents...)."""
+
+
+class MeshOutsideError(InvalidUrdfError):
+    """A mesh path that leaves the URDF's folder and every package folder (``../..``,
+    absolute system paths, ``package://../..``): irmt refuses to read it."""
+
+
+class BadMeshError(InvalidUrdfError):
+    """A mesh file that exists but holds no usable mesh (empty, truncated, not a mesh)."""
+
+
+class PinocchioRejectedError(RobotError):
+    """Pinocchio (or its mesh loader) refused a URDF that irmt's own checks let through."""
+
+    def __init__(self, path: str, step: str, reason: str):
+        self.path, self.step, self.reason = path, step, reason
+        super().__init__(
+            f"{path}: Pinocchio could not {step}: {reason}. Check the URDF with `check_urdf`"
+            " (urdfdom) or `irmt robots inspect`; if it is valid, please report it as an irmt"
+            " bug with the file."
+        )

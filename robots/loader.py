@@ -10,9 +10,13 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from .arguments import check_load_arguments
 from .builtin import BuiltinArm, builtin_arms
 from .errors import (
+    BadMeshError,
     NoMovableJointError,
+    PinocchioRejectedError,
+    RobotArgumentError,
     RobotError,
     UnknownFrameError,
     UnknownJointError,
@@ -23,6 +27,7 @@ from .robot import Robot
 from .urdf import (
     MOVABLE,
     UrdfInfo,
+    check_meshes,
     default_package_dirs,
     discover_chain,
     ensure_collision_meshes,
@@ -46,12 +51,22 @@ def _resolve(name_or_path: str | Path) -> tuple[Path, BuiltinArm | None]:
     if key in arms:
         return arms[key].urdf, arms[key]
     p = Path(key).expanduser()
-    if p.is_file():
+    try:
+        is_file = p.is_file()
+    except (OSError, ValueError):  # a name too long for the file system, a NUL byte...
+        is_file = False
+    if is_file:
         return p, None
     looks_like_path = "/" in key or "\\" in key or key.endswith((".urdf", ".xml", ".xacro"))
     if looks_like_path:
         raise UrdfNotFoundError(key, arms)
     raise UnknownRobotError(key, arms)
+
+
+def _urdf_robot_name(info: UrdfInfo) -> str | None:
+    """The URDF's ``<robot name=...>`` (what a robot is called in its own file)."""
+    name = getattr(info.urdf.robot, "name", None)
+    return str(name).strip() or None if name else None
 
 
 def _chain_for_frame(info: UrdfInfo, frame: str) -> list[str]:
@@ -75,28 +90,99 @@ def frame_id(model: pin.Model, name: str) -> int:
     return (bodies or ids)[0]
 
 
+def _pinocchio(path: Path, step: str, fn, *args):
+    """Call a Pinocchio builder; what it raises becomes an irmt error naming the file."""
+    try:
+        return fn(*args)
+    except Exception as exc:  # Pinocchio / coal / assimp raise ValueError, RuntimeError...
+        text = str(exc)
+        if "Could not load resource" in text:  # the mesh loader (assimp through coal)
+            tail = text.split("Could not load resource", 1)[1].strip().splitlines()
+            mesh = tail[0] if tail else "?"
+            reason = " ".join(tail[1:2]) or "unreadable"
+            raise BadMeshError(
+                str(path),
+                None,
+                f"mesh {mesh}",
+                f"the mesh loader cannot read it ({reason})",
+                "re-export the mesh (STL, OBJ or DAE) or point the URDF at the right file",
+            ) from None
+        first = " ".join(text.split())[:300] or type(exc).__name__
+        raise PinocchioRejectedError(str(path), step, first) from None
+
+
 def _geometry(model, path, kind, dirs):
     gtype = pin.GeometryType.COLLISION if kind == "collision" else pin.GeometryType.VISUAL
-    return pin.buildGeomFromUrdf(model, str(path), gtype, package_dirs=list(dirs))
+    geom = _pinocchio(
+        path,
+        f"build the {kind} model",
+        lambda: pin.buildGeomFromUrdf(model, str(path), gtype, package_dirs=list(dirs)),
+    )
+    for obj in geom.geometryObjects:  # a mesh that loaded empty, or with NaN vertices
+        g = obj.geometry
+        n = getattr(g, "num_tris", None)
+        bad = n == 0
+        if not bad:
+            g.computeLocalAABB()
+            bad = not np.isfinite(g.aabb_radius)
+        if bad:
+            raise BadMeshError(
+                str(path),
+                None,
+                f"{kind} geometry {obj.name!r}",
+                "it loaded with no triangle or with non-finite vertices",
+                "re-export the mesh (STL, OBJ or DAE) or point the URDF at the right file",
+            )
+    return geom
 
 
-def _collision_pairs(model: pin.Model, geom: pin.GeometryModel, q_ref: np.ndarray) -> None:
+def _unique_frame_names(model: pin.Model) -> None:
+    """Rename joint frames that share a link's name (``<joint name="hand">`` with
+    ``<child link="hand">``) to ``<name>__joint``, so that reducing the model, which looks
+    frames up by name, finds one frame; the link keeps the name. A movable joint keeps its
+    frame's name (Pinocchio finds joints by it) and the link's frame, which a URDF places on
+    the joint's, becomes ``<name>__link``: the name still gives the same pose."""
+    bodies = {f.name for f in model.frames if f.type == pin.FrameType.BODY}
+    moving = {f.name for f in model.frames if f.type == pin.FrameType.JOINT}
+    for i in range(len(model.frames)):
+        f = model.frames[i]
+        if f.type == pin.FrameType.FIXED_JOINT and f.name in bodies:
+            f.name = f"{f.name}__joint"
+            model.frames[i] = f
+        elif f.type == pin.FrameType.BODY and f.name in moving:
+            f.name = f"{f.name}__link"
+            model.frames[i] = f
+
+
+def _collision_pairs(model: pin.Model, geom: pin.GeometryModel, q_ref: np.ndarray) -> list[str]:
     """All pairs, less those on the same or adjacent joints and those touching at q_ref
-    (an SRDF's "always in contact"), which a URDF cannot say."""
+    (an SRDF's "always in contact"), which a URDF cannot say. Returns warnings: when most
+    pairs touch at home (a huge shape), self-collision would go unchecked without a word."""
     geom.addAllCollisionPairs()
     data = model.createData()
     gdata = pin.GeometryData(geom)
     pin.computeCollisions(model, data, geom, gdata, q_ref, False)
     keep = []
+    candidates = 0
     for k, cp in enumerate(geom.collisionPairs):
         ja = geom.geometryObjects[cp.first].parentJoint
         jb = geom.geometryObjects[cp.second].parentJoint
         adjacent = ja == jb or model.parents[ja] == jb or model.parents[jb] == ja
-        if not adjacent and not gdata.collisionResults[k].isCollision():
-            keep.append(cp)
+        if not adjacent:
+            candidates += 1
+            if not gdata.collisionResults[k].isCollision():
+                keep.append(cp)
     geom.removeAllCollisionPairs()
     for cp in keep:
         geom.addCollisionPair(cp)
+    touching = candidates - len(keep)
+    if touching and (not keep or touching > candidates / 2):
+        return [
+            f"{touching} of {candidates} self-collision pairs of non-adjacent links touch at the"
+            f" home posture and are not checked ({len(keep)} left): check the collision"
+            " shapes' sizes and mesh scales"
+        ]
+    return []
 
 
 def load_robot(
@@ -122,14 +208,39 @@ def load_robot(
     [rad or m] (angles for continuous joints). ``acceleration`` [rad/s²] overrides the limits.
     ``geometry``: "full" (collision and visual models), "collision", or "none" (kinematics only).
 
-    Missing visual meshes only warn (the viewer falls back to collision shapes); missing
-    collision meshes raise :class:`MeshNotFoundError` unless ``geometry="none"``.
+    Missing (or unreadable) visual meshes only warn (the viewer falls back to collision
+    shapes); missing collision meshes raise :class:`MeshNotFoundError` unless
+    ``geometry="none"``. Floating and planar joints are locked at their neutral (identity)
+    pose. Errors: :class:`RobotArgumentError` for a wrong argument (``.argument`` names it);
+    for a wrong file :class:`NotXmlError`, :class:`NotUrdfError` and the
+    :class:`InvalidUrdfError` family (line, element and fix): :class:`BadUrdfValueError`,
+    :class:`UrdfTreeError`, :class:`UnsupportedJointError`, :class:`UrdfEncodingError`,
+    :class:`MeshOutsideError` (a mesh outside the URDF's folder and the package folders),
+    :class:`BadMeshError`; :class:`PinocchioRejectedError` for what Pinocchio still refuses.
     """
-    if geometry not in GEOMETRY_CHOICES:
-        raise RobotError(f"geometry={geometry!r}: choose one of {', '.join(GEOMETRY_CHOICES)}")
+    a = check_load_arguments(
+        name_or_path,
+        tool_frame,
+        package_dirs,
+        arm_joints,
+        locked,
+        approach_axis,
+        closing_axis,
+        home,
+        acceleration,
+        geometry,
+    )
+    name_or_path, tool_frame, package_dirs, arm_joints = (
+        a.name_or_path,
+        a.tool_frame,
+        a.package_dirs,
+        a.arm_joints,
+    )
+    locked, approach_axis, closing_axis = a.locked, a.approach_axis, a.closing_axis
+    home, acceleration, geometry = a.home, a.acceleration, a.geometry
     path, arm = _resolve(name_or_path)
     dirs = default_package_dirs(path, package_dirs)
-    info = read_urdf(path, dirs)
+    info = read_urdf(path, dirs, described=arm is not None)
     notes: list[str] = []
     warnings = list(info.warnings)
     all_joints = info.joint_names
@@ -141,9 +252,10 @@ def load_robot(
             if j not in all_joints:
                 raise UnknownJointError(j, all_joints)
             if j not in movable:
-                raise RobotError(
-                    f"arm_joints names {j!r}, a fixed joint: only revolute, continuous or"
-                    f" prismatic joints can be arm joints (movable: {', '.join(movable)})"
+                raise RobotArgumentError(
+                    "arm_joints",
+                    f"names {j!r}, which is not a revolute, continuous or prismatic joint",
+                    f"name movable joints only (movable: {', '.join(movable)})",
                 )
         chain = list(arm_joints)
     elif arm is not None and tool_frame is None:
@@ -162,12 +274,13 @@ def load_robot(
         tool_frame = arm.tool_frame
 
     # -- kinematics and geometry -------------------------------------------------------------
-    full = pin.buildModelFromUrdf(str(path))
+    full = _pinocchio(path, "build the model", pin.buildModelFromUrdf, str(path))
     if not full.existFrame(tool_frame):
         raise UnknownFrameError(tool_frame, [f.name for f in full.frames])
     geoms: dict[str, pin.GeometryModel | None] = {"collision": None, "visual": None}
     if geometry != "none":
         ensure_collision_meshes(info)
+        check_meshes(info, "collision")
         geoms["collision"] = _geometry(full, path, "collision", dirs)
     if geometry == "full":
         if info.missing_meshes("visual"):
@@ -178,12 +291,18 @@ def load_robot(
             )
             log.warning("%s: %s", path, warnings[-1])
         else:
-            geoms["visual"] = _geometry(full, path, "visual", dirs)
+            try:
+                check_meshes(info, "visual")
+                geoms["visual"] = _geometry(full, path, "visual", dirs)
+            except BadMeshError as exc:  # like a missing one: the viewer falls back
+                warnings.append(f"{exc} No visual model (viewers use the collision geometry).")
+                log.warning("%s", warnings[-1])
 
     lock_values = dict(arm.locked) if arm is not None else {}
     lock_values.update(locked or {})
     q_ref = pin.neutral(full)
     lock_ids = []
+    neutral_locks: list[str] = []
     for jid in range(1, full.njoints):
         jname = full.names[jid]
         if jname in chain:
@@ -195,19 +314,34 @@ def load_robot(
             val = float(np.clip(lock_values.get(jname, 0.0), lo, hi))
             q_ref[iq] = val
             lock_values[jname] = val
-        else:
+        elif nqj == 2 and full.nvs[jid] == 1:  # continuous: (cos, sin) of the angle
             ang = lock_values.get(jname, 0.0)
             q_ref[iq : iq + 2] = np.cos(ang), np.sin(ang)
             lock_values[jname] = ang
+        else:  # floating, planar: at their neutral (identity) pose, which pin.neutral gave
+            if jname in lock_values:
+                raise RobotArgumentError(
+                    "locked",
+                    f"gives {jname!r}, a {full.joints[jid].shortname()} joint with"
+                    f" {nqj} coordinates, one value",
+                    "leave it out: multi-coordinate joints are locked at their neutral pose",
+                )
+            neutral_locks.append(jname)
     for name in lock_values:
         if name not in all_joints:
             raise UnknownJointError(name, all_joints)
     present = [g for g in (geoms["collision"], geoms["visual"]) if g is not None]
+    _unique_frame_names(full)  # after the geometry, which finds its links by name
     if lock_ids:
         if present:
-            model, reduced = pin.buildReducedModel(full, present, lock_ids, q_ref)
+            model, reduced = _pinocchio(
+                path, "reduce the model", pin.buildReducedModel, full, present, lock_ids, q_ref
+            )
         else:
-            model, reduced = pin.buildReducedModel(full, lock_ids, q_ref), []
+            model = _pinocchio(
+                path, "reduce the model", pin.buildReducedModel, full, lock_ids, q_ref
+            )
+            reduced = []
     else:
         model, reduced = full, present
     it = iter(reduced)
@@ -216,7 +350,12 @@ def load_robot(
     if lock_ids:
         notes.append(
             "locked: "
-            + ", ".join(f"{full.names[j]}={lock_values[full.names[j]]:g}" for j in lock_ids)
+            + ", ".join(
+                f"{full.names[j]}=neutral"
+                if full.names[j] in neutral_locks
+                else f"{full.names[j]}={lock_values[full.names[j]]:g}"
+                for j in lock_ids
+            )
         )
 
     names = tuple(model.names[j] for j in range(1, model.njoints))
@@ -232,6 +371,12 @@ def load_robot(
             v_max[i] = DEFAULT_VELOCITY
             notes.append(f"{n}: no velocity limit in the URDF, using {DEFAULT_VELOCITY} (default)")
     if acceleration is not None:
+        if np.ndim(acceleration) == 1 and len(acceleration) != model.nv:
+            raise RobotArgumentError(
+                "acceleration",
+                f"has {len(acceleration)} values for {model.nv} arm joints",
+                "pass one number, or one per arm joint",
+            )
         a_max = np.broadcast_to(np.asarray(acceleration, float), (model.nv,)).copy()
     elif arm is not None and len(arm.acceleration) == model.nv:
         a_max = arm.acceleration.copy()
@@ -271,7 +416,7 @@ def load_robot(
     q_min = np.array(model.lowerPositionLimit, float)
     q_max = np.array(model.upperPositionLimit, float)
     robot = Robot(
-        name=arm.name if arm is not None else path.stem,
+        name=arm.name if arm is not None else (_urdf_robot_name(info) or path.stem),
         urdf_path=str(path.resolve()),
         package_dirs=tuple(dirs),
         model=model,
@@ -295,9 +440,20 @@ def load_robot(
         description=arm.description if arm is not None else f"URDF {path.name}",
         notes=tuple(notes),
         warnings=tuple(warnings),
+        j_max=(
+            arm.jerk.copy()
+            if arm is not None and arm.jerk is not None and len(arm.jerk) == model.nv
+            else None
+        ),
     )
     # Home: given, described, or the middle of the limits; always within limits.
     if home is not None:
+        if len(home) != model.nv:
+            raise RobotArgumentError(
+                "home",
+                f"has {len(home)} values for {model.nv} arm joints ({', '.join(names)})",
+                "give one position per arm joint [rad or m]",
+            )
         q_home = robot.configuration(np.asarray(home, float))
     elif arm is not None:
         q_home = robot.configuration(arm.home)
@@ -309,7 +465,8 @@ def load_robot(
             f"home posture {robot.angles(q_home).round(4).tolist()} of {robot.name} is outside"
             " the joint limits; give one within them (home=...)"
         )
-    robot = replace(robot, q_home=q_home, notes=tuple(notes))
     if collision is not None:
-        _collision_pairs(model, collision, q_home)
-    return robot
+        for w in _collision_pairs(model, collision, q_home):
+            warnings.append(w)
+            log.warning("%s: %s", path, w)
+    return replace(robot, q_home=q_home, notes=tuple(notes), warnings=tuple(warnings))

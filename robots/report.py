@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .reach import reach_bound
 from .robot import Robot
 
 __all__ = ["describe"]
@@ -17,7 +18,8 @@ def describe(robot: Robot, reach_samples: int = 1000) -> dict:
     """A JSON-ready dict: chain, joints with type and limits, tool frame, axes, notes, warnings.
 
     Units: positions [rad or m], velocities [rad/s or m/s], accelerations [rad/s² or m/s²],
-    reach [m]. ``null`` marks an absent limit (continuous joints).
+    reach bound [m] (:func:`robots.reach.reach_bound`, the planner's out-of-reach test).
+    ``null`` marks an absent limit (continuous joints).
     """
     lo, hi = robot.angle_limits()
     joints = []
@@ -43,7 +45,7 @@ def describe(robot: Robot, reach_samples: int = 1000) -> dict:
         "tool_frame": robot.tool_frame,
         "approach_axis": robot.approach_axis.tolist(),
         "closing_axis": robot.closing_axis.tolist(),
-        "reach_estimate": round(robot.reach_estimate(samples=reach_samples), 4),
+        "reach_bound": round(reach_bound(robot)[1], 4),  # [m] REACH_DEFINITION
         "joints": joints,
         "locked": {k: float(v) for k, v in robot.locked.items()},
         "collision_pairs": (

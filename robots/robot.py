@@ -16,15 +16,18 @@ class Robot:
 
     Frames and units: poses are in the URDF's root frame (the robot base), [m] and [rad].
     ``model`` has only the arm's joints; the other movable joints (fingers, grippers, mimic
-    joints, other branches) are locked at ``locked`` values. Configurations ``q`` have ``nq``
-    coordinates (a continuous joint takes two: cos, sin); velocities ``nv``. Always move with
-    ``pinocchio.integrate`` / ``pinocchio.difference`` (or :meth:`integrate`), never ``q + dq``.
+    joints, other branches) are locked at ``locked`` values (floating and planar joints, which
+    take no single value, at their neutral pose; ``notes`` lists them). Configurations ``q``
+    have ``nq`` coordinates (a continuous joint takes two: cos, sin); velocities ``nv``. Always
+    move with ``pinocchio.integrate`` / ``pinocchio.difference`` (or :meth:`integrate`), never
+    ``q + dq``.
 
     ``approach_axis`` / ``closing_axis`` are unit vectors in the tool frame: the direction the
     tool moves towards an object to grasp it, and the direction the fingers close along.
     ``q_min`` / ``q_max`` are (nq,) position limits; ``has_position_limit`` (nv,) says which
     joints have them (continuous joints do not). ``v_max`` [rad/s or m/s] and ``a_max``
-    [rad/s² or m/s²] are (nv,). ``q_home`` (nq,) is the home posture. ``notes`` records every
+    [rad/s² or m/s²] are (nv,); ``j_max`` [rad/s³ or m/s³] (nv,) or None (see
+    :meth:`jerk_limits`). ``q_home`` (nq,) is the home posture. ``notes`` records every
     guess the loader made; ``warnings`` what the URDF lacks.
     """
 
@@ -52,6 +55,19 @@ class Robot:
     description: str = ""
     notes: tuple[str, ...] = ()
     warnings: tuple[str, ...] = ()
+    j_max: np.ndarray | None = None
+
+    #: Jerk limits of an arm that states none: ``JERK_PER_ACCELERATION`` [1/s] × its
+    #: acceleration limits (full acceleration reached in 0.1 s).
+    JERK_PER_ACCELERATION = 10.0
+
+    def jerk_limits(self) -> np.ndarray:
+        """Joint jerk limits (nv,) [rad/s³ or m/s³]: ``j_max`` when the description gives
+        them (Franka publishes them; ``robots/arms.toml`` cites each source), else
+        ``JERK_PER_ACCELERATION`` × ``a_max`` (a stated default, not a datasheet figure)."""
+        if self.j_max is not None:
+            return np.asarray(self.j_max, float)
+        return self.JERK_PER_ACCELERATION * np.asarray(self.a_max, float)
 
     @property
     def nq(self) -> int:

@@ -9,15 +9,18 @@ from __future__ import annotations
 
 import logging
 import os
-import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from pathlib import Path
+from types import SimpleNamespace
+from typing import TYPE_CHECKING
 
-import yourdfpy
-
-from .errors import MeshNotFoundError, NoMovableJointError, NotUrdfError, NotXmlError
+from .errors import MeshNotFoundError, MeshOutsideError, NoMovableJointError, NotUrdfError
+from .urdf_checks import check_mesh_file, parse_urdf_file
 
 __all__ = ["ChainGuess", "UrdfInfo", "discover_chain", "read_urdf", "resolve_mesh"]
+
+if TYPE_CHECKING:
+    import yourdfpy
 
 log = logging.getLogger(__name__)
 
@@ -88,53 +91,150 @@ def _search_candidates(filename: str, urdf_path: Path, package_dirs: tuple[str, 
     return [p] if p.is_absolute() else [urdf_path.parent / p]
 
 
-def resolve_mesh(filename: str, urdf_path: str | Path, package_dirs=()) -> tuple[str | None, list]:
-    """Resolve a URDF mesh file name; returns (absolute path or None, candidates searched)."""
-    cands = _search_candidates(filename, Path(urdf_path).resolve(), tuple(package_dirs))
+def _inside(path: Path, folder: Path) -> bool:
+    try:
+        path.relative_to(folder)
+    except ValueError:
+        return False
+    return True
+
+
+def allowed_mesh_roots(urdf_path: str | Path, package_dirs=()) -> list[Path]:
+    """The folders a mesh may be read from: the URDF's folder and its parent (the ROS layout
+    ``pkg/urdf/`` + ``pkg/meshes/``), and every package folder, except filesystem roots and
+    top-level folders (``/``, ``/tmp``, ``/etc``), which would allow every file."""
+    u = Path(urdf_path).resolve().parent
+    out = [u]
+    for d in (u.parent, *(Path(x) for x in package_dirs)):
+        d = Path(os.path.abspath(d))
+        d = d.resolve() if d.exists() else d
+        if len(d.parts) > 2 and d not in out:
+            out.append(d)
+    return out
+
+
+def _check_inside(filename: str, cands, urdf_path: Path, package_dirs, line) -> None:
+    """Refuse a mesh path that leaves every allowed folder (``../..``, ``/etc/...``,
+    ``package://../..``), whether or not the file exists."""
+    fix = (
+        "keep meshes inside the URDF's folder or a package folder, and name them"
+        " package://<package>/<path> or by a path relative to the URDF (no '..' beyond them);"
+        " pass the folder holding the package with package_dirs=[...] (CLI: --package-dir)"
+    )
+    bad = None
+    if filename.startswith("package://"):
+        rel = filename[len("package://") :]
+        package = rel.split("/", 1)[0]
+        rest = rel.split("/", 1)[1] if "/" in rel else ""
+        norm = os.path.normpath(rest) if rest else ""
+        if package in ("", ".", "..") or "\\" in package:
+            bad = f"{package!r} is not a package name"
+        elif norm == ".." or norm.startswith(("../", "/")):
+            bad = f"{rest!r} leaves package {package!r}"
+        else:
+            bases = [Path(d) / package for d in package_dirs]
+            bases += [q for q in urdf_path.parents if q.name == package]
+            for base in bases:
+                c = base / rest
+                if c.exists() and not _inside(c.resolve(), base.resolve()):
+                    bad = f"it resolves to {c.resolve()}, outside package folder {base}"
+                    break
+    else:
+        roots = allowed_mesh_roots(urdf_path, package_dirs)
+        for c in cands:
+            real = c.resolve() if c.exists() else Path(os.path.abspath(c))
+            if not any(_inside(real, r) for r in roots):
+                bad = f"it resolves to {real}, outside {', '.join(map(str, roots))}"
+                break
+    if bad is not None:
+        raise MeshOutsideError(str(urdf_path), line, f"mesh {filename[:80]!r}", bad, fix)
+
+
+def resolve_mesh(
+    filename: str, urdf_path: str | Path, package_dirs=(), line: int | None = None
+) -> tuple[str | None, list]:
+    """Resolve a URDF mesh file name; returns (absolute path or None, candidates searched).
+
+    Raises :class:`MeshOutsideError` for a name that leaves the URDF's folder and the package
+    folders (see :func:`allowed_mesh_roots`). Only regular files count as found.
+    """
+    upath = Path(urdf_path).resolve()
+    cands = _search_candidates(filename, upath, tuple(package_dirs))
+    _check_inside(filename, cands, upath, tuple(package_dirs), line)
     for c in cands:
         if c.is_file():
             return str(c.resolve()), [str(c) for c in cands]
     return None, [str(c) for c in cands]
 
 
-def _parse_xml(path: Path) -> ET.Element:
-    try:
-        return ET.parse(path).getroot()
-    except ET.ParseError as exc:
-        line, col = exc.position
-        raise NotXmlError(str(path), line, col, str(exc).split(":")[0]) from None
-    except UnicodeDecodeError as exc:
-        raise NotXmlError(str(path), None, None, f"not text ({exc.reason})") from None
+def _float(el, attr: str) -> float | None:
+    v = None if el is None else el.get(attr)
+    return None if v is None else float(v)
 
 
-def read_urdf(path: str | Path, package_dirs=()) -> UrdfInfo:
+def _light_tree(root) -> SimpleNamespace:
+    """The joint tree of a URDF read straight from its (checked) XML element tree, with the
+    attributes of yourdfpy's model that irmt uses (``robot.joints``: name, type, parent, child,
+    limit, mimic; ``robot.links``: name, inertial.mass, visuals, collisions). For described
+    (built-in) arms, whose URDFs are known good: it spares ``irmt plan`` the import of
+    yourdfpy and trimesh (0.5 s)."""
+    joints = []
+    for j in root.findall("joint"):
+        lim, mim = j.find("limit"), j.find("mimic")
+        joints.append(
+            SimpleNamespace(
+                name=j.get("name"),
+                type=j.get("type"),
+                parent=j.find("parent").get("link"),
+                child=j.find("child").get("link"),
+                limit=None
+                if lim is None
+                else SimpleNamespace(
+                    lower=_float(lim, "lower"),
+                    upper=_float(lim, "upper"),
+                    velocity=_float(lim, "velocity"),
+                    effort=_float(lim, "effort"),
+                ),
+                mimic=None if mim is None else SimpleNamespace(joint=mim.get("joint")),
+            )
+        )
+    links = []
+    for lk in root.findall("link"):
+        inertial = lk.find("inertial")
+        mass = None if inertial is None else _float(inertial.find("mass"), "value")
+        links.append(
+            SimpleNamespace(
+                name=lk.get("name"),
+                inertial=None if inertial is None else SimpleNamespace(mass=mass),
+                visuals=lk.findall("visual"),
+                collisions=lk.findall("collision"),
+            )
+        )
+    return SimpleNamespace(robot=SimpleNamespace(name=root.get("name"), joints=joints, links=links))
+
+
+def read_urdf(path: str | Path, package_dirs=(), *, described: bool = False) -> UrdfInfo:
     """Check a URDF file and read it: XML, ``<robot>`` root, links and joints, meshes.
 
     Raises :class:`NotXmlError` (with the line), :class:`NotUrdfError` and
     :class:`NoMovableJointError`. Meshes that cannot be found are reported in
     ``UrdfInfo.meshes`` and ``warnings``; the loader decides whether that is fatal.
+    ``described=True`` (a built-in arm's URDF) reads the joint tree from the XML directly
+    instead of through yourdfpy.
     """
     path = Path(path)
-    root = _parse_xml(path)
-    if root.tag != "robot":
-        raise NotUrdfError(str(path), f"the root element is <{root.tag}>, a URDF's is <robot>")
+    doc = parse_urdf_file(path)  # encoding, XML, tree and numbers: InvalidUrdfError subclasses
+    root = doc.root
     links = root.findall("link")
-    if not links:
-        raise NotUrdfError(str(path), "it has no <link> element")
-    link_names = {lk.get("name") for lk in links}
-    for j in root.findall("joint"):
-        for tag in ("parent", "child"):
-            el = j.find(tag)
-            if el is None or el.get("link") not in link_names:
-                raise NotUrdfError(
-                    str(path),
-                    f"joint {j.get('name')!r} has no valid <{tag} link=...> (links: "
-                    f"{', '.join(sorted(n for n in link_names if n))[:200]})",
-                )
     try:
-        urdf = yourdfpy.URDF.load(
-            str(path), build_scene_graph=False, load_meshes=False, load_collision_meshes=False
-        )
+        if described:
+            urdf = _light_tree(root)
+        else:
+            import yourdfpy
+
+            urdf = yourdfpy.URDF.load(
+                str(path), build_scene_graph=False, load_meshes=False, load_collision_meshes=False
+            )
     except Exception as exc:  # yourdfpy raises assorted types on malformed URDFs
         raise NotUrdfError(str(path), f"yourdfpy cannot read it ({exc})") from exc
     if not any(j.type in MOVABLE for j in urdf.robot.joints):
@@ -146,7 +246,7 @@ def read_urdf(path: str | Path, package_dirs=()) -> UrdfInfo:
         for kind in ("visual", "collision"):
             for el in lk.findall(f"{kind}/geometry/mesh"):
                 fn = el.get("filename", "")
-                found, searched = resolve_mesh(fn, path, dirs)
+                found, searched = resolve_mesh(fn, path, dirs, line=doc.line(el))
                 meshes.append(MeshRef(lk.get("name"), kind, fn, found, tuple(searched)))
 
     warnings: list[str] = []
@@ -204,10 +304,13 @@ def _is_end_effector_joint(j) -> bool:
 
 
 def _movable_count(link: str, children, arm_only: bool) -> int:
+    """Movable joints in the subtree under ``link`` (iterative: chains of any length)."""
     total = 0
-    for j in children.get(link, []):
-        moves = j.type in MOVABLE and not (arm_only and _is_end_effector_joint(j))
-        total += int(moves) + _movable_count(j.child, children, arm_only)
+    stack = [link]
+    while stack:
+        for j in children.get(stack.pop(), []):
+            total += int(j.type in MOVABLE and not (arm_only and _is_end_effector_joint(j)))
+            stack.append(j.child)
     return total
 
 
@@ -215,7 +318,7 @@ def path_to_link(urdf: yourdfpy.URDF, link: str) -> list:
     """The joints from the root to ``link``, root first."""
     _, parent_joint, _ = _tree(urdf)
     out = []
-    while link in parent_joint:
+    while link in parent_joint and len(out) <= len(parent_joint):  # a loop cannot hang it
         j = parent_joint[link]
         out.append(j)
         link = j.parent
@@ -303,6 +406,16 @@ def default_package_dirs(urdf_path: str | Path, extra=()) -> tuple[str, ...]:
     out += [str(p) for p in list(Path(urdf_path).resolve().parents)[:3]]
     seen: set[str] = set()
     return tuple(d for d in out if not (d in seen or seen.add(d)))
+
+
+def check_meshes(info: UrdfInfo, kind: str) -> None:
+    """Refuse the first resolved ``kind`` mesh file that is empty, too big or lying about its
+    content (:func:`robots.urdf_checks.check_mesh_file`); each file is read once."""
+    seen: set[str] = set()
+    for m in info.meshes:
+        if m.kind == kind and m.resolved is not None and m.resolved not in seen:
+            seen.add(m.resolved)
+            check_mesh_file(info.path, m.link, m.filename, m.resolved)
 
 
 def ensure_collision_meshes(info: UrdfInfo) -> None:

@@ -19,7 +19,8 @@ def test_robots_lists_every_builtin_with_dof():
     assert set(rows) == set(builtin_arms())
     assert rows["panda"]["dof"] == 7 and rows["ur5"]["dof"] == 6
     assert rows["panda"]["tool_frame"] == "panda_hand_tcp"
-    assert 0.8 < rows["panda"]["reach_estimate"] < 1.0  # Panda's published reach is 855 mm + hand
+    # issue 13: one reach definition, the planner's bound (855 mm published reach + hand < it)
+    assert 0.95 < rows["panda"]["reach_bound"] < 1.2
     table = runner.invoke(app, ["robots"])
     assert table.exit_code == 0 and "panda_hand_tcp" in table.output
 

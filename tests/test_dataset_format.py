@@ -292,10 +292,12 @@ def test_not_a_dataset(tmp_path):
 
 
 def test_default_vocabulary_is_table_i(tmp_path):
-    from predictor.vocabulary import ACTIONS, MOTIONS, OBJECTS
+    from predictor.vocabulary import ACTIONS, DATA_OBJECTS, MOTIONS, OBJECTS
 
     info = create_dataset(tmp_path / "t1", image_size=(4, 4))
-    assert (info.actions, info.objects, info.motions) == (ACTIONS, OBJECTS, MOTIONS)
+    # Table I's actions and motions; the data's 31 objects, Table I's 20 first
+    assert (info.actions, info.objects, info.motions) == (ACTIONS, DATA_OBJECTS, MOTIONS)
+    assert len(info.objects) == 31 and info.objects[:20] == OBJECTS
     assert len(info.motions) == 26 and info.frames == 16
     assert load_info(tmp_path / "t1") == info
 

@@ -129,7 +129,9 @@ def test_quarter_arc_is_completed_without_a_jump(panda):
     path = _path(
         panda, "revolute open", overrides={"revolute open": {"orientation": "fixed"}}, radius=0.4
     )
-    fine = IkOptions(max_step_position=0.02, max_step_rotation=0.1)
+    # This arc needs the wrist within 3 % of its limit: no limit margin here (the default
+    # 3 % margin of issue 11 makes it infeasible for every start).
+    fine = IkOptions(max_step_position=0.02, max_step_rotation=0.1, limit_margin_fraction=0.0)
     local = solve_path(panda, path, dataclasses.replace(fine, max_starts=1, backward_starts=0))
     assert not local.success and local.first_failure == 28
     assert local.failure_reason is FailureReason.JOINT_LIMIT
@@ -142,7 +144,7 @@ def test_quarter_arc_is_completed_without_a_jump(panda):
     assert np.abs(np.diff(back.q_dense, axis=0)).max() < 0.1
     # With the default steps (the waypoints themselves, 2 cm apart) one forward start gets
     # through the wrist's near-singular stretch without a jump.
-    jp = solve_path(panda, path)
+    jp = solve_path(panda, path, IkOptions(limit_margin_fraction=0.0))
     assert jp.success
     _check_reached(panda, path, jp)
     assert np.abs(np.diff(jp.q_dense, axis=0)).max() < IkOptions().max_joint_jump
@@ -166,7 +168,8 @@ def test_self_collision_is_a_failure(panda):
     pairs = checker.colliding_pairs(q)
     assert pairs and all(a != b for a, b in pairs)
     target = panda.tool_pose(q)
-    options = IkOptions(max_starts=1, backward_starts=0)
+    # (no limit margin: the random posture may lie within 3 % of a limit)
+    options = IkOptions(max_starts=1, backward_starts=0, limit_margin_fraction=0.0)
     jp = solve_path(panda, [target, target], options, q_start=q)
     assert jp.start == "given"
     assert jp.failure_reason is FailureReason.SELF_COLLISION and jp.first_failure == 0

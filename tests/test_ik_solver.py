@@ -69,7 +69,9 @@ def test_error_falls_monotonically(panda):
 def test_random_reachable_poses_are_reached(name, panda, ur5, kinova):
     robot = {"panda": panda, "ur5": ur5, "kinova": kinova}[name]
     rng = np.random.default_rng(11)
-    ik = DifferentialIk(robot, IkOptions(tol_position=1e-6, tol_orientation=1e-6))
+    # Targets of postures anywhere within the limits: no limit margin.
+    o = IkOptions(tol_position=1e-6, tol_orientation=1e-6, limit_margin_fraction=0.0)
+    ik = DifferentialIk(robot, o)
     restarts = []
     for _ in range(40):
         target = robot.tool_pose(robot.random_configuration(rng))

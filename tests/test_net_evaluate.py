@@ -35,7 +35,7 @@ def test_rows_equal_direct_metrics(setup: tuple[Path, IRMTNet, Labels]) -> None:
     root, model, labels = setup
     result = evaluate(model, labels, root, "test", batch_size=2)
     samples = ds.load_samples(root, "test")
-    assert set(result.region) == {CENTER_BIAS, *METHOD_NAMES.values()}
+    assert set(result.region) == {CENTER_BIAS, METHOD_NAMES["v"], METHOD_NAMES["v+c"]}
     cb, net, base = [], [], []
     means = {}
     for s in ds.load_samples(root, "train"):

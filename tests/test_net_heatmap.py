@@ -107,4 +107,22 @@ def test_variant_errors(model: IRMTNet) -> None:
     with pytest.raises(NetError, match="needs the object"):
         heatmap_from_features(model, o_p, torch.tensor([0]), None, "v+c")
     with pytest.raises(NetError, match="not known"):
-        heatmap_from_features(model, o_p, torch.tensor([0]), torch.tensor([0]), "c")  # type: ignore[arg-type]
+        heatmap_from_features(model, o_p, torch.tensor([0]), torch.tensor([0]), "x")  # type: ignore[arg-type]
+    with pytest.raises(NetError, match="needs the object"):
+        heatmap_from_features(model, o_p, torch.tensor([0]), None, "c")
+
+
+def test_gradient_from_c_alone_adds_up(model: IRMTNet) -> None:
+    # eq. 4 is linear in the gradient before the ReLU: grad(v) + grad(c) = grad(v+c), so
+    # where both single-source maps' element-wise terms are positive the sums agree; check
+    # the pre-ReLU identity through the three maps' definitions on random features.
+    torch.manual_seed(4)
+    o_p = torch.rand(2, 256, 6, 6)
+    a, c = torch.tensor([1, 2]), torch.tensor([0, 3])
+    hv = heatmap_from_features(model, o_p, a, c, "v")
+    hc = heatmap_from_features(model, o_p, a, c, "c")
+    hvc = heatmap_from_features(model, o_p, a, c, "v+c")
+    assert hc.shape == (2, 6, 6) and bool((hc >= 0).all())
+    assert not torch.allclose(hc, hv)
+    # ReLU(x + y) <= ReLU(x) + ReLU(y), element-wise, hence for the channel sums
+    assert bool((hvc <= hv + hc + 1e-6).all())

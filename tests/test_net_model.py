@@ -123,5 +123,7 @@ def test_backbone_weights_from_local_file(tmp_path, caplog) -> None:
     with pytest.raises(ConfigError, match="not a file"):
         IRMTNet(NetConfig.tiny(backbone_weights=str(tmp_path / "missing.pth")))
     torch.save(torchvision.models.resnet50(weights=None).state_dict(), tmp_path / "r50.pth")
-    with pytest.raises(ConfigError, match="does not fit"):
+    with pytest.raises(ConfigError, match="does not fit") as info:
         IRMTNet(NetConfig.tiny(backbone_weights=str(tmp_path / "r50.pth")))
+    # the mismatched layers are named, with both shapes
+    assert "layer1.0.conv1.weight (64, 64, 1, 1) vs (64, 64, 3, 3)" in str(info.value)

@@ -232,9 +232,18 @@ def test_camera_sees_the_whole_box():
     corners = np.array(
         [[x, y, z] for x in bounds[:, 0] for y in bounds[:, 1] for z in bounds[:, 2]]
     )
-    axis = (target - pos) / np.linalg.norm(target - pos)
-    rays = (corners - pos) / np.linalg.norm(corners - pos, axis=1, keepdims=True)
-    assert np.degrees(np.arccos(rays @ axis)).max() < 37.5  # half of meshcat's 75° view
+    # issue 13: the box, not its bounding sphere, fills the view (meshcat's 75° vertical
+    # field; a 4:3 page or wider): every corner within the frustum, one near its edge
+    forward = (target - pos) / np.linalg.norm(target - pos)
+    right = np.cross(forward, [0, 0, 1.0])
+    right /= np.linalg.norm(right)
+    up = np.cross(right, forward)
+    v = corners - pos
+    depth = v @ forward
+    tv = np.tan(np.radians(37.5))
+    vert, horiz = np.abs(v @ up) / depth, np.abs(v @ right) / depth
+    assert np.all(depth > 0) and vert.max() <= tv and horiz.max() <= tv * 4 / 3
+    assert max(vert.max() / tv, horiz.max() / (tv * 4 / 3)) > 0.85  # framed tightly
     assert pos[2] > target[2] and pos[1] < target[1]  # above, on the robot's right side
 
 

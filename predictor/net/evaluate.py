@@ -52,9 +52,10 @@ __all__ = [
 ]
 
 CENTER_BIAS = "Center bias"
-#: Table II's row names of the two eq. 4 variants.
+#: Table II's row names of the two eq. 4 variants (and of the gradient from c alone).
 METHOD_NAMES: dict[str, str] = {
     "v": "IRMT-Net (grad. from v)",
+    "c": "IRMT-Net (grad. from c)",
     "v+c": "IRMT-Net (grad. from v and c)",
 }
 NET = "IRMT-Net"
@@ -369,7 +370,8 @@ def evaluate_checkpoint(
     checkpoint: str | Path, data: str | Path, split: str = "test", **kwargs: Any
 ) -> Evaluation:
     """:func:`evaluate` with the network of a checkpoint."""
-    model, labels, _ = load_model(checkpoint)
+    model, labels, config = load_model(checkpoint)
     result = evaluate(model, labels, data, split, **kwargs)
     result.meta["checkpoint"] = str(checkpoint)
+    result.meta["config"] = config.to_dict()
     return result

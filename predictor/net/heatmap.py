@@ -7,7 +7,8 @@ y_o = Fc_o(h_p) the logits (before softmax) of the commanded action v and object
 element-wise before the sum over channels k, as eq. 4 writes it. Table II's two variants:
 
 - ``"v"`` ("grad. from v"): only ∂y_v/∂o_p;
-- ``"v+c"`` ("grad. from v and c"): ∂y_v/∂o_p + ∂y_o/∂o_p.
+- ``"v+c"`` ("grad. from v and c"): ∂y_v/∂o_p + ∂y_o/∂o_p;
+- ``"c"`` (an ablation beside Table VI's): only ∂y_o/∂o_p.
 
 The n×n map is resized bilinearly to the image size, giving the region R.
 """
@@ -22,11 +23,20 @@ from torch.nn import functional as F
 
 from predictor.net.model import IRMTNet, NetError
 
-__all__ = ["VARIANTS", "Variant", "gradient_heatmap", "heatmap_from_features", "resize_heatmap"]
+__all__ = [
+    "ALL_VARIANTS",
+    "VARIANTS",
+    "Variant",
+    "gradient_heatmap",
+    "heatmap_from_features",
+    "resize_heatmap",
+]
 
-Variant = Literal["v", "v+c"]
+Variant = Literal["v", "c", "v+c"]
 #: The two rows of Table II: "grad. from v", "grad. from v and c".
-VARIANTS: tuple[Variant, Variant] = ("v", "v+c")
+VARIANTS: tuple[Variant, ...] = ("v", "v+c")
+#: Every gradient source at test time: v, c or both.
+ALL_VARIANTS: tuple[Variant, ...] = ("v", "c", "v+c")
 
 
 def heatmap_from_features(
@@ -48,16 +58,16 @@ def heatmap_from_features(
     Returns:
         (B, n, n) non-negative heatmaps (no gradient attached).
     """
-    if variant not in VARIANTS:
-        raise NetError(f"heatmap variant {variant!r} is not known; use one of {list(VARIANTS)}")
-    if variant == "v+c" and obj is None:
-        raise NetError("heatmap variant 'v+c' needs the object indices; pass obj=")
+    if variant not in ALL_VARIANTS:
+        raise NetError(f"heatmap variant {variant!r} is not known; use one of {list(ALL_VARIANTS)}")
+    if variant in ("c", "v+c") and obj is None:
+        raise NetError(f"heatmap variant {variant!r} needs the object indices; pass obj=")
     with torch.enable_grad():
         o = o_p.detach().requires_grad_(True)
         out = model.static_from_features(o)
         rows = torch.arange(o.shape[0], device=o.device)
-        score = out.y_v[rows, action.long()].sum()
-        if variant == "v+c":
+        score = out.y_v[rows, action.long()].sum() if variant != "c" else 0.0
+        if variant in ("c", "v+c"):
             score = score + out.y_o[rows, obj.long()].sum()
         (grad,) = torch.autograd.grad(score, o)
     return torch.relu(grad * o.detach()).sum(dim=1)

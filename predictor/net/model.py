@@ -62,6 +62,8 @@ BACKBONES: dict[str, tuple[str, tuple[int, int, int, int]]] = {
 _IMAGENET_MEAN = (0.485, 0.456, 0.406)
 _IMAGENET_STD = (0.229, 0.224, 0.225)
 _ACTIVATIONS = ("relu", "gelu", "tanh", "identity")
+#: Trajectory heads: Fc_t (eq. 5) or Table III's LSTM baseline.
+TRAJECTORY_HEADS = ("mlp", "lstm")
 
 
 class NetError(PredictionError):
@@ -92,6 +94,20 @@ class NetConfig:
             ``tanh`` or ``identity``).
         backbone_weights: path of a local torchvision state dict for the full ResNet (keys
             ``conv1.weight``, ``layer1.0...``; ``fc.*`` is ignored), or ``""`` for random init.
+        dilated: the dilated layout of the Hotspots code (``dr50_n28``): the first blocks of
+            stages 3 and 4 keep stride 1 with dilation 2 and 4, so the output stride is 8
+            (n = 28 at 224 px; with ``stage = 4``, d = 2048 for ResNet-50).
+        freeze_backbone: keep every backbone weight fixed (no gradient, BatchNorm in eval
+            mode, the forward pass under ``no_grad``: the Hotspots code's choice, and the
+            largest memory saving).
+        train_from_stage: 0 trains the whole backbone; k in 1..4 freezes the stem and the
+            stages before k (k = 1: the stem only) and trains stage k onwards.
+        video_branch: ``False`` is Table VI's "no video action classification branch": no
+            frames are read, Fc_v is trained on h_p of the positive image, and the margin loss
+            (whose anchor is h_v) is dropped.
+        trajectory_head: ``"mlp"`` (Fc_t, eq. 5) or ``"lstm"``, Table III's ResNet + LSTM
+            baseline: the same fusion h_tra fed to an LSTM at each of the M steps, whose
+            hidden state (``trajectory_hidden[0]`` wide) a linear layer maps to the point.
     """
 
     backbone: str = "resnet50"
@@ -111,6 +127,11 @@ class NetConfig:
     trajectory_hidden: tuple[int, int] = (512, 256)
     activation: str = "relu"
     backbone_weights: str = ""
+    dilated: bool = False
+    freeze_backbone: bool = False
+    train_from_stage: int = 0
+    video_branch: bool = True
+    trajectory_head: str = "mlp"
 
     def __post_init__(self) -> None:
         if self.backbone not in BACKBONES:
@@ -142,6 +163,31 @@ class NetConfig:
                 f"model.trajectory_hidden = {self.trajectory_hidden} must hold two widths"
             )
         object.__setattr__(self, "trajectory_hidden", tuple(int(w) for w in self.trajectory_hidden))
+        if not 0 <= self.train_from_stage <= self.stage:
+            raise ConfigError(
+                f"model.train_from_stage = {self.train_from_stage} must be 0 (train all) or a "
+                f"stage 1..{self.stage} of the cut backbone; use model.freeze_backbone = true "
+                "to freeze it whole"
+            )
+        if self.trajectory_head not in TRAJECTORY_HEADS:
+            raise ConfigError(
+                f"model.trajectory_head = {self.trajectory_head!r}; use one of "
+                f"{list(TRAJECTORY_HEADS)}"
+            )
+
+    @classmethod
+    def hotspots_224(cls, **changes: Any) -> NetConfig:
+        """The paper's network on one GPU: ResNet-50 in the Hotspots code's dilated layout at
+        224 px (n = 28, d = 2048), frozen, T = 16."""
+        base = cls(stage=4, image_size=224, dilated=True, freeze_backbone=True)
+        return replace(base, **changes)
+
+    @property
+    def frozen_modules(self) -> int:
+        """How many leading modules of the backbone (stem = 4, then one per stage) are frozen."""
+        if self.freeze_backbone:
+            return 4 + self.stage
+        return 0 if self.train_from_stage == 0 else 3 + self.train_from_stage
 
     @classmethod
     def tiny(cls, **changes: Any) -> NetConfig:
@@ -166,7 +212,9 @@ class NetConfig:
 
     @property
     def stride(self) -> int:
-        """Backbone output stride [px]: 4, 8, 16, 32 after stages 1..4."""
+        """Backbone output stride [px]: 4, 8, 16, 32 after stages 1..4 (dilated: 4, 8, 8, 8)."""
+        if self.dilated:
+            return 2 ** (min(self.stage, 2) + 1)
         return 2 ** (self.stage + 1)
 
     @property
@@ -214,16 +262,33 @@ def _activation(name: str) -> nn.Module:
     }[name]
 
 
-class Backbone(nn.Module):
-    """A torchvision ResNet cut after stage ``config.stage``.
+def _dilate(resnet: nn.Module) -> None:
+    """The Hotspots code's ``dr50_n28`` layout on a torchvision ResNet: the first block of
+    stage 3 (stage 4) gets stride 1 and dilation 2 (4) in its strided 3x3 convolution, and
+    stride 1 in its downsample; the other blocks are unchanged (as ``DilatedResNet`` builds
+    them). Parameter names and shapes stay those of the ResNet, so its weights load."""
+    for layer, d in ((resnet.layer3, 2), (resnet.layer4, 4)):
+        block = layer[0]
+        conv = block.conv2 if hasattr(block, "conv3") else block.conv1  # Bottleneck / Basic
+        conv.stride, conv.dilation, conv.padding = (1, 1), (d, d), (d, d)
+        if block.downsample is not None:
+            block.downsample[0].stride = (1, 1)
 
-    (N, 3, S, S) images in [0, 1] -> (N, d, n, n) features.
+
+class Backbone(nn.Module):
+    """A torchvision ResNet cut after stage ``config.stage``, optionally dilated and frozen.
+
+    (N, 3, S, S) images in [0, 1] -> (N, d, n, n) features.  The frozen leading modules
+    (:attr:`NetConfig.frozen_modules`) run under ``no_grad`` and stay in eval mode.
+    ``channels_last`` (set by the trainer) runs the convolutions in NHWC memory order.
     """
 
     def __init__(self, config: NetConfig) -> None:
         super().__init__()
         ctor = getattr(torchvision.models, BACKBONES[config.backbone][0])
         resnet = ctor(weights=None)
+        if config.dilated:
+            _dilate(resnet)
         if config.backbone_weights:
             load_backbone_weights(resnet, config.backbone_weights)
         else:
@@ -234,11 +299,30 @@ class Backbone(nn.Module):
         layers: list[nn.Module] = [resnet.conv1, resnet.bn1, resnet.relu, resnet.maxpool]
         layers += [resnet.layer1, resnet.layer2, resnet.layer3, resnet.layer4][: config.stage]
         self.body = nn.Sequential(*layers)
+        self.frozen = config.frozen_modules
+        self.channels_last = False
+        for module in list(self.body)[: self.frozen]:
+            for p in module.parameters():
+                p.requires_grad_(False)
         self.register_buffer("mean", torch.tensor(_IMAGENET_MEAN).view(1, 3, 1, 1), False)
         self.register_buffer("std", torch.tensor(_IMAGENET_STD).view(1, 3, 1, 1), False)
 
+    def train(self, mode: bool = True) -> Backbone:
+        super().train(mode)
+        for module in list(self.body)[: self.frozen]:
+            module.train(False)
+        return self
+
     def forward(self, images: Tensor) -> Tensor:
-        return self.body((images - self.mean) / self.std)
+        x = (images - self.mean) / self.std
+        if self.channels_last:
+            x = x.contiguous(memory_format=torch.channels_last)
+        if self.frozen:
+            with torch.no_grad():
+                x = self.body[: self.frozen](x)
+        if self.frozen < len(self.body):
+            x = self.body[self.frozen :](x)
+        return x
 
 
 def load_backbone_weights(resnet: nn.Module, path: str | Path) -> None:
@@ -253,6 +337,17 @@ def load_backbone_weights(resnet: nn.Module, path: str | Path) -> None:
     if isinstance(state, dict) and "state_dict" in state:
         state = state["state_dict"]
     state = {k.removeprefix("module."): v for k, v in state.items() if not k.startswith("fc.")}
+    own = resnet.state_dict()
+    mismatched = [
+        f"{k} {tuple(v.shape)} vs {tuple(own[k].shape)}"
+        for k, v in state.items()
+        if k in own and tuple(getattr(v, "shape", ())) != tuple(own[k].shape)
+    ]
+    if mismatched:
+        raise ConfigError(
+            f"{path} does not fit this ResNet: {len(mismatched)} layers of another shape, "
+            f"{mismatched[:4]}; give the weights file of the same depth as model.backbone"
+        )
     try:
         missing, unexpected = resnet.load_state_dict(state, strict=False)
     except RuntimeError as exc:  # tensor size mismatch
@@ -284,11 +379,13 @@ class NetOutput:
     """Everything one training forward pass yields (see the module docstring for shapes).
 
     ``h_n`` is ``None`` when no negative images were given; ``trajectory`` is (B, M, 3) [m] in
-    the interaction frame, relative to its start.
+    the interaction frame, relative to its start.  Without the video branch
+    (``NetConfig.video_branch = False``) ``y_v`` is Fc_v(h_p), the positive image's action
+    logits, and ``h_v`` is ``None``.
     """
 
     y_v: Tensor
-    h_v: Tensor
+    h_v: Tensor | None
     o_p: Tensor
     h_p: Tensor
     y_o: Tensor
@@ -307,19 +404,20 @@ class IRMTNet(nn.Module):
         p = config.projection_channels or d
         self.backbone = Backbone(config)
         # video action classification branch
-        self.position = nn.Parameter(torch.zeros(1, config.frames, d))
-        nn.init.normal_(self.position, std=0.02)
-        layer = nn.TransformerEncoderLayer(
-            d_model=d,
-            nhead=config.transformer_heads,
-            dim_feedforward=config.transformer_ff,
-            dropout=config.dropout,
-            batch_first=True,
-        )
-        self.encoder = nn.TransformerEncoder(
-            layer, num_layers=config.transformer_layers, enable_nested_tensor=False
-        )
-        self.fc_e = nn.Linear(config.frames, 1)  # W_e of eq. 1, 1 x T
+        if config.video_branch:
+            self.position = nn.Parameter(torch.zeros(1, config.frames, d))
+            nn.init.normal_(self.position, std=0.02)
+            layer = nn.TransformerEncoderLayer(
+                d_model=d,
+                nhead=config.transformer_heads,
+                dim_feedforward=config.transformer_ff,
+                dropout=config.dropout,
+                batch_first=True,
+            )
+            self.encoder = nn.TransformerEncoder(
+                layer, num_layers=config.transformer_layers, enable_nested_tensor=False
+            )
+            self.fc_e = nn.Linear(config.frames, 1)  # W_e of eq. 1, 1 x T
         self.fc_v = nn.Linear(d, config.num_actions)  # W_v of eq. 2
         self.g = _activation(config.activation)
         # interaction region branch
@@ -334,13 +432,17 @@ class IRMTNet(nn.Module):
         self.motion_embedding = nn.Linear(config.num_motions, e, bias=False)
         self.fc_m = nn.Linear(d, e)
         h1, h2 = config.trajectory_hidden
-        self.fc_t = nn.Sequential(
-            nn.Linear(e, h1),
-            nn.ReLU(),
-            nn.Linear(h1, h2),
-            nn.ReLU(),
-            nn.Linear(h2, config.points * 3),
-        )
+        if config.trajectory_head == "lstm":  # Table III's ResNet + LSTM baseline
+            self.lstm = nn.LSTM(e, h1, batch_first=True)
+            self.lstm_out = nn.Linear(h1, 3)
+        else:
+            self.fc_t = nn.Sequential(
+                nn.Linear(e, h1),
+                nn.ReLU(),
+                nn.Linear(h1, h2),
+                nn.ReLU(),
+                nn.Linear(h2, config.points * 3),
+            )
 
     # -- branches ---------------------------------------------------------------------------------
 
@@ -351,6 +453,11 @@ class IRMTNet(nn.Module):
 
     def video(self, frames: Tensor) -> tuple[Tensor, Tensor]:
         """Video branch: frames (B, T, 3, S, S) -> (y_v logits (B, A), h_v (B, d))."""
+        if not self.config.video_branch:
+            raise ConfigError(
+                "this network has no video branch (model.video_branch = false); its action "
+                "logits come from the image: use static()"
+            )
         if frames.ndim != 5 or frames.shape[1] != self.config.frames:
             raise ConfigError(
                 f"frames have shape {tuple(frames.shape)}; expected (B, {self.config.frames}, 3, "
@@ -382,14 +489,18 @@ class IRMTNet(nn.Module):
         h_c = self.motion_embedding(onehot)
         h_m = torch.relu(self.fc_m(h_p))
         h_tra = h_c * h_m  # eq. 5
-        raw = self.fc_t(h_tra).view(-1, self.config.points, 3)
+        if self.config.trajectory_head == "lstm":
+            steps = h_tra[:, None, :].expand(-1, self.config.points, -1)
+            raw = self.lstm_out(self.lstm(steps)[0])
+        else:
+            raw = self.fc_t(h_tra).view(-1, self.config.points, 3)
         return raw - raw[:, :1]  # relative to its first point, as the data are (J[0] = 0)
 
     # -- whole network ----------------------------------------------------------------------------
 
     def forward(
         self,
-        frames: Tensor,
+        frames: Tensor | None,
         positive: Tensor,
         motion: Tensor,
         negative: Tensor | None = None,
@@ -397,17 +508,25 @@ class IRMTNet(nn.Module):
         """One training pass.
 
         Args:
-            frames: (B, T, 3, S, S) video frames in [0, 1].
+            frames: (B, T, 3, S, S) video frames in [0, 1] (ignored, may be ``None``,
+                without the video branch).
             positive: (B, 3, S, S) static images of the video's object category.
             motion: (B,) motion class indices.
             negative: (B, 3, S, S) static images of another category, or ``None``.
         """
         b = positive.shape[0]
-        y_v, h_v = self.video(frames)
+        if not self.config.video_branch:
+            negative = None  # the margin loss needs h_v
         statics = positive if negative is None else torch.cat([positive, negative])
         o = self.features(statics)
         h = self.interaction(o)
         h_p, h_n = (h, None) if negative is None else (h[:b], h[b:])
+        if self.config.video_branch:
+            if frames is None:
+                raise ConfigError("the video branch needs frames (B, T, 3, S, S)")
+            y_v, h_v = self.video(frames)
+        else:
+            y_v, h_v = self.fc_v(h_p), None
         return NetOutput(
             y_v=y_v,
             h_v=h_v,

@@ -6,6 +6,23 @@ The config file (TOML or JSON) has three sections, each optional, every key with
     [loss]    # LossWeights: action, margin, object, trajectory (λ of eq. 7), margin_value
     [train]   # TrainConfig: seed, epochs, batch_size, lr, ...
 
+The paper's configuration on one GPU (``benchmarks/train_memory.py`` measures each option)::
+
+    [model]
+    freeze_backbone = true      # or train_from_stage = 3
+    dilated = true              # with image_size = 224: n = 28 (the Hotspots layout)
+    image_size = 224
+    [train]
+    device = "auto"             # CUDA when present
+    precision = "bf16"          # or "fp16" (grad scaler), "fp32"
+    accumulate = 8              # batch_size 64 in 8 micro-batches of 8
+    channels_last = true
+    num_workers = 4             # decode the PNG / JPEG clips in 4 processes
+    cache = false               # (the cache lives in each worker otherwise)
+
+Table III's baseline is ``model.trajectory_head = "lstm"``; Table VI's ablations are
+``model.video_branch = false``, ``loss.margin = 0`` and ``loss.object = 0``.
+
 The resolved configuration (every setting, with the class counts taken from the data set) is
 written to ``<out>/config.json``.  The output folder also receives ``checkpoint.pt`` (latest
 state: model, optimizer, RNG, position in the epoch, loss history), ``loss_log.csv`` (one row a
@@ -23,6 +40,7 @@ from __future__ import annotations
 
 import csv
 import io
+import itertools
 import json
 import logging
 import math
@@ -71,6 +89,7 @@ log = logging.getLogger(__name__)
 
 CHECKPOINT_FORMAT = "irmt-net-checkpoint/1"
 CHECKPOINT_NAME = "checkpoint.pt"
+PRECISIONS = ("fp32", "bf16", "fp16")
 LOG_COLUMNS = (
     "step",
     "epoch",
@@ -104,6 +123,13 @@ class TrainConfig:
         threads: ``torch.set_num_threads`` (0: leave as is).
         cache: keep decoded images in memory.
         grad_clip: clip the gradient norm to this value (0: off).
+        precision: ``"fp32"``, or mixed precision under ``torch.autocast``: ``"bf16"`` or
+            ``"fp16"`` (with a gradient scaler).
+        accumulate: split each batch into this many micro-batches whose gradients add up
+            before the optimizer step (same step count and effective batch; the activations
+            of one micro-batch at a time).
+        channels_last: run the backbone's convolutions in NHWC memory order.
+        device: ``"cpu"``, ``"cuda"``, ``"cuda:N"`` or ``"auto"`` (CUDA when present).
     """
 
     seed: int = 0
@@ -120,6 +146,10 @@ class TrainConfig:
     threads: int = 0
     cache: bool = True
     grad_clip: float = 0.0
+    precision: str = "fp32"
+    accumulate: int = 1
+    channels_last: bool = False
+    device: str = "cpu"
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "betas", tuple(float(b) for b in self.betas))
@@ -131,6 +161,24 @@ class TrainConfig:
                 raise ConfigError(f"train.{name} = {getattr(self, name)} must be >= 0")
         if not self.lr > 0:
             raise ConfigError(f"train.lr = {self.lr} must be > 0")
+        if self.precision not in PRECISIONS:
+            raise ConfigError(
+                f"train.precision = {self.precision!r}; use one of {list(PRECISIONS)}"
+            )
+        if self.accumulate < 1:
+            raise ConfigError(f"train.accumulate = {self.accumulate} must be >= 1")
+        if not (self.device in ("cpu", "cuda", "auto") or self.device.startswith("cuda:")):
+            raise ConfigError(
+                f"train.device = {self.device!r}; use 'cpu', 'cuda', 'cuda:N' or 'auto'"
+            )
+
+    def torch_device(self) -> torch.device:
+        """The device to train on (``"auto"``: CUDA when present, else the CPU)."""
+        if self.device == "auto":
+            return torch.device("cuda" if torch.cuda.is_available() else "cpu")
+        if self.device.startswith("cuda") and not torch.cuda.is_available():
+            raise ConfigError(f"train.device = {self.device!r} but no CUDA device is present")
+        return torch.device(self.device)
 
 
 @dataclass(frozen=True)
@@ -378,19 +426,80 @@ def _sync_buffers(model: nn.Module, ddp: _Dist) -> None:
 
 
 def _batches(
-    dataset: IRMTDataset, sampler: DistributedSampler, per_rank: int, skip: int, workers: int
+    dataset: IRMTDataset,
+    sampler: DistributedSampler,
+    per_rank: int,
+    skip: int,
+    workers: int,
+    pin: bool = False,
 ) -> Iterator[dict[str, torch.Tensor]]:
+    """The rank's batches from position ``skip``; ``workers`` processes decode the PNG / JPEG
+    frames and images in parallel (``pin``: page-locked memory for a CUDA device)."""
     indices = list(sampler)[skip * per_rank :]
     loader = DataLoader(
         torch.utils.data.Subset(dataset, indices),
         batch_size=per_rank,
         shuffle=False,
         num_workers=workers,
+        pin_memory=pin,
         drop_last=False,
         # a generator of its own, so that creating the iterator leaves torch's RNG alone
         generator=torch.Generator().manual_seed(0),
     )
     yield from loader
+
+
+def _micro_batches(batch: dict[str, torch.Tensor], parts: int) -> list[dict[str, torch.Tensor]]:
+    n = int(batch["positive"].shape[0])
+    parts = max(1, min(parts, n))
+    bounds = np.linspace(0, n, parts + 1).round().astype(int)
+    return [{k: v[a:b] for k, v in batch.items()} for a, b in itertools.pairwise(bounds)]
+
+
+def _step(
+    net: nn.Module,
+    batch: dict[str, torch.Tensor],
+    config: RunConfig,
+    device: torch.device,
+    scaler: Any,
+    ddp: _Dist,
+) -> dict[str, float]:
+    """Forward and backward of one batch (in ``train.accumulate`` micro-batches, under
+    autocast for bf16 / fp16); returns the loss terms of the whole batch. The gradients are
+    left in the parameters (scaled when fp16)."""
+    import contextlib
+
+    tc, mc = config.train, config.model
+    dtype = {"bf16": torch.bfloat16, "fp16": torch.float16}.get(tc.precision)
+    use_negative = mc.video_branch and config.loss.margin != 0.0
+    chunks = _micro_batches(batch, tc.accumulate)
+    n = float(batch["positive"].shape[0])
+    sums = dict.fromkeys(LOG_COLUMNS[4:], 0.0)
+    for k, chunk in enumerate(chunks):
+        chunk = {key: v.to(device, non_blocking=True) for key, v in chunk.items()}
+        weight = chunk["positive"].shape[0] / n
+        last = k == len(chunks) - 1
+        sync = net.no_sync() if ddp.active and not last else contextlib.nullcontext()
+        autocast = (
+            torch.autocast(device.type, dtype=dtype)
+            if dtype is not None
+            else contextlib.nullcontext()
+        )
+        with sync:
+            with autocast:
+                output = net(
+                    chunk["frames"] if mc.video_branch else None,
+                    chunk["positive"],
+                    chunk["motion"],
+                    chunk["negative"] if use_negative else None,
+                )
+                losses: Losses = total_loss(
+                    output, chunk["action"], chunk["object"], chunk["trajectory"], config.loss
+                )
+            scaler.scale(losses.total * weight).backward()
+        for key, value in losses.items().items():
+            sums[key] += weight * value
+    return sums
 
 
 def _write_log(out: Path, history: list[dict[str, float]]) -> None:
@@ -502,8 +611,17 @@ def _train(
         model.load_state_dict(ckpt.model_state)
     else:
         model = IRMTNet(mc)
+    device = tc.torch_device()
+    model.to(device)
+    if tc.channels_last:
+        model.to(memory_format=torch.channels_last)
+        model.backbone.channels_last = True
+    scaler = torch.amp.GradScaler(device.type, enabled=tc.precision == "fp16")
     optimizer = torch.optim.Adam(
-        model.parameters(), lr=tc.lr, betas=tc.betas, weight_decay=tc.weight_decay
+        [p for p in model.parameters() if p.requires_grad],
+        lr=tc.lr,
+        betas=tc.betas,
+        weight_decay=tc.weight_decay,
     )
     epoch, skip, step, elapsed0 = 0, 0, 0, 0.0
     history: list[dict[str, float]] = []
@@ -567,19 +685,17 @@ def _train(
     while not stopped and epoch < tc.epochs:
         sampler.set_epoch(epoch)
         b = skip
-        for batch in _batches(dataset, sampler, per_rank, skip, tc.num_workers):
-            output = net(batch["frames"], batch["positive"], batch["motion"], batch["negative"])
-            losses: Losses = total_loss(
-                output, batch["action"], batch["object"], batch["trajectory"], config.loss
-            )
+        pin = device.type == "cuda"
+        for batch in _batches(dataset, sampler, per_rank, skip, tc.num_workers, pin):
             optimizer.zero_grad(set_to_none=True)
-            losses.total.backward()
+            items = _step(net, batch, config, device, scaler, ddp)
             if tc.grad_clip:
+                scaler.unscale_(optimizer)
                 nn.utils.clip_grad_norm_(model.parameters(), tc.grad_clip)
-            optimizer.step()
+            scaler.step(optimizer)
+            scaler.update()
             step += 1
             b += 1
-            items = losses.items()
             if ddp.active:
                 vec = torch.tensor([items[k] for k in LOG_COLUMNS[4:]], dtype=torch.float64)
                 dist.all_reduce(vec)
@@ -601,6 +717,8 @@ def _train(
     if stopped:
         stopped_by = stopped
     _sync_buffers(model, ddp)
+    if device.type != "cpu":
+        model.to("cpu")
     if ddp.rank == 0:
         _plot_curves(out / "loss_curves.png", history)
     model.eval()

@@ -1,19 +1,37 @@
-"""Shared pieces of the CLI: the rich console and the one way a command fails."""
+"""Shared pieces of the CLI: the rich console, the one way a command fails, and escaping of
+text that came from an input (commands, names, file contents) before it reaches the terminal."""
 
 from __future__ import annotations
 
+import re
 from typing import NoReturn
 
 import typer
 from rich.console import Console
+from rich.markup import escape
 
-__all__ = ["console", "fail"]
+__all__ = ["console", "err_console", "fail", "print_error", "safe"]
 
 console = Console()
-err_console = Console(stderr=True)
+err_console = Console(stderr=True, soft_wrap=True)  # messages hold paths: never broken
+
+# C0 controls but tab and newline, DEL, C1 controls (ESC starts ANSI sequences; CSI is \x9b).
+_CONTROL = re.compile(r"[\x00-\x08\x0b-\x1f\x7f-\x9f]")
+
+
+def safe(text: object) -> str:
+    """``text`` as rich markup that prints it literally: control characters (ANSI escapes
+    included) shown as ``\\x1b``-style codes, and rich markup (``[red]``) escaped."""
+    plain = _CONTROL.sub(lambda m: f"\\x{ord(m.group()):02x}", str(text))
+    return escape(plain)
+
+
+def print_error(message: str, *, title: str = "error") -> None:
+    """Print ``message`` (what was wrong and what to do) to stderr, escaped (:func:`safe`)."""
+    err_console.print(f"[bold red]{title}:[/bold red] {safe(message)}", highlight=False)
 
 
 def fail(message: str, code: int = 2) -> NoReturn:
     """Print an error (what was wrong and what to do) to stderr and exit with ``code``."""
-    err_console.print(f"[bold red]error:[/bold red] {message}", highlight=False)
+    print_error(message)
     raise typer.Exit(code)

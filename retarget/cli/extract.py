@@ -91,19 +91,23 @@ def register(app: typer.Typer) -> None:
             typer.Option(help="Camera pose in the base frame, JSON (default: the recording's)."),
         ] = None,
         depth_scale: Annotated[
-            float | None, typer.Option(help="Metres per depth unit (default: the recording's).")
+            float | None, typer.Option(help="Depth scale [m/unit] (default: the recording's).")
         ] = None,
-        depth_window: Annotated[int, typer.Option(help="Depth median window, in pixels.")] = 5,
-        min_depth: Annotated[float, typer.Option(help="Valid depth from (metres).")] = 0.1,
-        max_depth: Annotated[float, typer.Option(help="Valid depth up to (metres).")] = 10.0,
+        depth_window: Annotated[int, typer.Option(help="Depth median window [px].")] = 5,
+        min_depth: Annotated[float, typer.Option(help="Nearest valid depth [m].")] = 0.1,
+        max_depth: Annotated[float, typer.Option(help="Farthest valid depth [m].")] = 10.0,
         max_depth_change: Annotated[
             float,
             typer.Option(
-                help="Largest relative depth change from the previous kept centre (0: off)."
+                help="Largest relative depth change from the previous kept centre [-] (0: off)."
             ),
         ] = 0.10,
-        filter_width: Annotated[int, typer.Option(help="Moving-average width (1: off).")] = 5,
-        min_score: Annotated[float, typer.Option(help="Ignore boxes scoring below.")] = 0.0,
+        filter_width: Annotated[
+            int, typer.Option(help="Moving-average width [frames] (1: off).")
+        ] = 5,
+        min_score: Annotated[
+            float, typer.Option(help="Ignore boxes scoring below this [-].")
+        ] = 0.0,
         sample_id: Annotated[
             str | None, typer.Option("--id", help="Sample id (default from motion+recording).")
         ] = None,
@@ -236,7 +240,72 @@ def register(app: typer.Typer) -> None:
             files.append(pred.save(prediction))
         _summary_extract(ex, stored, files)
 
-    motions = typer.Typer(help="User motions: templates made from demonstrations.")
+    motions = typer.Typer(
+        help="The command vocabulary (actions, objects, motions); user motions from"
+        " demonstrations.",
+        invoke_without_command=True,
+        no_args_is_help=False,
+    )
+
+    @motions.callback()
+    def motions_list(
+        ctx: typer.Context,
+        folder: Annotated[
+            Path | None, typer.Option(help="User motion folder (default $IRMT_HOME/motions).")
+        ] = None,
+        json_out: Annotated[
+            bool, typer.Option("--json", help="Print JSON instead of tables.")
+        ] = False,
+    ) -> None:
+        """List the words a command may use: every motion (its action, objects and what it
+        does, built-in or user), then every action and every object. A command is a motion
+        and an object, e.g. "pull open drawer"."""
+        if ctx.invoked_subcommand is not None:
+            return
+        import json
+
+        from rich.table import Table
+
+        from predictor.errors import PredictionError
+        from predictor.vocabulary import default_vocabulary, load_user_motions
+
+        try:
+            vocab = default_vocabulary(user_motions=False)
+            user = load_user_motions(folder, strict=False)
+            vocab = vocab.extend(user) if user else vocab
+        except (PredictionError, OSError) as exc:
+            fail(str(exc))
+        rows = [
+            {
+                "motion": s.name,
+                "action": s.action,
+                "objects": list(s.objects),
+                "description": s.description,
+                "source": "built-in" if s.source == "table-i" else "user",
+                "file": None if s.source == "table-i" else s.source,
+            }
+            for s in vocab.motions
+        ]
+        if json_out:
+            data = {"motions": rows, "actions": list(vocab.actions), "objects": list(vocab.objects)}
+            print(json.dumps(data, indent=2))
+            return
+        table = Table(title=f"Motions ({len(rows)}; user motions: {len(user)})")
+        for col in ("motion", "action", "objects", "what it does", "source"):
+            table.add_column(col)
+        for r in rows:
+            table.add_row(
+                r["motion"], r["action"], ", ".join(r["objects"]), r["description"], r["source"]
+            )
+        console.print(table, markup=False)
+        console.print(f"actions: {', '.join(vocab.actions)}", highlight=False, markup=False)
+        console.print(f"objects: {', '.join(vocab.objects)}", highlight=False, markup=False)
+        console.print(
+            'a command is a motion and an object, e.g. "pull open drawer"; '
+            "irmt motions add NAME --from DATASET makes a new motion",
+            highlight=False,
+            markup=False,
+        )
 
     @motions.command("add")
     def motions_add(
@@ -260,8 +329,8 @@ def register(app: typer.Typer) -> None:
         force: Annotated[bool, typer.Option(help="Replace an existing user motion.")] = False,
     ) -> None:
         """Make a template from the recorded trajectories of a motion (their mean after
-        aligning their headings) and save it as a user motion that ``irmt plan --command``
-        uses like a built-in one."""
+        aligning their headings) and save it as a user motion that irmt plan --command uses
+        like a built-in one."""
         import numpy as np
         from rich.table import Table
 

@@ -12,7 +12,7 @@ import json
 import logging
 import os
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 
@@ -55,12 +55,18 @@ def register(app: typer.Typer) -> None:
             ),
         ] = True,
         threads: Annotated[
-            int | None, typer.Option(help="torch threads (overrides train.threads).")
+            int | None,
+            typer.Option(help="CPU threads for torch [-] (overrides the config's threads)."),
         ] = None,
-        progress: Annotated[bool, typer.Option("--progress/--no-progress")] = True,
-        verbose: Annotated[bool, typer.Option("--verbose", "-v")] = False,
+        progress: Annotated[
+            bool, typer.Option("--progress/--no-progress", help="Show a progress bar per epoch.")
+        ] = True,
+        verbose: Annotated[
+            bool, typer.Option("--verbose", "-v", help="Log each step (INFO) to stderr.")
+        ] = False,
     ) -> None:
-        """Train IRMT-Net (eq. 7, Adam); writes config.json, checkpoint.pt, loss_log.csv/png."""
+        """Train IRMT-Net (the loss of eq. 7, Adam); writes config.json, checkpoint.pt and
+        loss_log.csv/png."""
         _need_torch()
         _setup_logging(verbose)
         from dataclasses import replace
@@ -129,7 +135,14 @@ def register(app: typer.Typer) -> None:
 
     @app.command("evaluate")
     def evaluate_cmd(
-        checkpoint: Annotated[Path, typer.Option("--checkpoint", help="checkpoint.pt")],
+        checkpoint: Annotated[
+            list[Path],
+            typer.Option(
+                "--checkpoint",
+                help="checkpoint.pt (repeat: the full model, the ResNet + LSTM baseline and "
+                "the ablation runs, laid out as Tables III and VI).",
+            ),
+        ],
         data: Annotated[Path, typer.Option("--data", help="Data set folder.")],
         split: Annotated[str, typer.Option(help="Split to score.")] = "test",
         protocol: Annotated[
@@ -138,66 +151,109 @@ def register(app: typer.Typer) -> None:
         reference_split: Annotated[
             str, typer.Option(help="Split of the per-motion mean baseline ('' for none).")
         ] = "train",
+        variants: Annotated[
+            str, typer.Option(help="Gradient sources at test time: v, c, v+c, comma separated.")
+        ] = "v,v+c",
         json_out: Annotated[
             Path | None, typer.Option("--json", help="Also write the figures to this file.")
         ] = None,
         threads: Annotated[int | None, typer.Option(help="torch threads.")] = None,
-        verbose: Annotated[bool, typer.Option("--verbose", "-v")] = False,
+        verbose: Annotated[
+            bool, typer.Option("--verbose", "-v", help="Log each step (INFO) to stderr.")
+        ] = False,
     ) -> None:
-        """Print Table II (KLD, SIM, AUC-J), Table III (RMS_t, RMS_p) and Table V (per motion)."""
+        """Print Tables II, III, V and VI in the paper's shape, the paper's numbers beside."""
         _need_torch()
         _setup_logging(verbose)
         import torch
-        from rich.table import Table
 
         from predictor.errors import PredictionError
         from predictor.net.evaluate import evaluate_checkpoint
+        from predictor.net.heatmap import ALL_VARIANTS
+        from predictor.net.paper import format_tables, paper_tables
 
+        chosen = tuple(v.strip() for v in variants.split(",") if v.strip())
+        bad = [v for v in chosen if v not in ALL_VARIANTS]
+        if bad or not chosen:
+            fail(f"--variants {variants!r}: use some of {list(ALL_VARIANTS)}, comma separated")
         if threads:
             torch.set_num_threads(threads)
         try:
-            result = evaluate_checkpoint(
-                checkpoint,
-                data,
-                split,
-                protocol=protocol,
-                reference_split=reference_split or None,
-            )
+            results = [
+                evaluate_checkpoint(
+                    ckpt,
+                    data,
+                    split,
+                    protocol=protocol,
+                    variants=chosen,
+                    reference_split=reference_split or None,
+                )
+                for ckpt in checkpoint
+            ]
         except PredictionError as exc:
             fail(str(exc))
-        for title, header, rows in result.tables():
-            table = Table(title=title)
-            for i, col in enumerate(header):
-                table.add_column(col, justify="left" if i == 0 else "right")
-            for row in rows:
-                table.add_row(*row)
-            console.print(table)
-        console.print(
-            f"object accuracy {result.object_accuracy:.3f}, action accuracy (from the image) "
-            f"{result.action_accuracy:.3f}"
-        )
+        tables = paper_tables(results)
+        # plain aligned columns: the tables are wider than a terminal and must not wrap
+        console.print(format_tables(tables), soft_wrap=True, highlight=False, markup=False)
+        for ckpt, result in zip(checkpoint, results, strict=True):
+            console.print(
+                f"{ckpt}: object accuracy {result.object_accuracy:.3f}, action accuracy (from "
+                f"the image) {result.action_accuracy:.3f}"
+            )
         if json_out is not None:
             from predictor.net.train import atomic_write_text
 
-            atomic_write_text(json_out, json.dumps(result.to_json(), indent=2) + "\n")
+            payload = dict(results[0].to_json())
+            payload["runs"] = [r.to_json() for r in results]
+            payload["paper_tables"] = [{"title": t, "header": h, "rows": r} for t, h, r in tables]
+            atomic_write_text(json_out, json.dumps(payload, indent=2) + "\n")
             console.print(f"figures: {json_out}")
 
     @app.command("predict")
     def predict_cmd(
         image: Annotated[Path, typer.Option("--image", help="Object image (PNG/JPEG).")],
         command: Annotated[str, typer.Option("--command", help="e.g. 'pull open drawer'.")],
-        checkpoint: Annotated[Path, typer.Option("--checkpoint", help="checkpoint.pt")],
+        checkpoint: Annotated[
+            Path, typer.Option("--checkpoint", help="The checkpoint.pt of irmt train.")
+        ],
         out: Annotated[Path, typer.Option("--out", help="Output folder.")],
         crop: Annotated[
             str | None,
-            typer.Option(help="x1,y1,x2,y2 [px]: the object's box in IMAGE (square crop made)."),
+            typer.Option(
+                help="The object's box x1,y1,x2,y2 in IMAGE [px] (a square crop is made)."
+            ),
         ] = None,
         variant: Annotated[
             str, typer.Option(help="Eq. 4 variant: 'v+c' (grad. from v and c) or 'v'.")
         ] = "v+c",
-        verbose: Annotated[bool, typer.Option("--verbose", "-v")] = False,
+        detect: Annotated[
+            bool,
+            typer.Option(
+                "--detect",
+                help="Detect the objects (Faster R-CNN) and predict for each one (Fig. 9).",
+            ),
+        ] = False,
+        detector_weights: Annotated[
+            Path | None,
+            typer.Option(help="fasterrcnn_resnet50_fpn state dict (default: the irmt home)."),
+        ] = None,
+        detector_classes: Annotated[
+            int, typer.Option(help="Classes of the detector weights (COCO: 91).")
+        ] = 91,
+        threshold: Annotated[
+            float, typer.Option(help="Keep detections scoring at least this [0-1].")
+        ] = 0.5,
+        max_objects: Annotated[int, typer.Option(help="At most this many detections.")] = 10,
+        verbose: Annotated[
+            bool, typer.Option("--verbose", "-v", help="Log each step (INFO) to stderr.")
+        ] = False,
     ) -> None:
-        """Write OUT/prediction.json (for irmt plan --prediction) and OUT/heatmap.png."""
+        """Write OUT/prediction.json (for irmt plan --prediction) and OUT/heatmap.png.
+
+        With --detect: one OUT/prediction_N.json and heatmap_N.png per detected object (N = 0
+        is the highest score; OUT/prediction.json is that one too) and OUT/detections.json,
+        which irmt plan --prediction OUT --object N reads. Exit 1 when nothing is detected.
+        """
         _need_torch()
         _setup_logging(verbose)
         import numpy as np
@@ -210,6 +266,8 @@ def register(app: typer.Typer) -> None:
 
         if variant not in ("v", "v+c"):
             fail(f"--variant {variant!r} is not known; use 'v+c' or 'v'")
+        if detect and crop is not None:
+            fail("--detect finds the boxes itself: drop --crop (or drop --detect)")
         try:
             with Image.open(image) as im:
                 rgb = np.asarray(im.convert("RGB"), dtype=np.uint8).copy()
@@ -224,6 +282,12 @@ def register(app: typer.Typer) -> None:
                     fail(f"--crop {crop!r} must be four numbers x1,y1,x2,y2 [px]")
                 box = square_crop(values, (rgb.shape[1], rgb.shape[0]))
             cmd = Command.parse(command)
+            if detect:
+                _predict_detected(
+                    rgb, image, cmd, checkpoint, out, variant,
+                    detector_weights, detector_classes, threshold, max_objects,
+                )  # fmt: skip
+                return
             predictor = Predictor.from_checkpoint(checkpoint)
             prediction = predictor.predict(rgb, cmd, crop=box, variant=variant)  # type: ignore[arg-type]
             out.mkdir(parents=True, exist_ok=True)
@@ -239,3 +303,50 @@ def register(app: typer.Typer) -> None:
         )
         console.print(f"prediction: {json_path}")
         console.print(f"heatmap: {png_path}")
+
+
+def _predict_detected(
+    rgb: Any,
+    image: Path,
+    cmd: Any,
+    checkpoint: Path,
+    out: Path,
+    variant: str,
+    weights: Path | None,
+    classes: int,
+    threshold: float,
+    max_objects: int,
+) -> None:
+    """``irmt predict --detect``: one prediction per detected object, and detections.json."""
+    import shutil
+
+    from predictor.detect import load_detector, save_detections
+    from predictor.net.infer import Predictor, save_overlay
+
+    detector = load_detector(
+        weights, num_classes=classes, score_threshold=threshold, max_detections=max_objects
+    )
+    found = detector.detect(rgb)
+    if not found:
+        console.print(
+            f"no object detected in {image} with a score >= {threshold}; lower --threshold"
+        )
+        raise typer.Exit(1)
+    predictor = Predictor.from_checkpoint(checkpoint)
+    out.mkdir(parents=True, exist_ok=True)
+    names = []
+    for k, det in enumerate(found):
+        prediction = predictor.predict(rgb, cmd, crop=det.crop, variant=variant)  # type: ignore[arg-type]
+        path = prediction.save(out / f"prediction_{k}.json")
+        save_overlay(out / f"heatmap_{k}.png", rgb, prediction)
+        names.append(path.name)
+        end = prediction.trajectory[-1]
+        console.print(
+            f"object {k}: box {[round(v) for v in det.box]} score {det.score:.3f} label "
+            f"{det.label}: {cmd} ends at ({end[0]:+.3f}, {end[1]:+.3f}, {end[2]:+.3f}) m"
+        )
+    shutil.copyfile(out / names[0], out / "prediction.json")
+    listing = save_detections(
+        out, found, names, image=str(image), image_size=(rgb.shape[1], rgb.shape[0])
+    )
+    console.print(f"detections: {listing} (irmt plan --prediction {out} --object N)")

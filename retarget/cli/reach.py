@@ -18,28 +18,31 @@ def register(app: typer.Typer) -> None:
             list[str], typer.Option("--robot", help="Built-in arm or URDF path (repeat).")
         ],
         command: Annotated[
-            list[str] | None,
+            list[str],
             typer.Option(
                 "--command", help="Interaction command, e.g. 'pull open drawer' (repeat)."
             ),
-        ] = None,
+        ],
         distances: Annotated[
-            str, typer.Option(help="Object distances in m: start:stop:step, a,b,c or one value.")
+            str, typer.Option(help="Object distances [m]: start:stop:step, a,b,c or one value.")
         ] = "0.3:1.0:0.05",
         heights: Annotated[
             str | None,
             typer.Option(
-                help="Object heights above the base in m (same forms); default: the standard "
-                "scene's height (retarget.scene.STANDARD_HEIGHT)."
+                help="Object heights above the base [m] (same forms as --distances); default:"
+                " the standard scene's height, 0.1 m."
             ),
         ] = None,
         bearings: Annotated[
             str,
             typer.Option(
-                help="Object bearings in rad, or degrees with a 'deg' suffix (-30:30:15deg)."
+                help="Object bearings from the base x axis [deg] (same forms as --distances);"
+                " a suffix picks the unit: -30:30:15, -30:30:15deg, 0,0.5rad."
             ),
         ] = "0",
-        points: Annotated[str, typer.Option(help="Point counts among 32,16,8,4.")] = "32,16,8,4",
+        points: Annotated[
+            str, typer.Option(help="Point counts [-] among 32,16,8,4.")
+        ] = "32,16,8,4",
         prediction: Annotated[
             list[Path] | None,
             typer.Option(
@@ -53,14 +56,14 @@ def register(app: typer.Typer) -> None:
             str | None, typer.Option(help="Ray cluster address (with --backend ray).")
         ] = None,
         workers: Annotated[
-            int | None, typer.Option(help="Processes (pool) or CPUs of a local Ray.")
+            int | None, typer.Option(help="Processes (pool) or CPUs of a local Ray [-].")
         ] = None,
         resume: Annotated[
             bool, typer.Option("--resume", help="Continue the study in --out.")
         ] = False,
         threshold: Annotated[
             float | None,
-            typer.Option(help="Fidelity threshold for every motion (default: per motion)."),
+            typer.Option(help="Fidelity threshold for every motion [-] (default: per motion)."),
         ] = None,
         scene: Annotated[
             str,
@@ -71,6 +74,23 @@ def register(app: typer.Typer) -> None:
             ),
         ] = "placement",
         maps: Annotated[bool, typer.Option("--maps/--no-maps", help="Write the PNG maps.")] = True,
+        physics: Annotated[
+            bool,
+            typer.Option(
+                "--physics",
+                help="Also execute every plan in MuJoCo (the sim extra): sim_* columns and a"
+                " Table VII in physics in summary.md.",
+            ),
+        ] = False,
+        trials: Annotated[
+            int, typer.Option(min=1, help="Physics trials per run (seeded perturbations) [-].")
+        ] = 3,
+        max_runs: Annotated[
+            int,
+            typer.Option(
+                "--max-runs", min=1, help="Refuse a study of more runs than this [-]."
+            ),
+        ] = 100_000,
     ) -> None:
         """Reachability study: plan every robot × command × placement × point count.
 
@@ -92,18 +112,22 @@ def register(app: typer.Typer) -> None:
         from retarget.reach import Runner, StudyGrid, parse_range, study
         from retarget.scene import STANDARD_HEIGHT
 
+        from ._units import parse_angles
+
         try:
             grid = StudyGrid.build(
                 robot,
-                command or [],
-                parse_range(distances),
-                parse_range(heights) if heights else (STANDARD_HEIGHT,),
-                parse_range(bearings, angle=True),
+                command,
+                parse_range(distances, max_values=max_runs),
+                parse_range(heights, max_values=max_runs) if heights else (STANDARD_HEIGHT,),
+                parse_angles(bearings, "--bearings"),
                 points,
                 prediction or [],
+                max_runs=max_runs,
             )
-            run_fn = Runner(threshold=threshold, scene=scene)
+            run_fn = Runner(threshold=threshold, scene=scene, physics=physics, trials=trials)
             _check_robots(grid.robots)
+            _say_resolved(command)
         except PlanningError as exc:
             fail(str(exc))
 
@@ -126,6 +150,9 @@ def register(app: typer.Typer) -> None:
         state = {"task": None, "ok": 0}
 
         def on_start(todo: int, done: int) -> None:
+            console.print(
+                f"study: {len(grid):,} runs in the grid, {todo:,} to run", highlight=False
+            )
             if done:
                 console.print(f"resuming: {done} runs already in {out / 'results.csv'}")
             state["task"] = progress.add_task("reach", total=todo, ok=0)
@@ -146,6 +173,7 @@ def register(app: typer.Typer) -> None:
                     resume=resume,
                     threshold=threshold,
                     maps=maps,
+                    max_runs=max_runs,
                     on_start=on_start,
                     on_row=on_row,
                 )
@@ -170,6 +198,20 @@ def register(app: typer.Typer) -> None:
         console.print(f"summary: {out / 'summary.md'}")
         if result.maps:
             console.print(f"maps:    {len(result.maps)} × {out}/reach_<robot>_<command>.png")
+
+
+def _say_resolved(texts: list[str]) -> None:
+    """Print each command as the parser reads it, where that differs from what was typed."""
+    from predictor.command import Command
+    from predictor.errors import PredictionError
+
+    for text in texts:
+        try:
+            resolved = str(Command.parse(text))
+        except PredictionError:
+            continue  # the grid reports it, naming --command
+        if " ".join(text.lower().split()) != resolved:
+            console.print(f"command: {text!r} read as {resolved}", highlight=False, markup=False)
 
 
 def _check_robots(names: tuple[str, ...]) -> None:

@@ -8,7 +8,7 @@ from typing import Annotated
 
 import typer
 
-from ._common import console, fail
+from ._common import console, fail, safe
 
 
 def register(app: typer.Typer) -> None:
@@ -25,12 +25,14 @@ def register(app: typer.Typer) -> None:
             bool, typer.Option("--json", help="Print JSON instead of a table.")
         ] = False,
     ) -> None:
-        """List the built-in arms (name, DOF, tool frame, reach estimate)."""
+        """List the built-in arms (name, DOF, tool frame, reach bound: from the first joint,
+        every link straight, the bound the planner's out-of-reach verdict uses)."""
         if ctx.invoked_subcommand is not None:
             return
         from rich.table import Table
 
         from robots import RobotError, builtin_arms, load_robot
+        from robots.reach import REACH_DEFINITION, reach_bound
 
         rows = []
         for name in builtin_arms():
@@ -44,7 +46,7 @@ def register(app: typer.Typer) -> None:
                     "name": name,
                     "dof": r.dof,
                     "tool_frame": r.tool_frame,
-                    "reach_estimate": round(r.reach_estimate(samples=500), 3),
+                    "reach_bound": round(reach_bound(r)[1], 3),
                     "description": r.description,
                 }
             )
@@ -52,19 +54,20 @@ def register(app: typer.Typer) -> None:
             print(json.dumps(rows, indent=2))
             return
         table = Table(title="Built-in arms (example-robot-data)")
-        for col in ("name", "DOF", "tool frame", "reach [m]", "description"):
+        for col in ("name", "DOF", "tool frame", "reach bound [m]", "description"):
             table.add_column(col)
         for row in rows:
             if "error" in row:
-                table.add_row(row["name"], "-", "-", "-", f"[red]{row['error']}[/red]")
+                table.add_row(row["name"], "-", "-", "-", f"[red]{safe(row['error'])}[/red]")
             else:
                 table.add_row(
                     row["name"],
                     str(row["dof"]),
                     row["tool_frame"],
-                    f"{row['reach_estimate']:.3f}",
+                    f"{row['reach_bound']:.3f}",
                     row["description"],
                 )
+        table.caption = f"reach bound: {REACH_DEFINITION} (the planner's out-of-reach test)"
         console.print(table)
 
     @group.command("inspect")
@@ -75,6 +78,13 @@ def register(app: typer.Typer) -> None:
             list[Path] | None, typer.Option(help="Folder holding package:// meshes (repeat).")
         ] = None,
         json_out: Annotated[bool, typer.Option("--json", help="Print JSON.")] = False,
+        geometry: Annotated[
+            str,
+            typer.Option(
+                help="Geometry to load: full (collision and visual meshes), collision, or none"
+                " (kinematics only: a URDF whose meshes are missing)."
+            ),
+        ] = "full",
     ) -> None:
         """Print the chain, each joint with type and limits, the tool frame, axes, warnings."""
         from rich.table import Table
@@ -83,22 +93,27 @@ def register(app: typer.Typer) -> None:
         from robots.report import describe
 
         try:
-            r = load_robot(robot, tool_frame=tool_frame, package_dirs=package_dir or ())
+            r = load_robot(
+                robot, tool_frame=tool_frame, package_dirs=package_dir or (), geometry=geometry
+            )
         except RobotError as exc:
             fail(str(exc))
         info = describe(r)
         if json_out:
             print(json.dumps(info, indent=2))
             return
-        console.print(f"[bold]{info['name']}[/bold]  {info['description']}")
-        console.print(f"URDF: {info['urdf']}")
+        console.print(f"[bold]{safe(info['name'])}[/bold]  {safe(info['description'])}")
+        console.print(f"URDF: {safe(info['urdf'])}")
         console.print(
-            f"chain: {info['root_link']} -> {info['tool_frame']}"
-            f"  ({info['dof']} DOF, nq={info['nq']})"
+            safe(
+                f"chain: {info['root_link']} -> {info['tool_frame']}"
+                f"  ({info['dof']} DOF, nq={info['nq']})"
+            )
         )
         console.print(
-            f"tool frame: {info['tool_frame']}  approach axis {info['approach_axis']}  closing"
-            f" axis {info['closing_axis']}  reach ≈ {info['reach_estimate']:.3f} m"
+            f"tool frame: {safe(info['tool_frame'])}  approach axis {info['approach_axis']}"
+            f"  closing axis {info['closing_axis']}  reach bound {info['reach_bound']:.3f} m"
+            " (from the first joint, every link straight)"
         )
         table = Table(title="Arm joints")
         for col in ("joint", "type", "lower", "upper", "v max", "a max", "home"):
@@ -109,8 +124,8 @@ def register(app: typer.Typer) -> None:
 
         for j in info["joints"]:
             table.add_row(
-                j["name"],
-                j["type"],
+                safe(j["name"]),
+                safe(j["type"]),
                 fmt(j["lower"]),
                 fmt(j["upper"]),
                 fmt(j["velocity"]),
@@ -119,11 +134,12 @@ def register(app: typer.Typer) -> None:
             )
         console.print(table)
         if info["locked"]:
-            console.print("locked: " + ", ".join(f"{k}={v:g}" for k, v in info["locked"].items()))
+            locked = ", ".join(f"{k}={v:g}" for k, v in info["locked"].items())
+            console.print("locked: " + safe(locked))
         console.print(f"collision pairs checked: {info['collision_pairs']}")
         for n in info["notes"]:
-            console.print(f"[cyan]note:[/cyan] {n}")
+            console.print(f"[cyan]note:[/cyan] {safe(n)}")
         for w in info["warnings"]:
-            console.print(f"[yellow]warning:[/yellow] {w}")
+            console.print(f"[yellow]warning:[/yellow] {safe(w)}")
 
     app.add_typer(group, name="robots")

@@ -10,7 +10,7 @@ from typing import Annotated
 
 import typer
 
-from ._common import console, err_console, fail
+from ._common import console, err_console, fail, safe
 
 
 def _read_image(path: Path):
@@ -50,7 +50,7 @@ def register(app: typer.Typer) -> None:
         ] = None,
         port: Annotated[
             int | None,
-            typer.Option(help="Web port of the live viewer (a taken port: a free one)."),
+            typer.Option(help="Web port of the live viewer [-] (a taken port: a free one)."),
         ] = None,
         host: Annotated[str, typer.Option(help="Address the live viewer listens on.")] = (
             "127.0.0.1"
@@ -61,11 +61,11 @@ def register(app: typer.Typer) -> None:
         ] = None,
         mesh_resolution: Annotated[
             float,
-            typer.Option(help="Robot mesh simplification grid in metres; 0 keeps every triangle."),
+            typer.Option(help="Robot mesh simplification grid [m]; 0 keeps every triangle."),
         ] = 0.003,
         serve_seconds: Annotated[
             float | None,
-            typer.Option(help="Stop the live viewer after this many seconds (default: Ctrl-C)."),
+            typer.Option(help="Stop the live viewer after this time [s] (default: at Ctrl-C)."),
         ] = None,
     ) -> None:
         """Replay plans, or show studies' placements, in Meshcat (live, or one offline page
@@ -89,6 +89,10 @@ def register(app: typer.Typer) -> None:
 
         if mesh_resolution < 0:
             fail(f"--mesh-resolution {mesh_resolution}: must be >= 0 [m]")
+        if html is not None:  # a device, pipe, symlink or folder there is refused, not replaced
+            from retarget.export import check_output_file
+
+            check_output_file(html, what="--html")
         dicts, robots = [], []
         studies = False
         for path in plans:
@@ -100,7 +104,9 @@ def register(app: typer.Typer) -> None:
                     fail(str(exc))
                 for vr in vrs.values():
                     for w in vr.warnings:
-                        err_console.print(f"[yellow]warning:[/yellow] {path}: {w}", highlight=False)
+                        err_console.print(
+                            f"[yellow]warning:[/yellow] {safe(f'{path}: {w}')}", highlight=False
+                        )
                 dicts.append(study)
                 robots.append(vrs)
                 studies = True
@@ -111,7 +117,9 @@ def register(app: typer.Typer) -> None:
             except (PlanInputError, PlanRobotError) as exc:
                 fail(str(exc))
             for w in vr.warnings:
-                err_console.print(f"[yellow]warning:[/yellow] {path}: {w}", highlight=False)
+                err_console.print(
+                    f"[yellow]warning:[/yellow] {safe(f'{path}: {w}')}", highlight=False
+                )
             dicts.append(plan)
             robots.append(vr)
         img = _read_image(image) if image is not None else None

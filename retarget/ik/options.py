@@ -29,7 +29,15 @@ class IkOptions:
       and iterations for staying near home: on the 32-point Panda drawer, 1e-4 took 20 % more
       iterations and 8 % more joint travel than 0 in our measurements; 1e-2 made paths fail.
     - ``dt`` [s]: each iteration moves joint i by at most ``v_max[i]·dt`` (the joint velocity
-      limits as constraints); ``limit_margin`` [rad or m] is kept from each position limit.
+      limits as constraints); the larger of ``limit_margin`` [rad or m] and
+      ``limit_margin_fraction`` × the joint's range (default 3 %) is kept from each position
+      limit (tightened bounds: no solution lies in that band, so no plan ends on a limit).
+      Where the task leaves spare freedom (a 7-joint arm, a free axis), a joint closer than
+      ``limit_avoidance_zone`` × its range to those bounds is pushed back out by
+      ``limit_avoidance_gain`` × its depth in the zone at the first iteration for each target,
+      in the task's null space. Off by default (gain 0): on the Table VII grid it rescued no
+      plan (Panda's "revolute close cupboard" needs panda_joint5 within 1 % of its limit) and
+      it kept a run that failed a waypoint from getting back on track.
     - ``solver``: "daqp" or "proxqp" (called directly, without qpsolvers' per-call
       conversions) or "qpsolvers:<name>" (any back end of qpsolvers, slower: for checks).
 
@@ -72,6 +80,9 @@ class IkOptions:
     posture_fade: float = 0.1
     dt: float = 0.6
     limit_margin: float = 0.0
+    limit_margin_fraction: float = 0.03
+    limit_avoidance_zone: float = 0.1
+    limit_avoidance_gain: float = 0.0
     solver: str = "daqp"
 
     tol_position: float = 1e-6
@@ -114,6 +125,8 @@ class IkOptions:
             "lm_damping",
             "posture_weight",
             "limit_margin",
+            "limit_avoidance_zone",
+            "limit_avoidance_gain",
             "distinct_start_tol",
         )
         for f in fields(self):
@@ -122,6 +135,10 @@ class IkOptions:
                 raise InvalidIkOptionError(f.name, v, "a finite number > 0")
             if f.name in non_negative and not (_is_real(v) and v >= 0 and math.isfinite(v)):
                 raise InvalidIkOptionError(f.name, v, "a finite number >= 0")
+        if not (_is_real(self.limit_margin_fraction) and 0 <= self.limit_margin_fraction < 0.5):
+            raise InvalidIkOptionError(
+                "limit_margin_fraction", self.limit_margin_fraction, "a number in [0, 0.5)"
+            )
         if self.damping <= 0:
             raise InvalidIkOptionError("damping", self.damping, "> 0 (the QP must be convex)")
         for name, low in (

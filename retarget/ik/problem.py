@@ -22,6 +22,12 @@ One step solves the strictly convex QP
     min_dq  ½ ‖W½ (Je dq + e)‖² + ½ μ ‖dq‖² + ½ w_p ‖dq − (q_home ⊖ q)‖²
     s.t.    max(−v_max dt, q_min + m − q) ≤ dq ≤ min(v_max dt, q_max − m − q)  (limited joints)
 
+(``m`` per joint: the larger of ``limit_margin`` and ``limit_margin_fraction`` × its range).
+After the QP, a limit-avoidance step in the task's null space pushes joints that come within
+``limit_avoidance_zone`` × their range of those bounds back out (:meth:`IkProblem.avoidance_step`;
+a redundant arm uses its spare freedom to stay off its limits, the task is unchanged to first
+order).
+
 with ``W = diag(position_weight, …, orientation_weight, …)``, the Levenberg–Marquardt damping
 ``μ = damping + lm_damping ‖W½ e‖²`` and the posture weight
 ``w_p = posture_weight · min(1, ‖W½ e‖² / posture_fade²)``, which fades out as the task error
@@ -38,17 +44,23 @@ readers (pink's ``build_ik`` shape).
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
-import qpsolvers
 
 from ..errors import IkInputError
 from .options import IkOptions
 
 __all__ = ["IkProblem", "build_ik_problem", "constrained_rows", "task_error"]
 
+if TYPE_CHECKING:  # qpsolvers (and every back end it imports) loads only when asked for
+    import qpsolvers
+
 _LOCAL = pin.ReferenceFrame.LOCAL
+
+#: Extra limit margin [fraction of the range] the IK keeps beyond ``limit_margin_fraction``.
+SPLINE_SLACK = 1e-4
 
 
 def constrained_rows(free_axes: np.ndarray | None) -> np.ndarray:
@@ -100,12 +112,25 @@ class IkProblem:
                 lim_q.append(iq)
         self.lim_v = np.asarray(lim_v, int)
         self.lim_q = np.asarray(lim_q, int)
-        margin = self.options.limit_margin
+        span = q_max[self.lim_q] - q_min[self.lim_q]
+        frac = self.options.limit_margin_fraction
+        # A little more than the stated fraction (SPLINE_SLACK of the range), so that the
+        # timed spline between the IK's points, which may bulge by that much before
+        # retarget.path_tolerance densifies it, still keeps the stated margin.
+        frac = frac + SPLINE_SLACK if frac > 0 else 0.0
+        margin = np.maximum(self.options.limit_margin, frac * span)
+        self.margin = margin
         self.lo = q_min[self.lim_q] + margin
         self.hi = q_max[self.lim_q] - margin
+        zone = self.options.limit_avoidance_zone
+        self.avoid_zone = (
+            zone * span if zone > 0 and self.options.limit_avoidance_gain > 0 else None
+        )
+        self.avoid_gain = float(self.options.limit_avoidance_gain)
         if np.any(self.lo > self.hi):
             raise IkInputError(
-                f"limit_margin={margin} leaves no room between the position limits of"
+                f"limit_margin={self.options.limit_margin} / limit_margin_fraction="
+                f"{self.options.limit_margin_fraction} leave no room between the position limits of"
                 f" {robot.name if hasattr(robot, 'name') else 'the robot'}: lower it"
             )
         self.step_max = np.asarray(robot.v_max, float) * self.options.dt
@@ -165,7 +190,8 @@ class IkProblem:
         model, data, fid = self.model, self.data, self.frame_id
         pin.computeJointJacobians(model, data, q)
         self.tool = pin.updateFramePlacement(model, data, fid)
-        self.J = pin.getFrameJacobian(model, data, fid, _LOCAL)
+        # (6, nv) even for a 1-DOF arm, whose Jacobian Pinocchio returns as a (6,) vector
+        self.J = pin.getFrameJacobian(model, data, fid, _LOCAL).reshape(6, -1)
         self.update_error()
 
     def update_error(self) -> None:
@@ -217,8 +243,35 @@ class IkProblem:
                 ub[lv] = np.minimum(ub[lv], self.hi - qa)
             self.lb, self.ub = lb, ub
 
+    def avoidance_step(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+        """``dq`` plus a limit-avoidance step in the null space of the task (after
+        :meth:`assemble` at ``q``): each limited joint closer than ``limit_avoidance_zone`` ×
+        its range to a (margin-tightened) bound is pushed away by ``limit_avoidance_gain`` ×
+        its depth in that zone, projected on the null space of the weighted task Jacobian so
+        the task is unchanged to first order, then clipped into the step bounds. ``dq``
+        itself when no joint is in the zone or the task leaves no null space."""
+        zone = self.avoid_zone
+        if zone is None or not self.lim_v.size:
+            return dq
+        qa = q[self.lim_q]
+        near_lo = zone - (qa - self.lo)
+        near_hi = zone - (self.hi - qa)
+        if near_lo.max() <= 0.0 and near_hi.max() <= 0.0:
+            return dq
+        push = np.zeros(self.nv)
+        push[self.lim_v] = np.maximum(near_lo, 0.0) - np.maximum(near_hi, 0.0)
+        Jw = self.Jw
+        if Jw.shape[0] >= self.nv:
+            return dq
+        # Null-space projection of the push: push − Jw⁺ (Jw push).
+        corr = np.linalg.lstsq(Jw, Jw @ push, rcond=None)[0]
+        step = dq + self.avoid_gain * (push - corr)
+        return np.minimum(np.maximum(step, self.lb), self.ub)
+
     def to_qpsolvers(self) -> qpsolvers.Problem:
         """A copy of the current QP as ``qpsolvers.Problem(P=H, q=g, lb=lb, ub=ub)``."""
+        import qpsolvers
+
         return qpsolvers.Problem(
             P=self.H.copy(), q=self.g.copy(), lb=self.lb.copy(), ub=self.ub.copy()
         )

@@ -124,27 +124,11 @@ class _QpsolversBackend:
 
 
 def _reach_bound(robot) -> tuple[np.ndarray, float]:
-    """The first joint's origin in the base frame [m] and an upper bound [m] on the distance
-    from it to the tool frame's origin over every configuration: the joint-to-joint offsets
-    (plus the stroke of prismatic joints) and the tool offset, all laid straight."""
-    model = robot.model
-    data = model.createData()
-    pin.forwardKinematics(model, data, pin.neutral(model))
-    shoulder = data.oMi[1].translation.copy() if model.njoints > 1 else np.zeros(3)
-    fid = int(robot.tool_frame_id)
-    frame = model.frames[fid]
-    total = float(np.linalg.norm(frame.placement.translation))
-    j = int(frame.parentJoint)
-    q_lo, q_hi = np.asarray(robot.q_min, float), np.asarray(robot.q_max, float)
-    while j >= 1:
-        if j > 1:
-            total += float(np.linalg.norm(model.jointPlacements[j].translation))
-        kind = model.joints[j].shortname()
-        if kind.startswith("JointModelP") and not kind.startswith("JointModelPlanar"):
-            i = model.joints[j].idx_q  # a prismatic joint adds its stroke
-            total += max(abs(q_lo[i]), abs(q_hi[i]))
-        j = int(model.parents[j])
-    return shoulder, total
+    """The first joint's origin [m] and the arm's reach bound [m]: :func:`robots.reach.reach_bound`
+    (the one definition, also shown by ``irmt robots``)."""
+    from robots.reach import reach_bound
+
+    return reach_bound(robot)
 
 
 def _backend(name: str, nv: int):
@@ -233,6 +217,7 @@ class DifferentialIk:
         q = self.q
         model = self.model
         solve = self.backend
+        avoid = P.avoid_zone is not None
         integrate = pin.integrate
         best = P.position_error + P.orientation_error
         stall = 0
@@ -241,7 +226,10 @@ class DifferentialIk:
             if P.position_error <= tol_position and P.orientation_error <= tol_orientation:
                 break
             P.assemble(q)
-            q = integrate(model, q, solve(P))
+            dq = solve(P)
+            if avoid and it == 0:  # once a target: the task converges undisturbed after it
+                dq = P.avoidance_step(q, dq)
+            q = integrate(model, q, dq)
             P.evaluate(q)
             it += 1
             err = P.position_error + P.orientation_error
@@ -287,7 +275,8 @@ class DifferentialIk:
         if far > self.reach:
             return FailureReason.OUT_OF_REACH, (
                 f"the target is {far:.3f} m from the first joint, beyond the arm's reach"
-                f" ({self.reach:.3f} m with every link straight)"
+                f" bound ({self.reach:.3f} m from the first joint, every link straight; irmt"
+                " robots lists it)"
             )
         blocked = self.blocking_joints()
         if blocked:

@@ -64,7 +64,7 @@ def plot_map(rows: Sequence[Mapping[str, Any]], *, title: str = "") -> Any:
     from matplotlib.colors import Normalize
     from matplotlib.figure import Figure
     from matplotlib.lines import Line2D
-    from matplotlib.patches import Circle, FancyArrow
+    from matplotlib.patches import FancyArrow, Rectangle
 
     height = map_height(r["height"] for r in rows)
     rows = [r for r in rows if r["height"] == height]
@@ -117,7 +117,19 @@ def plot_map(rows: Sequence[Mapping[str, Any]], *, title: str = "") -> Any:
                 linewidths=0.8,
             )
         for ax, what in ((left, "task success"), (right, "fidelity")):
-            ax.add_patch(Circle((0.0, 0.0), 0.06, color="#555555", zorder=3))
+            # the base: a white square outlined in black, unlike every outcome's dot
+            ax.add_patch(
+                Rectangle(
+                    (-0.05, -0.05),
+                    0.1,
+                    0.1,
+                    facecolor="white",
+                    edgecolor="black",
+                    lw=1.2,
+                    zorder=3,
+                    gid="robot_base",
+                )
+            )
             ax.add_patch(
                 FancyArrow(0, 0, 0.12, 0, width=0.012, head_width=0.04, color="#222222", zorder=4)
             )
@@ -135,6 +147,7 @@ def plot_map(rows: Sequence[Mapping[str, Any]], *, title: str = "") -> Any:
     handles.append(
         Line2D([], [], marker="o", ls="", mfc="none", mec="#999999", label="no fidelity")
     )
+    handles.append(Line2D([], [], marker="s", ls="", mfc="white", mec="black", label="robot base"))
     fig.legend(handles=handles, loc="outside lower center", ncol=5, fontsize=8, frameon=False)
     if mappable is not None:
         bar = fig.colorbar(mappable, ax=axes[:, 1].tolist(), shrink=0.8)

@@ -25,6 +25,7 @@ __all__ = [
     "SCENE_MODES",
     "Runner",
     "executed_positions",
+    "physics_row",
     "plan_row",
     "reference_points",
     "run_spec",
@@ -147,6 +148,9 @@ class Runner:
         speed, rate_hz: :class:`retarget.plan.PlanOptions` fields.
         geometry: how robots are loaded (:func:`robots.load_robot`): "collision" (default, the
             IK checks self-collision) or "none".
+        physics: also execute every planned run in MuJoCo (:mod:`retarget.sim`, the ``sim``
+            extra), ``trials`` times with seeded perturbations (``seed`` mixed with the run's
+            id), filling the ``sim_*`` columns (:func:`physics_row`).
 
     Pickling keeps the options and drops the caches: every process builds its own.
     """
@@ -159,6 +163,9 @@ class Runner:
         speed: float = 1.0,
         rate_hz: float = 100.0,
         geometry: str = "collision",
+        physics: bool = False,
+        trials: int = 3,
+        seed: int = 0,
     ) -> None:
         if scene not in SCENE_MODES:
             from retarget.errors import PlanningError
@@ -169,6 +176,13 @@ class Runner:
         self.speed = float(speed)
         self.rate_hz = float(rate_hz)
         self.geometry = geometry
+        self.physics = bool(physics)
+        self.trials = int(trials)
+        self.seed = int(seed)
+        if self.physics and self.trials < 1:
+            from retarget.errors import PlanningError
+
+            raise PlanningError(f"trials={trials!r}: give at least 1 physics trial per run")
         self._reset()
 
     def _reset(self) -> None:
@@ -185,11 +199,28 @@ class Runner:
             "speed": self.speed,
             "rate_hz": self.rate_hz,
             "geometry": self.geometry,
+            "physics": self.physics,
+            "trials": self.trials,
+            "seed": self.seed,
         }
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         self.__dict__.update(state)
         self._reset()
+
+    def settings(self) -> dict[str, Any]:
+        """Every option that changes a row, as JSON values: the study's resume fingerprint
+        (``study.json`` ``settings``). An option added to the runner belongs here too."""
+        out = {
+            "threshold": self.threshold,
+            "scene": self.scene,
+            "speed": self.speed,
+            "rate_hz": self.rate_hz,
+            "geometry": self.geometry,
+        }
+        if self.physics:  # absent when off, so earlier studies resume unchanged
+            out.update(physics=True, trials=self.trials, seed=self.seed)
+        return out
 
     def __repr__(self) -> str:
         return (
@@ -281,7 +312,48 @@ class Runner:
 
     def __call__(self, spec: RunSpec) -> dict[str, Any]:
         plan = self.plan(spec)
-        return plan_row(plan, threshold=self.threshold, data=self._data[spec.robot])
+        row = plan_row(plan, threshold=self.threshold, data=self._data[spec.robot])
+        if self.physics:
+            row.update(physics_row(plan, spec, trials=self.trials, seed=self.seed))
+        return row
+
+
+def physics_row(plan: Any, spec: RunSpec, *, trials: int = 3, seed: int = 0) -> dict[str, Any]:
+    """The ``sim_*`` columns of one run: its plan executed ``trials`` times in MuJoCo with the
+    object's pose and friction perturbed (:func:`retarget.sim.trials.run_trials`, seeded by
+    ``seed`` and a CRC of the run's id, so every backend gives the same rows). A plan that
+    failed counts as ``trials`` failed trials, reason "plan failed: <its reason>"."""
+    import zlib
+
+    if not plan.success:
+        reason = (plan.failure or {}).get("reason", "unknown")
+        return {
+            "physics": True,
+            "sim_trials": trials,
+            "sim_completed": 0,
+            "sim_completion": 0.0,
+            "sim_reason": f"plan failed: {reason}",
+        }
+    from retarget.sim.trials import run_trials
+
+    cell_seed = (zlib.crc32(spec.id.encode()) ^ int(seed)) & 0x7FFFFFFF
+    res = run_trials(plan.to_json(), trials=trials, seed=cell_seed)
+    done = sum(bool(r["task_completed"]) for r in res)
+    reasons = dict.fromkeys(
+        str(r["failure_reason"]).split(" (")[0] for r in res if not r["task_completed"]
+    )
+    return {
+        "physics": True,
+        "sim_trials": trials,
+        "sim_completed": done,
+        "sim_completion": done / trials,
+        "sim_grasp": str(res[0]["grasp"]),
+        "sim_reason": "; ".join(reasons)[:400],
+        "sim_max_tool_error": max(float(r["max_tool_error"]) for r in res),
+        "sim_peak_force": max(float(r["peak_contact_force"]) for r in res),
+        "sim_unintended": sum(len(r["unintended_contacts"]) for r in res),
+        "sim_rtf": min(float(r["real_time_factor"] or 0.0) for r in res),
+    }
 
 
 _DEFAULT = Runner()

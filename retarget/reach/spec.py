@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import hashlib
 import math
+import numbers
 import re
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
@@ -26,6 +27,7 @@ from retarget.errors import PlanningError
 from retarget.scene import STANDARD_HEIGHT
 
 __all__ = [
+    "MAX_RUNS",
     "POINT_COUNTS",
     "TABLE_VII_COMMANDS",
     "ReachSpecError",
@@ -116,12 +118,25 @@ class RunSpec:
         return (self.distance * c, self.distance * s, self.height)
 
 
-def parse_range(text: str, *, angle: bool = False) -> tuple[float, ...]:
+MAX_RUNS = 100_000
+"""Most runs a study (and values an axis) may hold unless raised (``--max-runs``)."""
+
+
+def _count(x: float) -> str:
+    return f"{math.floor(x) + 1:,}" if math.isfinite(x) else "infinitely many"
+
+
+def parse_range(text: str, *, angle: bool = False, max_values: int = MAX_RUNS) -> tuple[float, ...]:
     """Values from ``"start:stop:step"`` (stop included when on the grid), ``"a,b,c"`` or ``"a"``.
 
     With ``angle=True`` a trailing ``deg`` reads the values in degrees (returned in [rad]):
-    ``"-30:30:15deg"``. Raises :class:`ReachSpecError` naming the text and the fix.
+    ``"-30:30:15deg"``. Ranges must be finite and give at most ``max_values`` values (counted
+    before any is made). Raises :class:`ReachSpecError` naming the text and the fix.
     """
+    if not isinstance(text, str):
+        raise ReachSpecError(f"a range is text such as '0.3:1.0:0.05', got {text!r}")
+    if len(text) > 10_000:
+        raise ReachSpecError(f"range of {len(text):,} characters: give start:stop:step instead")
     raw = text.strip()
     scale = 1.0
     if angle and raw.lower().endswith("deg"):
@@ -132,12 +147,23 @@ def parse_range(text: str, *, angle: bool = False) -> tuple[float, ...]:
             if len(parts) != 3:
                 raise ValueError
             start, stop, step = parts
+            if not all(math.isfinite(v) for v in parts):
+                raise ReachSpecError(
+                    f"range {text!r}: start, stop and step must be finite numbers, e.g."
+                    " 0.3:1.0:0.05"
+                )
             if not (step > 0 and math.isfinite(step)) or stop < start:
                 raise ReachSpecError(
                     f"range {text!r}: write start:stop:step with step > 0 and stop >= start, "
                     "e.g. 0.3:1.0:0.05"
                 )
-            n = math.floor((stop - start) / step + 1e-9) + 1
+            count = (stop - start) / step + 1e-9
+            if count + 1 > max_values:
+                raise ReachSpecError(
+                    f"range {text!r} gives {_count(count)} values, more than"
+                    f" {max_values:,}; use a coarser step, or raise the cap with --max-runs"
+                )
+            n = math.floor(count) + 1
             values = [start + k * step for k in range(n)]
         else:
             values = [float(p) for p in raw.split(",") if p.strip()]
@@ -148,6 +174,11 @@ def parse_range(text: str, *, angle: bool = False) -> tuple[float, ...]:
         ) from None
     if not values or not all(math.isfinite(v) for v in values):
         raise ReachSpecError(f"{text!r} gives no finite values")
+    if len(values) > max_values:
+        raise ReachSpecError(
+            f"{text!r} gives {len(values):,} values, more than {max_values:,}; raise the cap with"
+            " --max-runs"
+        )
     return tuple(_norm(v * scale) for v in values)
 
 
@@ -194,18 +225,45 @@ class StudyGrid:
         bearings: Sequence[float] = (0.0,),
         points: Sequence[int] = POINT_COUNTS,
         predictions: Sequence[str | Path] = (),
+        *,
+        max_runs: int = MAX_RUNS,
     ) -> StudyGrid:
         """Validate and normalise the axes.
 
         ``commands`` are free text (parsed with :meth:`predictor.command.Command.parse`);
         ``predictions`` are prediction files, each standing for its own command (added to the
-        commands when not already there). Raises :class:`ReachSpecError`.
+        commands when not already there). A grid of more than ``max_runs`` runs is refused.
+        Raises :class:`ReachSpecError` naming the argument.
         """
         from predictor.errors import PredictionError
         from predictor.prediction import Prediction
 
+        for name, axis in (
+            ("robots", robots),
+            ("commands", commands),
+            ("distances", distances),
+            ("heights", heights),
+            ("bearings", bearings),
+            ("predictions", predictions),
+        ):
+            if isinstance(axis, (str, bytes, Path)) or not isinstance(axis, Iterable):
+                raise ReachSpecError(
+                    f"StudyGrid.build({name}=...): expected a list, got {type(axis).__name__}"
+                    f" {axis!r}" + (f"; write [{axis!r}]" if isinstance(axis, str) else "")
+                )
+        for name, axis in (("distances", distances), ("heights", heights), ("bearings", bearings)):
+            bad = [v for v in axis if isinstance(v, bool) or not isinstance(v, numbers.Real)]
+            if bad:
+                raise ReachSpecError(
+                    f"StudyGrid.build({name}=...): values must be numbers, got {bad[0]!r}"
+                )
+        if not isinstance(max_runs, int) or isinstance(max_runs, bool) or max_runs < 1:
+            raise ReachSpecError(f"max_runs={max_runs!r}: give a positive whole number")
         if not robots:
             raise ReachSpecError("a study needs at least one robot (--robot panda)")
+        bad_r = [r for r in robots if not isinstance(r, (str, Path)) or not str(r).strip()]
+        if bad_r:
+            raise ReachSpecError(f"--robot {bad_r[0]!r}: give a built-in arm name or URDF path")
         texts: list[str] = []
         for text in commands:
             try:
@@ -234,6 +292,19 @@ class StudyGrid:
                 raise ReachSpecError(f"{name} must hold finite values, got {list(axis)!r}")
         if any(float(d) <= 0 for d in distances):
             raise ReachSpecError(f"distances must be > 0 [m], got {list(distances)!r}")
+        n_runs = (
+            len(set(map(str, robots)))
+            * len(set(texts))
+            * len({_norm(v) for v in distances})
+            * len({_norm(v) for v in heights})
+            * len({_norm(v) for v in bearings})
+            * len(parse_points(points))
+        )
+        if n_runs > max_runs:
+            raise ReachSpecError(
+                f"the study grid holds {n_runs:,} runs, more than {max_runs:,}; use coarser"
+                " ranges, or raise the cap with --max-runs"
+            )
         return cls(
             robots=tuple(dict.fromkeys(str(r) for r in robots)),
             commands=tuple(dict.fromkeys(texts)),

@@ -3,7 +3,8 @@
 One keyframe per resampled trajectory sample (``fps`` per second, the last at the trajectory's
 end), one clip per robot geometry node: the viewer's own Animations panel then plays, pauses and
 scrubs it (its ``time`` slider is in seconds of the trajectory). Only placements are animated:
-the meshes are sent once (:mod:`retarget.viz.scene`).
+the meshes are sent once (:mod:`retarget.viz.scene`). The fixture's moving bodies (the drawer,
+the door, a held cup) get a clip each too (:func:`retarget.viz.fixture.fixture_frames`).
 """
 
 from __future__ import annotations
@@ -38,7 +39,8 @@ def plan_animation(scenes: PlanScene | Sequence[PlanScene], fps: float | None = 
         gm, gd = viz.visual_model, viz.visual_data
         names = [viz.getViewerNodeName(g, pin.GeometryType.VISUAL) for g in gm.geometryObjects]
         data = viz.data
-        for t, a in zip(s.motion.t, s.motion.angles, strict=True):
+        fixture = s.fixture_frames or []
+        for k_frame, (t, a) in enumerate(zip(s.motion.t, s.motion.angles, strict=True)):
             frame = float(t) * rate
             q = robot.configuration(a)
             pin.forwardKinematics(robot.model, data, q)
@@ -47,6 +49,9 @@ def plan_animation(scenes: PlanScene | Sequence[PlanScene], fps: float | None = 
             for k, name in enumerate(names):
                 # The mesh scale stays in the node's static transform; animate pose only.
                 fv[name].set_transform(gd.oMg[k].homogeneous)
+            if k_frame < len(fixture):  # the drawer slides, the door swings, with the hand
+                for body, pose in fixture[k_frame].items():
+                    fv[f"fixture/{body}"].set_transform(pose)
     return anim
 
 

@@ -19,9 +19,17 @@ import numpy as np
 from .animation import add_animation
 from .meshes import DEFAULT_RESOLUTION
 from .planio import ViewRobot, read_plan
-from .scene import PlanScene, _scaled, _translation, add_plan, set_camera, text_sprite
+from .scene import (
+    PlanScene,
+    _scaled,
+    _translation,
+    add_plan,
+    label_scale,
+    set_camera,
+    text_sprite,
+)
 
-__all__ = ["add_plans", "lane_offsets", "plan_caption"]
+__all__ = ["add_plans", "lane_label", "lane_offsets", "lane_widths", "plan_caption"]
 
 log = logging.getLogger(__name__)
 
@@ -35,6 +43,25 @@ def lane_offsets(widths: Sequence[float], margin: float = 0.35) -> np.ndarray:
     out = np.zeros((len(w), 3))
     out[:, 1] = -centres
     return out
+
+
+def lane_label(plan: dict[str, Any]) -> str:
+    """The label over a plan's lane: ``"panda: success"`` or ``"ur5: joint_limit at 15"``
+    (the failure's reason and waypoint)."""
+    robot = plan.get("robot", "?")
+    if plan.get("success"):
+        return f"{robot}: success"
+    f = plan.get("failure") or {}
+    where = f" at {f['waypoint']}" if isinstance(f.get("waypoint"), int) else ""
+    return f"{robot}: {f.get('reason', 'failed')}{where}"
+
+
+def lane_widths(scenes: Sequence[Any]) -> list[float]:
+    """Each lane's width [m] along y: what is drawn, and at least the arm's reach bound (so
+    arms spaced by their reach never overlap in the default view, whatever they do)."""
+    return [
+        max(float(s.bounds[1, 1] - s.bounds[0, 1]), float(getattr(s, "reach", 0.0))) for s in scenes
+    ]
 
 
 def plan_caption(plan: dict[str, Any]) -> str:
@@ -70,10 +97,14 @@ def add_plans(
     animate: bool = True,
     play: bool = True,
     margin: float = 0.35,
+    fixture_qs: Sequence[Any] | None = None,
 ) -> tuple[list[PlanScene], np.ndarray]:
     """Draw ``plans`` side by side into ``vis``, aim the camera at them and add the animation.
 
     Returns the scenes and the camera target [m] (the middle of everything drawn).
+
+    ``fixture_qs``: per plan, its fixture's joint values per frame when known (a physics
+    replay), or None to derive them from the tool path (see ``add_plan(fixture_q=...)``).
 
     Plan ``i`` goes under ``/meshcat/plans/<i>_<robot>``. Plans answering different commands
     are drawn anyway (with a warning): the comparison is then of different motions.
@@ -86,7 +117,8 @@ def add_plans(
         log.warning("the plans answer different commands; comparing different motions")
     robots_ = list(view_robots) if view_robots is not None else [None] * len(dicts)
     scenes: list[PlanScene] = []
-    for i, (plan, vr) in enumerate(zip(dicts, robots_, strict=True)):
+    fqs = list(fixture_qs) if fixture_qs is not None else [None] * len(dicts)
+    for i, (plan, vr, fq) in enumerate(zip(dicts, robots_, fqs, strict=True)):
         name = "".join(c if c.isalnum() or c in "-_" else "_" for c in str(plan.get("robot")))
         scenes.append(
             add_plan(
@@ -97,19 +129,22 @@ def add_plans(
                 image=image,
                 resolution=resolution,
                 fps=fps,
+                fixture_q=fq,
             )
         )
     if len(scenes) > 1:
-        widths = [float(s.bounds[1, 1] - s.bounds[0, 1]) for s in scenes]
+        widths = lane_widths(scenes)
         centres = [float(s.bounds[:, 1].mean()) for s in scenes]
         for s, off, c in zip(scenes, lane_offsets(widths, margin), centres, strict=True):
             s.place(off - np.array([0.0, c, 0.0]))
             top = s.bounds[1].copy()
             top[:2] = [0.0, 0.0]
-            label = f"{s.plan.get('robot')} {'ok' if s.plan.get('success') else 'FAILED'}"
+            label = lane_label(s.plan)
             node = vis[s.root]["title"]
             node.set_object(text_sprite(label))
-            node.set_transform(_scaled(_translation(top + np.array([0.0, 0.0, 0.12])), 0.35))
+            node.set_transform(
+                _scaled(_translation(top + np.array([0.0, 0.0, 0.12])), label_scale(label))
+            )
     lo = np.min([s.world_bounds[0] for s in scenes], axis=0)
     hi = np.max([s.world_bounds[1] for s in scenes], axis=0)
     target = set_camera(vis, np.array([lo, hi]), many=len(scenes) > 1)

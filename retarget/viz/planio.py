@@ -8,7 +8,6 @@ coordinates one per ``joint_names`` entry [rad or m] (angles for continuous join
 
 from __future__ import annotations
 
-import json
 import logging
 import os
 from collections.abc import Mapping
@@ -17,6 +16,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from predictor import jsonfile
 
 from .errors import PlanInputError, PlanRobotError
 
@@ -34,6 +35,97 @@ log = logging.getLogger(__name__)
 PLAN_SCHEMA = "irmt.plan/1"
 _REQUIRED = ("robot", "waypoints")
 
+MAX_DURATION = 3600.0
+"""[s] Longest trajectory the viewer replays (it samples every frame; an hour at 30 fps)."""
+
+MAX_SAMPLES = 2_000_000
+"""Most trajectory samples a plan file may hold."""
+
+
+def _check_plan(data: Any, origin: str) -> None:
+    """Check the fields a viewer reads, by path (``trajectory.q[3][1]``), before any array is
+    built or any motion resampled; raises :class:`PlanInputError`."""
+
+    def err(msg: str) -> PlanInputError:
+        return PlanInputError(f"{origin}: {msg}")
+
+    class _E(PlanInputError):
+        def __init__(self, msg: str) -> None:
+            super().__init__(f"{origin}: {msg}; write the plan with `irmt plan`")
+
+    for key in ("robot", "urdf", "tool_frame"):
+        v = data.get(key)
+        if v is not None and not isinstance(v, str):
+            raise err(f"{key}: expected text, got {type(v).__name__}")
+    pdirs = data.get("package_dirs")
+    if pdirs is not None and (
+        not isinstance(pdirs, list) or not all(isinstance(p, str) for p in pdirs)
+    ):
+        raise err("package_dirs: expected a list of folder paths (text)")
+    names = data.get("joint_names")
+    if names is not None:
+        if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
+            raise err("joint_names: expected a list of joint names (text)")
+        if len(set(names)) != len(names):
+            raise err(f"joint_names: names repeat ({names})")
+    nj = len(names) if names else None
+    wps = data["waypoints"]
+    if not isinstance(wps, list):
+        raise err("'waypoints' must be a list of waypoint objects")
+    for i, w in enumerate(wps):
+        if not isinstance(w, Mapping):
+            raise err(f"waypoints[{i}]: expected an object, got {type(w).__name__}")
+        for key, n in (("position", 3), ("quaternion", 4)):
+            if key in w:
+                jsonfile.numbers(w[key], f"waypoints[{i}].{key}", _E, ndim=1, shape=(n,))
+    for key in ("start_point",):
+        if data.get(key) is not None:
+            jsonfile.numbers(data[key], key, _E, ndim=1, shape=(3,))
+    if data.get("bearing") is not None:
+        jsonfile.number(data["bearing"], "bearing", _E, unit="rad")
+    qw = data.get("q_waypoints")
+    if qw is not None:
+        jsonfile.numbers(qw, "q_waypoints", _E, ndim=2, shape=(None, nj), max_size=10**6)
+    traj = data.get("trajectory")
+    if traj is None:
+        return
+    if not isinstance(traj, Mapping) or "t" not in traj or "q" not in traj:
+        raise err("'trajectory' must be an object holding numeric 't' and 'q' (or null)")
+    dims = jsonfile.shape_of(traj["t"], "trajectory.t", _E, 1)
+    if not dims or dims[0] == 0:
+        raise err("trajectory.t is empty; expected (N,) times [s] with N >= 1")
+    if dims[0] > MAX_SAMPLES:
+        raise err(f"trajectory.t holds {dims[0]:,} samples, more than {MAX_SAMPLES:,}")
+    jsonfile.numbers(traj["t"], "trajectory.t", _E, ndim=1)
+    n = dims[0]
+    qdims = jsonfile.shape_of(traj["q"], "trajectory.q", _E, 2)
+    if qdims[0] != n or len(qdims) < 2:
+        raise err(
+            f"trajectory t has shape ({n},) and q {qdims}; expected (N,) and (N, joints) with"
+            " N >= 1"
+        )
+    for key in ("q", "qd", "qdd"):
+        if traj.get(key) is None and key != "q":
+            continue
+        jsonfile.numbers(traj[key], f"trajectory.{key}", _E, ndim=2, shape=(n, nj))
+    t = np.asarray(traj["t"], float)
+    back = np.flatnonzero(np.diff(t) < 0)
+    if back.size:
+        k = int(back[0]) + 1
+        raise err(
+            f"trajectory.t[{k}] = {t[k]:g} s comes before trajectory.t[{k - 1}]; times must"
+            " not decrease"
+        )
+    if t[-1] - t[0] > MAX_DURATION:
+        raise err(
+            f"trajectory lasts {t[-1] - t[0]:.3g} s, more than the {MAX_DURATION:g} s the"
+            " viewer replays; check its times (seconds)"
+        )
+    if nj is None:
+        width = len(traj["q"][0])
+        if qw and len(qw[0]) != width:
+            raise err(f"q_waypoints rows hold {len(qw[0])} joints, trajectory.q rows {width}")
+
 
 def read_plan(plan: Any, *, origin: str | None = None) -> dict[str, Any]:
     """The plan as an ``irmt.plan/1`` dict (not copied deeply; never modified here).
@@ -45,20 +137,12 @@ def read_plan(plan: Any, *, origin: str | None = None) -> dict[str, Any]:
     if isinstance(plan, (str, os.PathLike)):
         path = Path(plan)
         origin = origin or str(path)
-        try:
-            text = path.read_text(encoding="utf-8")
-        except (OSError, UnicodeDecodeError) as exc:
+        if not path.is_file() and not path.is_dir():
             raise PlanInputError(
-                f"{origin}: cannot read the plan file ({exc}); give the plan.json written by"
-                " `irmt plan` (Plan.save)"
-            ) from exc
-        try:
-            data = json.loads(text)
-        except json.JSONDecodeError as exc:
-            raise PlanInputError(
-                f"{origin}: not valid JSON (line {exc.lineno}, column {exc.colno}: {exc.msg});"
-                " a plan file is written by `irmt plan` (schema irmt.plan/1)"
-            ) from exc
+                f"{origin}: cannot read the plan file (it does not exist); give the plan.json"
+                " written by `irmt plan` (Plan.save)"
+            )
+        data = jsonfile.read_json(path, what="plan file", error=PlanInputError, label=origin)
     elif hasattr(plan, "to_json") and not isinstance(plan, Mapping):
         data = plan.to_json()
         origin = origin or "plan"
@@ -76,26 +160,7 @@ def read_plan(plan: Any, *, origin: str | None = None) -> dict[str, Any]:
     missing = [k for k in _REQUIRED if k not in data]
     if missing:
         raise PlanInputError(f"{origin}: missing key(s) {missing} of an irmt.plan/1 plan")
-    if not isinstance(data["waypoints"], list):
-        raise PlanInputError(f"{origin}: 'waypoints' must be a list of waypoint objects")
-    traj = data.get("trajectory")
-    if traj is not None:
-        try:
-            t = np.asarray(traj["t"], float)
-            q = np.asarray(traj["q"], float)
-        except (KeyError, TypeError, ValueError) as exc:
-            raise PlanInputError(
-                f"{origin}: 'trajectory' must hold numeric 't' and 'q' ({exc})"
-            ) from exc
-        if t.ndim != 1 or q.ndim != 2 or len(t) != len(q) or len(t) == 0:
-            raise PlanInputError(
-                f"{origin}: trajectory t has shape {t.shape} and q {q.shape}; expected (N,) and"
-                " (N, joints) with N >= 1"
-            )
-        if np.any(np.diff(t) < 0) or not np.all(np.isfinite(t)) or not np.all(np.isfinite(q)):
-            raise PlanInputError(
-                f"{origin}: trajectory times must be finite and non-decreasing, q finite"
-            )
+    _check_plan(data, origin)
     out = dict(data)
     out.setdefault("_origin", origin)
     return out
@@ -131,7 +196,23 @@ def load_plan_robot(plan: Mapping[str, Any]) -> ViewRobot:
     urdf = plan.get("urdf")
     arms = builtin_arms()
     source: str | None
-    if name in arms and (not urdf or Path(urdf).resolve() == arms[name].urdf.resolve()):
+    if plan.get("urdf_ref"):  # a portable reference (irmt >= round 2): resolved here
+        from robots.reference import UrdfReferenceError, resolve_urdf
+
+        where = Path(str(origin))
+        try:
+            path, builtin = resolve_urdf(
+                plan["urdf_ref"],
+                plan.get("urdf_sha256"),
+                package_dirs=plan.get("package_dirs") or (),
+                near=[where.parent] if where.is_file() else [],
+                fallback=urdf,
+                what=f"{origin}: the plan's URDF",
+            )
+        except UrdfReferenceError as exc:
+            raise PlanRobotError(str(exc)) from exc
+        source = builtin or str(path)
+    elif name in arms and (not urdf or Path(urdf).resolve() == arms[name].urdf.resolve()):
         source = name
     else:
         source = urdf or name
@@ -178,6 +259,16 @@ def load_plan_robot(plan: Mapping[str, Any]) -> ViewRobot:
             f"{origin}: the plan's joints {list(nj)} differ from the loaded robot's"
             f" {list(robot.joint_names)}; re-plan with this URDF"
         )
+    traj = plan.get("trajectory")
+    width = len(robot.joint_names)
+    rows = [("trajectory.q", traj["q"][0])] if traj and traj.get("q") else []
+    rows += [("q_waypoints", plan["q_waypoints"][0])] if plan.get("q_waypoints") else []
+    for what, row in rows:
+        if len(row) != width:
+            raise PlanRobotError(
+                f"{origin}: {what} rows hold {len(row)} joint values but robot {robot.name!r} has"
+                f" {width} arm joints {list(robot.joint_names)}; re-plan with this URDF"
+            )
     return ViewRobot(robot=robot, geometry=geometry, warnings=tuple(warnings))
 
 

@@ -29,7 +29,7 @@ from predictor.atomic import atomic_write
 
 from .planio import read_plan
 
-__all__ = ["plot_heatmap", "plot_joints", "plot_plan", "plot_waypoints"]
+__all__ = ["plot_heatmap", "plot_joints", "plot_plan", "plot_title", "plot_waypoints"]
 
 log = logging.getLogger(__name__)
 
@@ -62,6 +62,22 @@ def _limits(plan: Mapping[str, Any], robot=None) -> dict[str, list[float | None]
     return {"q_min": f(lo), "q_max": f(hi), "v_max": f(robot.v_max), "a_max": f(robot.a_max)}
 
 
+def plot_title(plan: Mapping[str, Any], what: str) -> str:
+    """A plot's title: ``"panda: <what>"``, or ``"FAILED (joint_limit at waypoint 15) —
+    panda: <what>"`` for a plan that did not succeed, so no plot of a failed plan passes for a
+    successful one's."""
+    head = f"{plan.get('robot', '?')}: {what}"
+    if plan.get("success"):
+        return head
+    f = plan.get("failure") or {}
+    where = f" at waypoint {f['waypoint']}" if isinstance(f.get("waypoint"), int) else ""
+    return f"FAILED ({f.get('reason', 'not planned')}{where}) — {head}"
+
+
+def _suptitle(fig, plan: Mapping[str, Any], what: str) -> None:
+    fig.suptitle(plot_title(plan, what), color="black" if plan.get("success") else "red")
+
+
 def plot_joints(plan: Any, path: str | os.PathLike[str], *, robot=None) -> dict[str, Any]:
     """Joint position, velocity and acceleration against time, limits drawn; writes ``path``.
 
@@ -77,7 +93,13 @@ def plot_joints(plan: Any, path: str | os.PathLike[str], *, robot=None) -> dict[
         ax = fig.add_subplot()
         ax.text(0.5, 0.5, "no timed trajectory in this plan", ha="center", va="center")
         ax.set_axis_off()
-        return {"path": _save(fig, path), "joints": names, "limits": {}}
+        _suptitle(fig, plan, "joint motion (none)")
+        return {
+            "path": _save(fig, path),
+            "joints": names,
+            "limits": {},
+            "title": fig._suptitle.get_text(),
+        }
     t = np.asarray(traj["t"], float)
     series = [
         np.asarray(traj[k], float) if traj.get(k) is not None else None for k in ("q", "qd", "qdd")
@@ -140,7 +162,7 @@ def plot_joints(plan: Any, path: str | os.PathLike[str], *, robot=None) -> dict[
         if get["a_max"] is not None:
             hline(axes[j, 2], get["a_max"], "a_max")
             hline(axes[j, 2], -get["a_max"], "a_min")
-    fig.suptitle(f"{plan.get('robot', '?')}: joint motion and limits (red dashed)")
+    _suptitle(fig, plan, "joint motion and limits (red dashed)")
     drawn: dict[str, dict[str, float]] = {}
     for ax in axes.ravel():
         for line in ax.get_lines():
@@ -148,7 +170,12 @@ def plot_joints(plan: Any, path: str | os.PathLike[str], *, robot=None) -> dict[
             if gid.startswith("limit:"):
                 _, key, joint = gid.split(":", 2)
                 drawn.setdefault(joint, {})[key] = float(line.get_ydata()[0])
-    return {"path": _save(fig, path), "joints": names, "limits": drawn}
+    return {
+        "path": _save(fig, path),
+        "joints": names,
+        "limits": drawn,
+        "title": fig._suptitle.get_text(),
+    }
 
 
 def plot_waypoints(plan: Any, path: str | os.PathLike[str]) -> dict[str, Any]:
@@ -180,7 +207,8 @@ def plot_waypoints(plan: Any, path: str | os.PathLike[str]) -> dict[str, Any]:
     ax1.bar(idx, np.nan_to_num(e, nan=0.0), color=colors, gid="position_error")
     ax1.set_yscale("log")
     ax1.set_ylabel("position error [mm]")
-    ax1.axhline(1.0, color="0.4", ls=":", lw=1)
+    ax1.axhline(1.0, color="0.4", ls=":", lw=1, label="1 mm", gid="one_mm")
+    ax1.legend(loc="upper right", fontsize=8)
     ax1.grid(alpha=0.3, which="both")
     ax2.plot(idx, m, color="C1", marker="o", ms=3, gid="manipulability")
     if failed is not None and 0 <= failed < n:
@@ -191,12 +219,14 @@ def plot_waypoints(plan: Any, path: str | os.PathLike[str]) -> dict[str, Any]:
     ax2.set_ylabel("manipulability √det(JJᵀ)")
     ax2.set_xlabel("waypoint")
     ax2.grid(alpha=0.3)
-    fig.suptitle(f"{plan.get('robot', '?')}: per-waypoint diagnostics (grey: not reached)")
+    _suptitle(fig, plan, "per-waypoint diagnostics (grey: not reached)")
     return {
         "path": _save(fig, path),
         "position_error_mm": err,
         "manipulability": man,
         "failed": failed,
+        "title": fig._suptitle.get_text(),
+        "legend": [t.get_text() for t in ax1.get_legend().get_texts()],
     }
 
 
@@ -255,26 +285,58 @@ def plot_heatmap(
     from matplotlib.patches import Rectangle
 
     ax.add_patch(
-        Rectangle((bx0, by0), bx1 - bx0, by1 - by0, fill=False, ec="cyan", lw=2, gid="region_box")
+        Rectangle(
+            (bx0, by0),
+            bx1 - bx0,
+            by1 - by0,
+            fill=False,
+            ec="cyan",
+            lw=2,
+            gid="region_box",
+            label="region box",
+        )
     )
-    ax.plot([cx], [cy], marker="+", ms=18, mew=2.5, color="lime", gid="region_centre")
+    ax.plot(
+        [cx],
+        [cy],
+        marker="+",
+        ms=18,
+        mew=2.5,
+        color="lime",
+        gid="region_centre",
+        ls="",
+        label="region centre",
+    )
     if crop is not None:
         ax.add_patch(
-            Rectangle((x1 - 0.5, y1 - 0.5), x2 - x1, y2 - y1, fill=False, ec="white", ls=":", lw=1)
+            Rectangle(
+                (x1 - 0.5, y1 - 0.5),
+                x2 - x1,
+                y2 - y1,
+                fill=False,
+                ec="white",
+                ls=":",
+                lw=1,
+                gid="crop_box",
+                label="crop the network saw",
+            )
         )
+    ax.legend(loc="lower right", fontsize=8, facecolor="0.3", labelcolor="white")
     ax.set_xlim(-0.5, bg_w - 0.5)
     ax.set_ylim(bg_h - 0.5, -0.5)
     ax.set_xlabel("u [px]")
     ax.set_ylabel("v [px]")
     cmd = plan.get("command") or {}
     ax.set_title(
-        f"interaction region: {cmd.get('action', '')} {cmd.get('object', '')}"
-        " (cyan: region box, green +: centre)"
+        plot_title(plan, f"interaction region, {cmd.get('action', '')} {cmd.get('object', '')}"),
+        color="black" if plan.get("success") else "red",
     )
     return {
         "path": _save(fig, path),
         "box": (bx0 + 0.5, by0 + 0.5, bx1 + 0.5, by1 + 0.5),
         "centre": (float(cx), float(cy)),
+        "title": ax.get_title(),
+        "legend": [t.get_text() for t in ax.get_legend().get_texts()],
     }
 
 

@@ -8,8 +8,10 @@ for side-by-side comparison). Nodes, relative to the root:
 - ``robot/visuals/<geometry>``: the arm (Pinocchio's ``MeshcatVisualizer`` node names), its
   visual meshes, or the collision geometry, or simple link shapes (see
   :func:`retarget.viz.planio.load_plan_robot`);
-- ``object``: the plan's ``object`` as a box or a cylinder (translucent), ``image`` the object
-  image on an upright plane above its far edge, facing the robot, when one is given;
+- ``fixture/<body>/<shape>``: the plan's fixture (cabinet and drawer, cupboard and door, cup,
+  ...: :mod:`retarget.viz.fixture`), its articulation animated with the hand; a plan without
+  one (older plans) shows ``object``, its simple solid (translucent box or cylinder); ``image``
+  the object image on an upright plane above its far edge, facing the robot, when one is given;
 - ``start``: the interaction's start point (green sphere);
 - ``waypoints/points/<i>``, ``waypoints/path``, ``waypoints/labels/<i>``: the planned Cartesian
   waypoints as numbered points (purple: pregrasp, blue: reached, grey: not reached) and a thin
@@ -43,7 +45,9 @@ __all__ = [
     "TextTexture",
     "add_plan",
     "camera_view",
+    "draw_floor",
     "executed_path",
+    "label_scale",
     "set_camera",
     "text_sprite",
     "three_coords",
@@ -95,6 +99,12 @@ def text_sprite(text: str, color: int = 0xFFFFFF) -> mg.Object:
         color=color, map=TextTexture(text), transparent=True, depthTest=False
     )
     return _Sprite(mg.Box([0.01, 0.01, 0.01]), material)
+
+
+def label_scale(text: str, height: float = 0.045) -> float:
+    """The sprite scale [m] that draws ``text`` (auto-fitted across the sprite's width by
+    :class:`TextTexture`) with letters about ``height`` [m] tall, whatever its length."""
+    return max(0.3, 0.62 * height * max(len(text), 1))
 
 
 def tube(points: np.ndarray, radius: float, sides: int = 8) -> mg.TriangularMeshGeometry | None:
@@ -201,6 +211,9 @@ class PlanScene:
     executed: np.ndarray
     offset: np.ndarray = field(default_factory=lambda: np.zeros(3))
     warnings: list[str] = field(default_factory=list)
+    fixture: Any = None
+    fixture_frames: list[dict[str, np.ndarray]] | None = None
+    reach: float = 0.0
 
     @property
     def robot(self):
@@ -227,6 +240,7 @@ def add_plan(
     fps: float = 30.0,
     triads: int = 4,
     label_every: int | None = None,
+    fixture_q: Any = None,
 ) -> PlanScene:
     """Draw one plan into ``vis`` under ``/meshcat/<root>`` (see the module doc).
 
@@ -236,6 +250,9 @@ def add_plan(
     ``triads``: how many target frames to draw; ``label_every``: number every k-th waypoint
     (default: about five numbers along the path), plus the last. Without a trajectory the
     robot stands at its first reached waypoint's posture (or home) and nothing is executed.
+    ``fixture_q``: the fixture's task-joint values per animation frame when known (a physics
+    replay): (N,) on the resampled frames, ``(times [s], values)``, or a mapping joint name ->
+    either (:func:`retarget.viz.fixture.fixture_frames`); default: derived from the tool path.
     """
     plan = read_plan(plan)
     vr = view_robot if view_robot is not None else load_plan_robot(plan)
@@ -256,8 +273,15 @@ def add_plan(
     pts = [_link_origins(robot, motion, q0)]
 
     # -- the object, its image, the start point --------------------------------------------
+    from .fixture import draw_fixture, fixture_frames, plan_fixture
+
+    fixture = plan_fixture(plan)
     obj = plan.get("object")
-    if obj:
+    if fixture is not None:
+        pts.append(draw_fixture(node, fixture))
+        if obj and image is not None:
+            pts.append(_draw_object(node, obj, image, solid=False))
+    elif obj:
         pts.append(_draw_object(node, obj, image))
     start = plan.get("start_point")
     if start is not None:
@@ -303,6 +327,16 @@ def add_plan(
 
     # -- the executed tool path ----------------------------------------------------------
     executed = executed_path(robot, motion)
+    frames = None
+    if fixture is not None and motion is not None:
+        data = robot.new_data()
+        tool = [robot.tool_pose(robot.configuration(a), data).homogeneous for a in motion.angles]
+        try:
+            frames = fixture_frames(fixture, tool, times=motion.t, fixture_q=fixture_q)
+        except ValueError as exc:
+            from .errors import PlanInputError
+
+            raise PlanInputError(f"{plan.get('_origin', 'plan')}: {exc}") from exc
     if len(executed) > 1:
         path = tube(executed, 0.004)
         if path is not None:
@@ -347,7 +381,19 @@ def add_plan(
         bounds=bounds,
         executed=executed,
         warnings=warn,
+        fixture=fixture,
+        fixture_frames=frames,
+        reach=_reach(robot),
     )
+
+
+def _reach(robot) -> float:
+    from robots.reach import reach_bound
+
+    try:
+        return float(reach_bound(robot)[1])
+    except (AttributeError, IndexError, ValueError):  # a stand-in robot of a test
+        return 0.0
 
 
 def _triad_indices(wps: list, count: int) -> list[int]:
@@ -380,7 +426,9 @@ def _draw_triad(node, pose: np.ndarray, length: float = 0.05, radius: float = 0.
         node[axis].set_transform(m)
 
 
-def _draw_object(node, obj: Mapping[str, Any], image: np.ndarray | None) -> np.ndarray:
+def _draw_object(
+    node, obj: Mapping[str, Any], image: np.ndarray | None, solid: bool = True
+) -> np.ndarray:
     kind = obj.get("kind", "box")
     pos = np.asarray(obj.get("position", (0, 0, 0)), float)
     size = np.asarray(obj.get("size", (0.1, 0.1, 0.1)), float)
@@ -400,8 +448,9 @@ def _draw_object(node, obj: Mapping[str, Any], image: np.ndarray | None) -> np.n
         inner = np.eye(4)
         half = size / 2
     node["object"].set_transform(m)
-    node["object/solid"].set_object(geom, material)
-    node["object/solid"].set_transform(inner)
+    if solid:
+        node["object/solid"].set_object(geom, material)
+        node["object/solid"].set_transform(inner)
     corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
     world = (m[:3, :3] @ (corners * half).T).T + pos
     if image is not None:
@@ -449,15 +498,56 @@ def camera_view(
 
     One plan: from the robot's right side, a little in front and above, so +x (towards the
     object) runs to the right and the motion along x shows. Several (``many``: lanes along y):
-    from in front, to the right and high above, so no lane hides another."""
+    from behind the arms, a little to their right and high above, so the lanes stand side by
+    side at about the same depth (the first on the left), each object in front of its arm."""
     lo, hi = np.asarray(bounds, float)
     target = (lo + hi) / 2
     half = np.maximum((hi - lo) / 2, 0.15)
-    direction = np.array([0.35, -0.9, 1.0]) if many else np.array([0.45, -1.0, 0.5])
+    direction = np.array([-0.75, -0.3, 0.9]) if many else np.array([0.45, -1.0, 0.5])
     direction /= np.linalg.norm(direction)
-    # Fit the box's bounding sphere in the (vertical) field of view.
-    distance = float(np.linalg.norm(half)) / np.sin(np.radians(fov_deg) / 2)
+    distance = _fit_distance(target - half, target + half, target, direction, fov_deg)
     return target + direction * distance, target
+
+
+def _fit_distance(
+    lo: np.ndarray,
+    hi: np.ndarray,
+    target: np.ndarray,
+    direction: np.ndarray,
+    fov_deg: float,
+    aspect: float = 4 / 3,
+    fill: float = 0.92,
+) -> float:
+    """The camera distance [m] along ``direction`` from ``target`` at which every corner of
+    the box (lo, hi) lies within ``fill`` of the view (vertical field ``fov_deg``, width /
+    height ``aspect``; a wider window only shows more): the box projected, not its bounding
+    sphere, so the robots are as large as they can be."""
+    corners = np.array(
+        [[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])]
+    )
+    forward = -direction
+    right = np.cross(forward, [0.0, 0.0, 1.0])
+    right /= max(np.linalg.norm(right), 1e-12)
+    up = np.cross(right, forward)
+    tv = np.tan(np.radians(fov_deg) / 2) * fill
+    th = tv * aspect
+
+    def fits(d: float) -> bool:
+        v = corners - (target + direction * d)
+        depth = v @ forward
+        if np.any(depth <= 0.05):
+            return False
+        return bool(
+            np.all(np.abs(v @ right) <= th * depth) and np.all(np.abs(v @ up) <= tv * depth)
+        )
+
+    near, far = 0.05, 1.0
+    while not fits(far):
+        far *= 2
+    for _ in range(40):
+        mid = (near + far) / 2
+        near, far = (near, mid) if fits(mid) else (mid, far)
+    return far
 
 
 def three_coords(p: Sequence[float]) -> list[float]:
@@ -466,15 +556,51 @@ def three_coords(p: Sequence[float]) -> list[float]:
     return [x, z, -y]
 
 
+def draw_floor(
+    vis: meshcat.Visualizer, bounds: np.ndarray, spacing: float = 0.1, margin: float = 0.4
+) -> np.ndarray:
+    """Replace meshcat's 20 m line grid (whose lines vanish near the camera in software
+    renderers, so the floor seemed to float behind the robot) by a floor under everything
+    drawn: a light plane at z = 0 covering ``bounds`` (2, 3) [m, scene frame] plus ``margin``
+    [m], ruled every ``spacing`` [m] with thin strips (triangles, drawn at any distance), under
+    ``/meshcat/floor``. Returns the floor's (2, 2) x-y extent [m]."""
+    lo, hi = np.asarray(bounds, float)[:, :2]
+    lo = np.floor((lo - margin) / spacing) * spacing
+    hi = np.ceil((hi + margin) / spacing) * spacing
+    vis["/Grid"].set_property("visible", False)
+    plane = mg.Box([hi[0] - lo[0], hi[1] - lo[1], 0.002])
+    vis["floor/plane"].set_object(plane, mg.MeshLambertMaterial(color=0xE4E4E4))
+    vis["floor/plane"].set_transform(_translation([*((lo + hi) / 2), -0.0015]))
+    w = 0.0035  # strip width [m]
+    verts, faces = [], []
+
+    def strip(a: np.ndarray, b: np.ndarray, across: np.ndarray) -> None:
+        k = len(verts)
+        verts.extend([a - across, a + across, b + across, b - across])
+        faces.extend([[k, k + 1, k + 2], [k, k + 2, k + 3]])
+
+    z = 0.0002
+    for x in np.arange(lo[0], hi[0] + spacing / 2, spacing):
+        strip(np.array([x, lo[1], z]), np.array([x, hi[1], z]), np.array([w / 2, 0, 0]))
+    for y in np.arange(lo[1], hi[1] + spacing / 2, spacing):
+        strip(np.array([lo[0], y, z]), np.array([hi[0], y, z]), np.array([0, w / 2, 0]))
+    lines = mg.TriangularMeshGeometry(np.asarray(verts), np.asarray(faces))
+    vis["floor/lines"].set_object(lines, mg.MeshBasicMaterial(color=0x9A9A9A))
+    return np.array([lo, hi])
+
+
 def set_camera(
     vis: meshcat.Visualizer, bounds: np.ndarray, fov_deg: float = 75.0, many: bool = False
 ) -> np.ndarray:
-    """Place the default camera per :func:`camera_view`; returns the target [m].
+    """Place the default camera per :func:`camera_view` (above the floor, seeing the robots
+    and their objects) and draw the floor under them (:func:`draw_floor`); returns the
+    target [m].
 
     Meshcat's orbit controls always look at the scene origin, and its protocol cannot move that
     target: a live viewer looks from the chosen position towards the robot base (the origin),
     and :func:`retarget.viz.static.static_html` pages also set the target.
     """
+    draw_floor(vis, bounds)
     position, target = camera_view(bounds, fov_deg, many)
     # The camera's parent frames cancel the scene's z-up rotation: its position is in three.js
     # world coordinates.

@@ -245,12 +245,15 @@ def plans_html(
     fps: float = 30.0,
     title: str | None = None,
     view_robots: Any = None,
+    fixture_qs: Any = None,
 ) -> tuple[str, list]:
     """The page of one plan or several side by side: ``(html, scenes)``.
 
     ``plans``: a plan (dict, ``Plan`` or path) or a list of them; ``image``: the object image
     (H, W, 3) uint8 shown behind the object; ``resolution`` [m]: mesh decimation grid;
-    ``view_robots``: the plans' robots if already loaded (one per plan, or None).
+    ``view_robots``: the plans' robots if already loaded (one per plan, or None);
+    ``fixture_qs``: per plan, recorded fixture joint values per frame (a physics replay) or
+    None (derived from the hand's path).
     """
     from .compare import add_plans, plan_caption
     from .meshes import DEFAULT_RESOLUTION
@@ -264,12 +267,15 @@ def plans_html(
         image=image,
         resolution=DEFAULT_RESOLUTION if resolution is None else resolution,
         fps=fps,
+        fixture_qs=fixture_qs,
     )
     caption = "\n".join(plan_caption(s.plan) for s in scenes)
     for s in scenes:
         for w in s.warnings:
             caption += f"\nwarning: {w}"
-    name = title or "irmt: " + ", ".join(str(s.plan.get("robot")) for s in scenes)
+    name = title or "irmt: " + ", ".join(
+        str(s.plan.get("robot")) + ("" if s.plan.get("success") else " FAILED") for s in scenes
+    )
     return static_html(vis, title=name, caption=caption, camera_target=target), scenes
 
 

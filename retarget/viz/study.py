@@ -264,11 +264,11 @@ class StudyLane:
                 out[m.outcome] += 1
         return out
 
-    def reasons(self) -> dict[str, int]:
-        """Not-planned runs per failure reason."""
+    def reasons(self, group: tuple[str, int] | None = None) -> dict[str, int]:
+        """Not-planned runs per failure reason, of one (command, points) group or all."""
         out: dict[str, int] = {}
         for m in self.markers:
-            if m.outcome == "not planned":
+            if m.outcome == "not planned" and (group is None or (m.command, m.points) == group):
                 key = m.reason or "unknown"
                 out[key] = out.get(key, 0) + 1
         return dict(sorted(out.items()))
@@ -416,8 +416,9 @@ def _front_camera(vis: Any, bounds: np.ndarray, fov_deg: float = 75.0) -> np.nda
     above, so the placements stand before the robots and the lanes side by side (the first on
     the left); returns the target [m].
     (:func:`~retarget.viz.scene.set_camera` looks along the lanes, from the side.)"""
-    from .scene import three_coords
+    from .scene import draw_floor, three_coords
 
+    draw_floor(vis, bounds)
     lo, hi = np.asarray(bounds, float)
     target = (lo + hi) / 2
     half = np.maximum((hi - lo) / 2, 0.15)
@@ -454,10 +455,18 @@ def add_views(
     :class:`~retarget.viz.scene.PlanScene`) and the camera target [m].
     """
     from .animation import add_animation
-    from .compare import lane_offsets
+    from .compare import lane_label, lane_offsets, lane_widths
     from .meshes import DEFAULT_RESOLUTION
     from .planio import read_plan
-    from .scene import PlanScene, _scaled, _translation, add_plan, set_camera, text_sprite
+    from .scene import (
+        PlanScene,
+        _scaled,
+        _translation,
+        add_plan,
+        label_scale,
+        set_camera,
+        text_sprite,
+    )
 
     if not items:
         raise ValueError("add_views needs at least one study or plan")
@@ -485,7 +494,7 @@ def add_views(
             )
     front = any(isinstance(s, StudyLane) for s in lanes)
     if len(lanes) > 1:
-        widths = [float(s.bounds[1, 1] - s.bounds[0, 1]) for s in lanes]
+        widths = lane_widths(lanes)
         centres = [float(s.bounds[:, 1].mean()) for s in lanes]
         offsets = lane_offsets(widths, margin)
         if front:  # seen from +x, -y is on the left: the first lane goes there
@@ -495,12 +504,14 @@ def add_views(
             top = s.bounds[1].copy()
             top[:2] = [0.0, 0.0]
             if isinstance(s, PlanScene):
-                label = f"{s.plan.get('robot')} {'ok' if s.plan.get('success') else 'FAILED'}"
+                label = lane_label(s.plan)
             else:
                 label = s.label
             node = vis[s.root]["title"]
             node.set_object(text_sprite(label))
-            node.set_transform(_scaled(_translation(top + np.array([0.0, 0.0, 0.12])), 0.35))
+            node.set_transform(
+                _scaled(_translation(top + np.array([0.0, 0.0, 0.12])), label_scale(label))
+            )
     lo = np.min([s.world_bounds[0] for s in lanes], axis=0)
     hi = np.max([s.world_bounds[1] for s in lanes], axis=0)
     if front:
@@ -537,7 +548,11 @@ def study_caption(lane: StudyLane, max_groups: int = 8) -> str:
     ]
     by_cmd: dict[str, list[str]] = {}
     for cmd, n in list(lane.groups)[:max_groups]:
-        by_cmd.setdefault(cmd, []).append(f"{n} pts {_counts_text(lane.counts((cmd, n)))}")
+        cell = f"{n} pts {_counts_text(lane.counts((cmd, n)))}"
+        why = lane.reasons((cmd, n))
+        if why:  # each cell's failure reasons, not only the lane's
+            cell += " [" + ", ".join(f"{k} {v}" for k, v in why.items()) + "]"
+        by_cmd.setdefault(cmd, []).append(cell)
     for cmd, cells in by_cmd.items():
         lines.append(f"  {cmd}: " + ", ".join(cells) + " (green/orange/red)")
     if len(lane.groups) > max_groups:
@@ -555,7 +570,9 @@ def views_caption(lanes: Sequence[Any]) -> str:
     if studies:
         lines.append(
             "Study placements, one sphere per run at its start point: green = task success, "
-            "orange = planned but not faithful, red = not planned, grey = the run raised."
+            "orange = planned but not faithful, red = not planned (its reason in [brackets],"
+            " and in the sphere's name in the scene tree), grey = the run raised; the robot"
+            " stands at its base."
         )
     for s in lanes:
         lines.append(plan_caption(s.plan) if isinstance(s, PlanScene) else study_caption(s))

@@ -1,0 +1,165 @@
+"""Table VII in physics: 7 motions x 60 / 80 cm x 32 / 16 / 8 / 4 points x 3 seeded trials,
+for Panda (its own fingers) and UR5 (attachment), beside the paper's real-robot figures.
+
+    python benchmarks/sim_table.py [--robots panda,ur5] [--workers 2] [--out sim_table.md]
+
+Each cell is planned once (the motion template, Placement at the distance), then simulated
+three times with the object's pose (±1 cm, ±3°) and friction (±20 %) perturbed
+(retarget.sim.trials). A cell short of 3/3 gets the reasons of its failed trials. Prints the
+table (markdown) and the wall time; run it once, it is the slow one.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+import zlib
+from collections import Counter
+from multiprocessing import get_context
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+COMMANDS = (
+    "pull open drawer",
+    "revolute open cupboard",
+    "push close drawer",
+    "revolute close cupboard",
+    "take cup",
+    "mix bowl",
+    "shake bottle",
+)
+POINTS = (32, 16, 8, 4)
+DISTANCES = (0.6, 0.8)
+_ROBOTS: dict = {}
+
+
+def cell(job: tuple[str, float, str, int, bool]) -> dict:
+    import logging
+
+    logging.disable(logging.WARNING)
+    from predictor.templates import template_prediction
+    from retarget import Placement, PlanOptions, plan_interaction
+    from retarget.sim.trials import run_trials
+    from robots import load_robot
+
+    robot, dist, command, points, collisions = job
+    if robot not in _ROBOTS:
+        _ROBOTS[robot] = load_robot(robot)
+    t0 = time.perf_counter()
+    plan = plan_interaction(
+        _ROBOTS[robot],
+        template_prediction(command),
+        Placement(distance=dist),
+        PlanOptions(points=points, collisions=collisions),
+    )
+    row = {"robot": robot, "distance": dist, "command": command, "points": points}
+    if not plan.success:
+        f = plan.failure or {}
+        row.update(
+            ok=0,
+            reasons=[f"plan failed: {f.get('reason')} at waypoint {f.get('waypoint')}"],
+            rtf=None,
+            sim_s=0.0,
+        )
+    else:
+        try:
+            res = run_trials(
+                plan.to_json(),
+                trials=3,
+                seed=zlib.crc32(f"{robot}/{dist}/{command}/{points}".encode()),
+            )
+        except Exception as exc:  # a cell that errors is reported, never hides the others
+            row.update(ok=0, reasons=[f"error: {type(exc).__name__}: {exc}"], rtf=None, sim_s=0.0)
+        else:
+            row.update(
+                ok=sum(bool(r["task_completed"]) for r in res),
+                reasons=[r["failure_reason"] for r in res if not r["task_completed"]],
+                rtf=min(r["real_time_factor"] for r in res),
+                sim_s=sum(r["sim_time"] for r in res),
+                grasp=res[0]["grasp"],
+            )
+    row["wall"] = time.perf_counter() - t0
+    return row
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--robots", default="panda,ur5")
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--out", default=None)
+    ap.add_argument(
+        "--collisions",
+        default="auto",
+        choices=("auto", "on", "off"),
+        help="the planner's collision world; auto: on for arms with fingers, off for arms "
+        "without (UR5: its flange sits on the handle it is welded to)",
+    )
+    args = ap.parse_args()
+    from retarget.sim.trials import PAPER_TABLE_VII
+
+    robots = args.robots.split(",")
+
+    def coll(r: str) -> bool:
+        return args.collisions == "on" or (
+            args.collisions == "auto" and r not in ("ur5", "ur3", "ur10")
+        )
+
+    jobs = [
+        (r, d, c, p, coll(r)) for r in robots for d in DISTANCES for c in COMMANDS for p in POINTS
+    ]
+    t0 = time.perf_counter()
+    with get_context("spawn").Pool(args.workers) as pool:
+        rows = pool.map(cell, jobs, chunksize=4)
+    wall = time.perf_counter() - t0
+    lines = []
+    paper_all = [v for vals in PAPER_TABLE_VII.values() for v in vals]
+    paper_mean = 100 * sum(paper_all) / (3 * len(paper_all))
+    for r in robots:
+        rr = [x for x in rows if x["robot"] == r]
+        grasp = next((x.get("grasp") for x in rr if x.get("grasp")), "?")
+        lines.append(
+            f"\n### {r} (grasp: {grasp}; planner collision world {'on' if coll(r) else 'off'})"
+            " — physics vs paper (real robot), successes of 3\n"
+        )
+        lines.append("| distance | motion | 32 | 16 | 8 | 4 | avg % (sim) | avg % (paper) |")
+        lines.append("|---|---|---|---|---|---|---|---|")
+        for d in DISTANCES:
+            for c in COMMANDS:
+                cells = {x["points"]: x for x in rr if x["distance"] == d and x["command"] == c}
+                paper = PAPER_TABLE_VII[(d, c)]
+                vals = [cells[p]["ok"] for p in POINTS]
+                txt = [f"{v}/3 ({pp}/3)" for v, pp in zip(vals, paper, strict=True)]
+                lines.append(
+                    f"| {int(d * 100)} cm | {c} | "
+                    + " | ".join(txt)
+                    + f" | {100 * sum(vals) / 12:.1f} | {100 * sum(paper) / 12:.1f} |"
+                )
+        tot = sum(x["ok"] for x in rr) / (3 * len(rr)) * 100
+        lines.append(f"\n**{r}: average task completion {tot:.1f} % (paper {paper_mean:.1f} %)**\n")
+        lines.append("Reasons of the cells short of 3/3:\n")
+        for x in rr:
+            if x["ok"] < 3:
+                why = Counter(str(s).split(" (")[0][:140] for s in x["reasons"])
+                lines.append(
+                    f"- {int(x['distance'] * 100)} cm {x['command']} {x['points']} pts "
+                    f"({x['ok']}/3): "
+                    + "; ".join(f"{k}" + (f" ×{n}" if n > 1 else "") for k, n in why.items())
+                )
+        rtfs = [x["rtf"] for x in rr if x["rtf"]]
+        if rtfs:
+            lines.append(
+                f"\nslowest trial's real-time factor: {min(rtfs):.1f}x; median "
+                f"{sorted(rtfs)[len(rtfs) // 2]:.1f}x"
+            )
+    lines.append(f"\n{len(jobs)} cells x 3 trials on {args.workers} workers: wall {wall:.1f} s")
+    text = "\n".join(lines)
+    print(text)
+    if args.out:
+        with open(args.out, "w") as f:
+            f.write(text + "\n")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,104 @@
+"""Transit and whole-plan speed on Panda (issue 11 acceptance).
+
+Scene: Panda, "pull open drawer" 60 cm ahead (its fixture and support), and the scene of the
+issue: a shelf above the drawer and a box beside the arm. Rows:
+
+- transit, straight segment: home -> pregrasp with no obstacles (one 5 mm-step check);
+- transit, RRT-Connect: the same with the shelf and the box (the straight segment hits the
+  shelf), seeds 0..N-1, including the straight attempt and the 5 mm re-check of the path;
+- whole plan (phased, from home), without and with the obstacles: plan_interaction end to
+  end (waypoints, IK, TOPP-RA of every phase, collision checks, transit, retreat);
+- plan without start_q (approach + interaction, collision-checked), for reference.
+
+Targets: transit median <= 50 ms, the whole plan <= 30 ms. Times are wall-clock medians on
+this machine (it is shared: the load is printed).
+
+    python benchmarks/transit_speed.py [N]
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+
+import numpy as np
+
+SHELF_AND_BOX = [
+    {"name": "shelf", "kind": "box", "size": [0.5, 0.8, 0.02], "position": [0.75, 0.0, 0.3]},
+    {"name": "side_box", "kind": "box", "size": [0.3, 0.2, 0.5], "position": [0.35, 0.45, 0.25]},
+]
+
+
+def main(argv: list[str]) -> int:
+    from predictor.templates import template_prediction
+    from retarget.plan import Placement, PlanOptions, plan_interaction
+    from retarget.transit import TransitOptions, plan_transit
+    from retarget.world import CollisionWorld, obstacles_from_json
+    from robots import load_robot
+
+    n = int(argv[0]) if argv else 20
+    robot = load_robot("panda")
+    pred = template_prediction("pull open drawer")
+    base = plan_interaction(robot, pred, Placement(0.6), PlanOptions())
+    goal = base.joint_path.q[0]
+    obs = obstacles_from_json(SHELF_AND_BOX)
+    free = CollisionWorld(robot, base.fixture)
+    shelf = CollisionWorld(robot, base.fixture, obs)
+    rows = []
+
+    def timed(label, fn, target=None, extra=""):
+        ts, info = [], ""
+        for k in range(n):
+            t0 = time.perf_counter()
+            info = fn(k)
+            ts.append(1e3 * (time.perf_counter() - t0))
+        rows.append((label, np.median(ts), np.percentile(ts, 90), target, info or extra))
+
+    def straight(_):
+        tr = plan_transit(free, robot.q_home, goal)
+        return f"{tr.method}, {free.last_samples} postures checked"
+
+    def rrt(k):
+        tr = plan_transit(shelf, robot.q_home, goal, TransitOptions(seed=k))
+        assert tr.success and tr.method == "rrt_connect", tr.detail
+        return f"{tr.method}, {len(tr.q)} waypoints, {tr.attempts} search(es)"
+
+    def whole(obstacles):
+        def run(_):
+            p = plan_interaction(robot, pred, Placement(0.6), PlanOptions(), start_q="home",
+                                 obstacles=obstacles)  # fmt: skip
+            assert p.success, p.failure
+            return f"transit {p.transit.method}, " + ", ".join(
+                f"{k} {v:.1f}" for k, v in p.timing_ms.items() if k != "total"
+            )
+
+        return run
+
+    def unphased(_):
+        p = plan_interaction(robot, pred, Placement(0.6), PlanOptions())
+        return f"{p.collision.samples} postures checked"
+
+    def one_check(_):
+        for _ in range(100):
+            shelf.in_collision(robot.q_home)
+        return "100 broad-phase checks at home (machine calibration)"
+
+    timed("100 collision checks (calibration)", one_check, None)
+    timed("transit: straight segment (free)", straight, 50.0)
+    timed("transit: RRT-Connect (shelf + box)", rrt, 50.0)
+    timed("whole plan from home (free)", whole(()), 30.0)
+    timed("whole plan from home (shelf + box)", whole(obs), 30.0)
+    timed("plan without start_q (checked)", unphased, None)
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    print(f"Panda, pull open drawer at 0.6 m; {n} runs each; load average {load:.2f} on"
+          f" {os.cpu_count()} cores")  # fmt: skip
+    print(f"{'case':38s} {'median ms':>10s} {'p90 ms':>8s} {'target':>7s}  notes")
+    for label, med, p90, target, info in rows:
+        tgt = "" if target is None else f"{target:.0f}"
+        print(f"{label:38s} {med:10.1f} {p90:8.1f} {tgt:>7s}  {info}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

@@ -1,0 +1,28 @@
+"""The world around the arm: user obstacles, the collision world, checks along motions."""
+
+from __future__ import annotations
+
+from .motion import MotionBound, joint_reach_weights, substeps
+from .obstacles import (
+    OBSTACLE_KINDS,
+    Obstacle,
+    ObstacleError,
+    load_obstacles,
+    obstacles_from_json,
+)
+from .world import MAX_STEP, CollisionHit, CollisionWorld, WorldState
+
+__all__ = [
+    "MAX_STEP",
+    "OBSTACLE_KINDS",
+    "CollisionHit",
+    "CollisionWorld",
+    "MotionBound",
+    "Obstacle",
+    "ObstacleError",
+    "WorldState",
+    "joint_reach_weights",
+    "load_obstacles",
+    "obstacles_from_json",
+    "substeps",
+]

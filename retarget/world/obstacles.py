@@ -1,0 +1,206 @@
+"""User obstacles: boxes, cylinders, spheres and meshes with a pose in the robot base frame.
+
+A scene file (or an obstacle file given to ``irmt plan --obstacles``) lists them as JSON::
+
+    "obstacles": [
+      {"name": "shelf", "kind": "box", "size": [0.4, 0.6, 0.02],
+       "position": [0.75, 0.0, 0.35], "quaternion": [0, 0, 0, 1]},
+      {"name": "post", "kind": "cylinder", "size": [0.03, 0.5], "position": [0.3, 0.4, 0.25]},
+      {"name": "lamp", "kind": "sphere", "size": [0.05], "position": [0.5, -0.3, 0.6]},
+      {"name": "rack", "kind": "mesh", "mesh": "rack.stl", "scale": [1, 1, 1],
+       "matrix": [[1, 0, 0, 0.6], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]}
+    ]
+
+Sizes [m]: a box's full extents (x, y, z); a cylinder's (radius, length) along its local z; a
+sphere's (radius,). The pose is ``position`` [m] + ``quaternion`` (x, y, z, w; default the
+identity) or a 4×4 ``matrix``, in the robot base frame. A mesh path is relative to the file
+that lists it; ``scale`` is one number or three.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..errors import PlanningError
+
+__all__ = ["OBSTACLE_KINDS", "Obstacle", "ObstacleError", "obstacles_from_json"]
+
+OBSTACLE_KINDS = ("box", "cylinder", "sphere", "mesh")
+_SIZE_LEN = {"box": 3, "cylinder": 2, "sphere": 1}
+_SIZE_MEANING = {"box": "full extents x, y, z", "cylinder": "radius, length", "sphere": "radius"}
+
+
+class ObstacleError(PlanningError):
+    """An obstacle description that is malformed: the message names the obstacle."""
+
+
+@dataclass(frozen=True, eq=False)
+class Obstacle:
+    """One static obstacle in the robot base frame.
+
+    ``kind`` one of :data:`OBSTACLE_KINDS`; ``size`` [m] (see the module doc; empty for a
+    mesh); ``pose`` (4, 4) the obstacle frame in the base frame; ``mesh`` the mesh file (kind
+    "mesh") and ``scale`` (3,) its scale.
+    """
+
+    name: str
+    kind: str
+    size: tuple[float, ...]
+    pose: np.ndarray
+    mesh: str | None = None
+    scale: tuple[float, float, float] = (1.0, 1.0, 1.0)
+
+    def __post_init__(self) -> None:
+        where = f"obstacle {self.name!r}"
+        if not isinstance(self.name, str) or not self.name:
+            raise ObstacleError(f"an obstacle needs a non-empty name, got {self.name!r}")
+        if self.kind not in OBSTACLE_KINDS:
+            raise ObstacleError(f"{where}: kind {self.kind!r}; choose one of {OBSTACLE_KINDS}")
+        size = tuple(float(v) for v in self.size)
+        if self.kind == "mesh":
+            if not self.mesh:
+                raise ObstacleError(f"{where}: kind 'mesh' needs a 'mesh' file")
+            scale = tuple(float(v) for v in self.scale)
+            if len(scale) != 3 or not all(math.isfinite(v) and v > 0 for v in scale):
+                raise ObstacleError(f"{where}: scale must be 3 positive numbers, got {scale}")
+            object.__setattr__(self, "scale", scale)
+        else:
+            n = _SIZE_LEN[self.kind]
+            if len(size) != n:
+                raise ObstacleError(
+                    f"{where}: a {self.kind} needs size of {n} value(s) [m], got {list(size)}"
+                )
+            if not all(math.isfinite(v) and v > 0 for v in size):
+                raise ObstacleError(
+                    f"{where}: size {list(size)} must be positive and finite [m] (a"
+                    f" {self.kind}: {_SIZE_MEANING[self.kind]})"
+                )
+        object.__setattr__(self, "size", size)
+        pose = np.array(self.pose, float)
+        if pose.shape != (4, 4) or not np.isfinite(pose).all():
+            raise ObstacleError(f"{where}: pose must be a finite 4×4 matrix, got {pose.shape}")
+        R = pose[:3, :3]
+        if not np.allclose(R.T @ R, np.eye(3), atol=1e-6) or np.linalg.det(R) < 0:
+            raise ObstacleError(f"{where}: the pose's rotation is not a rotation matrix")
+        pose.setflags(write=False)
+        object.__setattr__(self, "pose", pose)
+
+    def geometry(self):
+        """The coal geometry (a mesh is loaded here: unreadable files raise ObstacleError)."""
+        import coal
+
+        if self.kind == "box":
+            g = coal.Box(*self.size)
+        elif self.kind == "cylinder":
+            g = coal.Cylinder(self.size[0], self.size[1])
+        elif self.kind == "sphere":
+            g = coal.Sphere(self.size[0])
+        else:
+            path = Path(self.mesh)
+            if not path.is_file():
+                raise ObstacleError(
+                    f"obstacle {self.name!r}: mesh file {str(path)!r} does not exist; give a path"
+                    " relative to the file that lists the obstacle"
+                )
+            try:
+                g = coal.MeshLoader().load(str(path), np.array(self.scale))
+            except Exception as exc:  # coal raises plain RuntimeError / ValueError
+                raise ObstacleError(
+                    f"obstacle {self.name!r}: cannot read mesh {str(path)!r} ({exc}); give an"
+                    " STL, OBJ, DAE or PLY file"
+                ) from exc
+            if g is None or getattr(g, "num_tris", 1) == 0:
+                raise ObstacleError(f"obstacle {self.name!r}: mesh {str(path)!r} has no triangles")
+        g.computeLocalAABB()
+        return g
+
+    def to_json(self) -> dict:
+        d: dict[str, Any] = {"name": self.name, "kind": self.kind}
+        if self.kind == "mesh":
+            d["mesh"] = self.mesh
+            d["scale"] = list(self.scale)
+        else:
+            d["size"] = list(self.size)
+        d["matrix"] = self.pose.tolist()
+        return d
+
+    @classmethod
+    def from_json(cls, d: Mapping, base_dir: str | Path | None = None, index: int = 0) -> Obstacle:
+        """One obstacle from its JSON form (``index`` names it when it has no name)."""
+        if not isinstance(d, Mapping):
+            raise ObstacleError(f"obstacle {index} must be a JSON object, got {type(d).__name__}")
+        name = d.get("name", f"obstacle_{index}")
+        kind = d.get("kind")
+        where = f"obstacle {name!r}"
+        try:
+            if "matrix" in d:
+                pose = np.array(d["matrix"], float)
+            else:
+                pose = np.eye(4)
+                pose[:3, 3] = np.array(d.get("position", (0.0, 0.0, 0.0)), float).reshape(3)
+                qx, qy, qz, qw = np.array(d.get("quaternion", (0, 0, 0, 1)), float).reshape(4)
+                n = math.sqrt(qx * qx + qy * qy + qz * qz + qw * qw)
+                if not (n > 0 and math.isfinite(n)):
+                    raise ObstacleError(f"{where}: quaternion (x, y, z, w) must be non-zero")
+                pose[:3, :3] = _quat_matrix(qx / n, qy / n, qz / n, qw / n)
+            size = tuple(np.array(d.get("size", ()), float).reshape(-1))
+            scale = d.get("scale", 1.0)
+            scale = (float(scale),) * 3 if np.isscalar(scale) else tuple(float(v) for v in scale)
+        except (TypeError, ValueError) as exc:
+            raise ObstacleError(f"{where}: malformed field ({exc})") from exc
+        mesh = d.get("mesh")
+        if mesh is not None and base_dir is not None and not Path(mesh).is_absolute():
+            mesh = str(Path(base_dir) / mesh)
+        return cls(name=name, kind=kind, size=size, pose=pose, mesh=mesh, scale=scale)
+
+
+def _quat_matrix(x: float, y: float, z: float, w: float) -> np.ndarray:
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
+def obstacles_from_json(
+    items: Sequence | Mapping | None, base_dir: str | Path | None = None
+) -> tuple[Obstacle, ...]:
+    """The obstacles of a JSON list (or of a ``{"obstacles": [...]}`` object); names must be
+    unique."""
+    if items is None:
+        return ()
+    if isinstance(items, Mapping):
+        items = items.get("obstacles", ())
+    if isinstance(items, (str, bytes)) or not isinstance(items, Sequence):
+        raise ObstacleError(f"obstacles must be a JSON list, got {type(items).__name__}")
+    out = tuple(Obstacle.from_json(d, base_dir, i) for i, d in enumerate(items))
+    names = [o.name for o in out]
+    dup = sorted({n for n in names if names.count(n) > 1})
+    if dup:
+        raise ObstacleError(f"obstacle names must be unique; repeated: {dup}")
+    return out
+
+
+def load_obstacles(path: str | Path) -> tuple[Obstacle, ...]:
+    """The obstacles of a JSON file: a list, or an object with an ``obstacles`` list."""
+    import json
+
+    p = Path(path)
+    try:
+        data = json.loads(p.read_text())
+    except FileNotFoundError:
+        raise ObstacleError(f"obstacle file {str(p)!r} does not exist") from None
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise ObstacleError(f"cannot read obstacle file {str(p)!r}: {exc}") from exc
+    return obstacles_from_json(data, p.parent)
+
+
+__all__ += ["load_obstacles"]

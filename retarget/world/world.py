@@ -1,0 +1,486 @@
+"""The collision world: the arm's own geometry beside the fixture, its support and obstacles.
+
+One ``pinocchio.GeometryModel`` holds the arm's collision geometry (``robot.collision_model``)
+and, attached to the universe joint, coal geometry for every fixture shape (``fx.shapes``), the
+fixture's support slab and every user :class:`~retarget.world.obstacles.Obstacle`. Its
+collision pairs: the arm's non-adjacent self pairs (as :mod:`retarget.ik.collision` builds
+them) and every moving arm geometry against every world geometry. Checks go through coal's
+naive broad phase (faster than an AABB tree at this size), which honours
+``GeometryData.activeCollisionPairs``.
+
+What the world looks like at a moment is a :class:`WorldState`: the fixture's joint values
+(the drawer pulled out, the door swung), the poses of bodies carried by the hand, and whether
+the grasp is on — from the grasp waypoint on, the grasped part (the shapes of role "handle",
+or the whole grasped body for a body grasp) may touch the hand's links (the geometry on the
+tool frame's joint); nothing else may. :meth:`CollisionWorld.approach_state` turns the grasp
+on in the approach's last few centimetres (the fingers, or a bare flange, closing in on the
+handle), :meth:`CollisionWorld.follower` moves the grasped body with the hand.
+
+Motions are checked, not only their ends: between consecutive configurations the check steps
+so that no point of the arm moves more than ``max_step`` [m] (default 5 mm) between checks,
+by the bound of :mod:`retarget.world.motion`.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from ..ik.collision import non_adjacent_pairs
+from .motion import MotionBound
+from .obstacles import Obstacle
+
+__all__ = ["MAX_STEP", "CollisionHit", "CollisionWorld", "WorldState"]
+
+log = logging.getLogger(__name__)
+
+#: Largest motion [m] of any arm point between two collision checks along a motion.
+MAX_STEP = 0.005
+
+
+@dataclass(frozen=True)
+class WorldState:
+    """What the world looks like at one moment.
+
+    ``fixture_q``: fixture joint values by name [m or rad] (missing joints: the fixture's
+    initial values). ``body_poses``: base-frame (4, 4) poses that override bodies' poses (a
+    free body carried by the hand). ``grasping``: the grasped part may touch the hand.
+    """
+
+    fixture_q: Mapping[str, float] | None = None
+    body_poses: Mapping[str, np.ndarray] | None = None
+    grasping: bool = False
+
+
+StateLike = WorldState | Callable[[np.ndarray], WorldState] | None
+
+
+@dataclass(frozen=True)
+class CollisionHit:
+    """A collision found along a motion.
+
+    ``row``: the index of the row of the checked sequence at (``fraction`` 0) or after which
+    (``fraction`` in (0, 1), on the way to row + 1) the first contact was sampled; ``bodies``
+    the first colliding pair (arm geometry, other body); ``pairs`` every pair in contact there;
+    ``q`` the configuration.
+    """
+
+    row: int
+    fraction: float
+    bodies: tuple[str, str]
+    pairs: tuple[tuple[str, str], ...]
+    q: np.ndarray = field(repr=False)
+
+    def describe(self) -> str:
+        return ", ".join(f"{a} / {b}" for a, b in self.pairs[:3]) + " in contact"
+
+
+@dataclass
+class _Entry:
+    """One world geometry: its name, the body it belongs to (None: static obstacle), its pose
+    in that body's frame, and whether the hand may touch it while grasping."""
+
+    name: str
+    body: str | None
+    local: np.ndarray
+    geom_id: int
+    graspable: bool = False
+
+
+class CollisionWorld:
+    """The arm and everything around it, as one Pinocchio geometry model.
+
+    ``robot``: a :class:`robots.Robot` (its ``collision_model`` may be None: then there is
+    no arm geometry to check and every check answers False). ``fixture``: a
+    :class:`retarget.fixtures.Fixture` or None. ``obstacles``: user obstacles.
+    ``support``: include the fixture's support slab. ``max_step`` [m]: see the module doc.
+    Holds its own Pinocchio data: one world per thread.
+    """
+
+    def __init__(
+        self,
+        robot,
+        fixture: Any = None,
+        obstacles: Sequence[Obstacle] = (),
+        *,
+        support: bool = True,
+        max_step: float = MAX_STEP,
+    ):
+        import coal
+
+        self.robot = robot
+        self.model: pin.Model = robot.model
+        self.fixture = fixture
+        self.obstacles = tuple(obstacles)
+        self.max_step = float(max_step)
+        arm = robot.collision_model
+        g = arm.copy() if arm is not None else pin.GeometryModel()
+        self._arm_pairs = non_adjacent_pairs(self.model, arm) if arm is not None else []
+        g.removeAllCollisionPairs()
+        n_arm = g.ngeoms
+        tool_joint = self.model.frames[robot.tool_frame_id].parentJoint
+        self.arm_names = tuple(g.geometryObjects[i].name for i in range(n_arm))
+        self._hand = {i for i in range(n_arm) if g.geometryObjects[i].parentJoint == tool_joint}
+        self._moving_arm = [i for i in range(n_arm) if g.geometryObjects[i].parentJoint != 0]
+        self.entries: list[_Entry] = []
+
+        def add(name: str, geom, pose: np.ndarray, body: str | None, local, graspable=False):
+            geom.computeLocalAABB()
+            go = pin.GeometryObject(name, 0, 0, pin.SE3(np.asarray(pose, float)), geom)
+            gid = g.addGeometryObject(go)
+            self.entries.append(_Entry(name, body, np.asarray(local, float), gid, graspable))
+
+        self._body_pose0: dict[str, np.ndarray] = {}
+        if fixture is not None:
+            grasp = getattr(fixture, "grasp", None)
+            g_body = getattr(grasp, "body", None)
+            g_kind = getattr(grasp, "kind", "none")
+            poses = {k: np.asarray(v, float) for k, v in fixture.body_poses(None).items()}
+            self._body_pose0 = poses
+            sup_name = fixture.support.name
+            for body, shape, T in fixture.shapes(None):
+                if body.name == sup_name and not support:
+                    continue
+                name = f"{body.name}/{shape.name}"
+                local = np.linalg.inv(poses[body.name]) @ np.asarray(T, float)
+                graspable = body.name == g_body and (shape.role == "handle" or g_kind == "body")
+                add(name, _shape_geometry(coal, shape), T, body.name, local, graspable)
+        for ob in self.obstacles:
+            add(ob.name, ob.geometry(), ob.pose, None, ob.pose)
+
+        for cp in self._arm_pairs:
+            g.addCollisionPair(pin.CollisionPair(cp.first, cp.second))
+        self._grasp_pairs: list[int] = []
+        for e in self.entries:
+            for i in self._moving_arm:
+                g.addCollisionPair(pin.CollisionPair(i, e.geom_id))
+                if e.graspable and i in self._hand:
+                    self._grasp_pairs.append(len(g.collisionPairs) - 1)
+        self.geometry = g
+        self.data = self.model.createData()
+        self.geometry_data = pin.GeometryData(g)
+        self.available = len(g.collisionPairs) > 0
+        # The naive broad phase (every active pair's AABBs compared): for a world of a few
+        # dozen geometries it beats the dynamic AABB tree, whose rebuild per posture costs
+        # more than it saves (Panda + drawer + 2 boxes: 15 vs 25 µs a check).
+        self._manager = (
+            pin.BroadPhaseManager_NaiveCollisionManager(self.model, g, self.geometry_data)
+            if self.available
+            else None
+        )
+        self._by_body: dict[str, list[_Entry]] = {}
+        for e in self.entries:
+            if e.body is not None:
+                self._by_body.setdefault(e.body, []).append(e)
+        self._arm_geometry = arm
+        self._tool_joint = tool_joint
+        self.bound = MotionBound(self.model, arm)
+        self._rest = {b: pin.SE3(T) for b, T in self._body_pose0.items()}
+        self._local = {e.geom_id: pin.SE3(e.local) for e in self.entries if e.body is not None}
+        self._displaced: set[str] = set()
+        self._state: WorldState | None = None
+        self._grasping = False
+        self.last_samples = 0  # configurations checked by the last first_collision
+        self.set_state(WorldState())
+
+    # --- state -------------------------------------------------------------------------------
+
+    @property
+    def world_names(self) -> tuple[str, ...]:
+        """The names of the world geometries (fixture ``body/shape``, support, obstacles)."""
+        return tuple(e.name for e in self.entries)
+
+    def set_state(self, state: WorldState | None) -> None:
+        """Place the fixture's bodies and switch the grasp pairs for ``state``."""
+        state = state if state is not None else WorldState()
+        if state is self._state:
+            return
+        self._place(state)
+        if state.grasping != self._grasping or self._state is None:
+            active = self.geometry_data.activeCollisionPairs
+            for k in self._grasp_pairs:
+                active[k] = not state.grasping
+            self._grasping = state.grasping
+        self._state = state
+
+    def _place(self, state: WorldState) -> None:
+        if not self._by_body:
+            return
+        given = dict(state.body_poses or {})
+        if state.fixture_q and not given:
+            poses = self.fixture.body_poses(dict(state.fixture_q))
+            given = {b: poses[b] for b in self._by_body}
+        targets = set(given) | self._displaced
+        objs = self.geometry.geometryObjects
+        for body in targets:
+            if body not in self._by_body:
+                continue
+            T = given.get(body)
+            M = self._rest[body] if T is None else (T if isinstance(T, pin.SE3) else pin.SE3(T))
+            for e in self._by_body[body]:
+                objs[e.geom_id].placement = M * self._local[e.geom_id]
+        self._displaced = {b for b in given if b in self._by_body}
+
+    # --- checks ------------------------------------------------------------------------------
+
+    def in_collision(self, q: np.ndarray, state: WorldState | None = None) -> bool:
+        """True when ``q`` (nq,) puts two bodies in contact (``state``: None keeps the
+        current one)."""
+        if state is not None:
+            self.set_state(state)
+        if not self.available:
+            return False
+        return bool(pin.computeCollisions(self.model, self.data, self._manager, q, True))
+
+    def contacts(self, q: np.ndarray, state: WorldState | None = None) -> list[tuple[str, str]]:
+        """Every pair in contact at ``q`` (names; arm geometry first), pair by pair."""
+        if state is not None:
+            self.set_state(state)
+        if not self.available:
+            return []
+        g, gd = self.geometry, self.geometry_data
+        pin.computeCollisions(self.model, self.data, g, gd, q, False)
+        out = []
+        names = [o.name for o in g.geometryObjects]
+        for k, cp in enumerate(g.collisionPairs):
+            if gd.activeCollisionPairs[k] and gd.collisionResults[k].isCollision():
+                out.append((names[cp.first], names[cp.second]))
+        return out
+
+    def first_collision(
+        self,
+        Q: np.ndarray,
+        state: StateLike = None,
+        *,
+        max_step: float | None = None,
+    ) -> CollisionHit | None:
+        """The first contact along the motion through the rows of ``Q`` (N, nq), checked at
+        each row and between rows so that no arm point moves more than ``max_step`` [m]
+        (default the world's; bound of :class:`retarget.world.motion.MotionBound`).
+        ``state``: a :class:`WorldState`, or a function of the configuration giving one
+        (:meth:`follower`: the fixture following the hand), or None (at rest, no grasp)."""
+        Q = np.asarray(Q, float)
+        if not self.available or len(Q) == 0:
+            return None
+        step = self.max_step if max_step is None else float(max_step)
+        fn = state if callable(state) else None
+        if fn is None:
+            self.set_state(state)
+        bound = getattr(fn, "bound", None) or self.bound
+        model, data, manager = self.model, self.data, self._manager
+
+        def hit(q: np.ndarray) -> bool:
+            if fn is not None:
+                self.set_state(fn(q))
+            return bool(pin.computeCollisions(model, data, manager, q, True))
+
+        def report(row: int, frac: float, q: np.ndarray) -> CollisionHit:
+            pairs = tuple(self.contacts(q))
+            if not pairs:  # the broad phase and the narrow phase disagree at the margin
+                pairs = (("?", "?"),)
+            return CollisionHit(row, frac, pairs[0], pairs, np.array(q))
+
+        self.last_samples = 1
+        if hit(Q[0]):
+            return report(0, 0.0, Q[0])
+        s1 = bound.speeds(Q[0])
+        for i in range(len(Q) - 1):
+            q0, q1 = Q[i], Q[i + 1]
+            s0, s1 = s1, bound.speeds(q1)
+            fr = bound.fractions(q0, q1, step, s0, s1)
+            last = len(fr) - 1
+            for k, f in enumerate(fr):
+                q = q1 if k == last else pin.interpolate(model, q0, q1, float(f))
+                self.last_samples += 1
+                if hit(q):
+                    return report(i if k < last else i + 1, float(f) if k < last else 0.0, q)
+        return None
+
+    def samples(self, Q: np.ndarray, *, max_step: float | None = None, state=None) -> int:
+        """How many configurations :meth:`first_collision` checks along ``Q`` (N, nq)."""
+        Q = np.asarray(Q, float)
+        bound = getattr(state, "bound", None) or self.bound
+        step = self.max_step if max_step is None else float(max_step)
+        return 1 + sum(len(bound.fractions(Q[i], Q[i + 1], step)) for i in range(len(Q) - 1))
+
+    def any_collision(
+        self, Q: np.ndarray, state: WorldState | None = None, *, max_step: float | None = None
+    ) -> CollisionHit | None:
+        """A contact anywhere along the motion through the rows of ``Q`` (N, nq), or None: the
+        same postures as :meth:`first_collision` (``state`` fixed), visited coarse to fine
+        (each segment's samples in bit-reversed order), so that a motion that collides over
+        a stretch is found after a few checks. The hit is *a* contact, not the first."""
+        Q = np.asarray(Q, float)
+        if not self.available or len(Q) == 0:
+            return None
+        step = self.max_step if max_step is None else float(max_step)
+        self.set_state(state)
+        model, data, manager, bound = self.model, self.data, self._manager, self.bound
+        self.last_samples = 0
+        speeds = [bound.speeds(q) for q in Q]
+        # Ends first (rows), then every segment's interior, coarse to fine.
+        todo: list[tuple[int, float]] = [(i, 0.0) for i in range(len(Q))]
+        for i in range(len(Q) - 1):
+            fr = bound.fractions(Q[i], Q[i + 1], step, speeds[i], speeds[i + 1])[:-1]
+            todo += [(i, float(fr[k])) for k in _bit_reversed(len(fr))]
+        for i, f in todo:
+            q = Q[i] if f == 0.0 else pin.interpolate(model, Q[i], Q[i + 1], f)
+            self.last_samples += 1
+            if pin.computeCollisions(model, data, manager, q, True):
+                pairs = tuple(self.contacts(q)) or (("?", "?"),)
+                return CollisionHit(i, f, pairs[0], pairs, np.array(q))
+        return None
+
+    def motion_free(self, q0, q1, state: WorldState | None = None) -> bool:
+        """True when the straight joint-space motion ``q0`` → ``q1`` touches nothing."""
+        return self.any_collision(np.array([q0, q1]), state) is None
+
+    # --- the fixture following the hand ------------------------------------------------------
+
+    def approach_state(self, q_grasp: np.ndarray, zone: float | None = None):
+        """A state function for the approach into the grasp at ``q_grasp``: the grasped part
+        may touch the hand once the tool is within ``zone`` [m] of its grasp position (the
+        fingers, or a bare flange, close in on the handle), never before; the fixture at
+        rest. Default zone: the larger of 3 cm and half the grasped feature's width (a bare
+        flange meets a cup's near side a radius before the tool point reaches its axis; open
+        fingers straddle it and touch nothing). It used to add the whole width (9 cm of a
+        cup's 10 cm approach), which let a hand turned about its free axis sweep its open
+        fingers through the cup unflagged (Panda's take / shake, before the approach ran
+        along the settled tool axis: retarget.plan._approach_along_tool)."""
+        if zone is None:
+            width = 0.0 if self.fixture is None else float(self.fixture.grasp.width)
+            zone = max(0.03, 0.5 * max(width, 0.0))
+        robot = self.robot
+        model, data, tool = robot.model, robot.new_data(), robot.tool_frame_id
+        pin.forwardKinematics(model, data, q_grasp)
+        p_g = np.array(pin.updateFramePlacement(model, data, tool).translation)
+        near, far = WorldState(grasping=True), WorldState()
+        z2 = float(zone) ** 2
+
+        def approach(q) -> WorldState:
+            pin.forwardKinematics(model, data, q)
+            d = pin.updateFramePlacement(model, data, tool).translation - p_g
+            return near if float(d @ d) <= z2 else far
+
+        approach.bound = self.bound
+        return approach
+
+    def follower(self, q_grasp: np.ndarray) -> Callable[[np.ndarray], WorldState]:
+        """A function giving, for a configuration of the interaction, the world state with
+        the grasped body moved by the hand, the grasp on.
+
+        An articulated body on the task joint takes the joint value that puts its grasp
+        point nearest the tool — the tool's travel along a prismatic axis, its angle about a
+        revolute one, the arithmetic of :meth:`Fixture.joint_from_grasp` relative to the
+        grasp configuration (a knob grasped on its own axis: the tool's turn about it) —
+        clipped to the joint's travel. A free body moves rigidly with the tool. The function
+        carries ``bound``, the motion bound with a carried body counted."""
+        fx = self.fixture
+        grasped = WorldState(grasping=True)
+
+        def still(q):
+            return grasped
+
+        if fx is None or fx.grasp.kind == "none":
+            return still
+        body = next((b for b in fx.bodies if b.name == fx.grasp.body), None)
+        T_b = None if body is None else self._body_pose0.get(body.name)
+        if body is None or T_b is None or body.name not in self._by_body:
+            return still
+        robot = self.robot
+        model, data, tool = robot.model, robot.new_data(), robot.tool_frame_id
+
+        def tool_pose(q) -> pin.SE3:
+            pin.forwardKinematics(model, data, q)
+            return pin.updateFramePlacement(model, data, tool)
+
+        M_g = tool_pose(q_grasp).copy()
+        p_g = np.array(M_g.translation)
+        j = body.joint
+        name, bname = j.name, body.name
+        if j.kind in ("prismatic", "revolute") and name == fx.task_joint:
+            v0 = float(fx.initial_q.get(name, 0.0))
+            frame = T_b @ np.linalg.inv(j.motion(v0))  # the child frame at q = 0
+            F = pin.SE3(frame)
+            axis_local = np.asarray(j.axis, float)
+            axis = frame[:3, :3] @ axis_local
+            centre = frame[:3, 3]
+            a = p_g - centre
+            a = a - (a @ axis) * axis
+            by_turn = j.kind == "revolute" and float(np.linalg.norm(a)) < 0.01
+            R_g = np.array(M_g.rotation)
+            lo, hi = float(j.lower), float(j.upper)
+            prismatic = j.kind == "prismatic"
+
+            def follow(q) -> WorldState:
+                M = tool_pose(q)
+                p = M.translation
+                if prismatic:
+                    v = v0 + float((p - p_g) @ axis)
+                elif by_turn:  # a knob grasped on its axis: the tool's own turn about it
+                    v = v0 + float(pin.log3(M.rotation @ R_g.T) @ axis)
+                else:
+                    b = p - centre
+                    b = b - (b @ axis) * axis
+                    cross = (
+                        a[1] * b[2] - a[2] * b[1],
+                        a[2] * b[0] - a[0] * b[2],
+                        a[0] * b[1] - a[1] * b[0],
+                    )
+                    sin = cross[0] * axis[0] + cross[1] * axis[1] + cross[2] * axis[2]
+                    v = v0 + math.atan2(sin, float(a @ b))
+                v = min(max(v, lo), hi)
+                if prismatic:
+                    motion = pin.SE3(np.eye(3), v * axis_local)
+                else:
+                    motion = pin.SE3(pin.exp3(v * axis_local), np.zeros(3))
+                return WorldState(
+                    fixture_q={name: v}, body_poses={bname: F * motion}, grasping=True
+                )
+
+            follow.bound = self.bound
+            return follow
+        if j.kind == "free":
+            rel = M_g.inverse() * pin.SE3(T_b)
+
+            def carry(q) -> WorldState:
+                return WorldState(body_poses={bname: tool_pose(q) * rel}, grasping=True)
+
+            # The carried body's shapes as spheres on the tool joint, for the motion bound.
+            objs = self.geometry.geometryObjects
+            M_j = robot.model.frames[tool].placement  # the tool frame in its joint's frame
+            extra = []
+            for e in self._by_body[bname]:
+                geom = objs[e.geom_id].geometry
+                M_shape = M_j * rel * self._local[e.geom_id]  # shape in the joint frame
+                extra.append(
+                    (self._tool_joint, M_shape.act(np.asarray(geom.aabb_center)), geom.aabb_radius)
+                )
+            carry.bound = MotionBound(self.model, self._arm_geometry, tuple(extra))
+            return carry
+        return still
+
+
+def _shape_geometry(coal, shape):
+    """The coal geometry of a fixture :class:`~retarget.fixtures.Shape`."""
+    size = tuple(float(v) for v in shape.size)
+    if shape.kind == "box":
+        return coal.Box(*size[:3])
+    if shape.kind == "cylinder":
+        return coal.Cylinder(size[0], size[1])
+    return coal.Sphere(size[0])
+
+
+def _bit_reversed(n: int) -> list[int]:
+    """0..n-1 in coarse-to-fine order (the midpoint first, then the quarter points, ...)."""
+    if n <= 0:
+        return []
+    bits = max(1, (n - 1).bit_length())
+    keys = [int(format(k, f"0{bits}b")[::-1], 2) for k in range(n)]
+    return sorted(range(n), key=lambda k: keys[k])

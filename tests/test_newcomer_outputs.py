@@ -1,0 +1,143 @@
+"""Issue 13: a failed plan's outputs never look like a success's; counts, margins and plot
+labels say what they measure."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+from typer.testing import CliRunner
+
+from retarget.cli import app
+from retarget.cli.plan import _low_margin
+from retarget.viz.plots import plot_plan
+
+runner = CliRunner()
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _plan(out, distance):
+    res = runner.invoke(
+        app,
+        [
+            "plan",
+            "--robot",
+            "panda",
+            "--command",
+            "pull open drawer",
+            "--distance",
+            str(distance),
+            "--out",
+            str(out),
+        ],
+        env={"COLUMNS": "200"},
+    )
+    return res
+
+
+def test_failed_plan_writes_a_partial_csv_and_removes_the_old_success(tmp_path):
+    ok = _plan(tmp_path, 0.6)
+    assert ok.exit_code == 0 and (tmp_path / "trajectory.csv").is_file()
+    failed = _plan(tmp_path, 1.3)  # out of reach at waypoint 0
+    assert failed.exit_code == 1, failed.output
+    assert json.loads((tmp_path / "plan.json").read_text())["success"] is False
+    assert (tmp_path / "trajectory.partial.csv").is_file()
+    assert not (tmp_path / "trajectory.csv").exists()  # the success's file went with its set
+    flat = " ".join(failed.output.split())
+    assert "trajectory.partial.csv" in flat
+    again = _plan(tmp_path, 0.6)
+    assert again.exit_code == 0 and not (tmp_path / "trajectory.partial.csv").exists()
+
+
+def test_reached_counts_are_both_shown_and_named(tmp_path):
+    res = _plan(tmp_path, 0.95)  # fails at waypoint 1: one waypoint reached
+    data = json.loads((tmp_path / "plan.json").read_text())
+    n = len(data["waypoints"])
+    anywhere = sum(d["reached"] for d in data["diagnostics"])
+    prefix = next((i for i, d in enumerate(data["diagnostics"]) if not d["reached"]), n)
+    assert data["fraction"] == prefix / n  # the plan's fraction is the unbroken prefix
+    flat = " ".join(res.output.split())
+    assert f"reached in a row from the start │ {prefix}/{n}" in flat
+    assert f"reached anywhere │ {anywhere}/{n}" in flat
+    doc = (ROOT / "docs" / "plan-format.md").read_text()
+    assert "in a row from the first" in doc  # the documented definition is the code's
+
+
+def _fake(q, lo, hi):
+    lo, hi = np.asarray(lo, float), np.asarray(hi, float)
+    robot = SimpleNamespace(angle_limits=lambda: (lo, hi), joint_names=("j1", "j2"))
+    traj = SimpleNamespace(positions_nv=lambda: np.asarray(q, float))
+    return SimpleNamespace(robot=robot, trajectory=traj)
+
+
+def test_joint_margin_warning_under_three_percent_of_the_range():
+    lo, hi = [-1.0, -2.0], [1.0, 2.0]
+    # j2 comes within 1 % of its 4 rad range (0.04 rad), j1 stays in the middle
+    low = _low_margin(_fake([[0.0, 0.0], [0.1, 1.96]], lo, hi))
+    assert low is not None and low[0] == "j2"
+    assert abs(low[1] - 0.01) < 1e-12 and low[2] == 0.03
+    # at the planner's own margin (3 %) or beyond: no warning
+    assert _low_margin(_fake([[0.0, 1.88]], lo, hi)) is None
+    # a continuous joint (no limits) never warns
+    assert _low_margin(_fake([[0.99, 0.0]], [-np.inf, -2.0], [np.inf, 2.0])) is None
+
+
+def test_plots_of_a_failed_plan_say_so(tmp_path):
+    _plan(tmp_path / "f", 0.95)
+    failed = json.loads((tmp_path / "f" / "plan.json").read_text())
+    got = plot_plan(failed, tmp_path / "f")
+    assert set(got) >= {"joints", "waypoints", "heatmap"}
+    f = failed["failure"]
+    for name, info in got.items():
+        assert info["title"].startswith(f"FAILED ({f['reason']} at waypoint {f['waypoint']})"), name
+    _plan(tmp_path / "s", 0.6)
+    ok = plot_plan(json.loads((tmp_path / "s" / "plan.json").read_text()), tmp_path / "s")
+    assert not any("FAILED" in info["title"] for info in ok.values())
+    assert "1 mm" in ok["waypoints"]["legend"]
+    assert {"region box", "region centre"} <= set(ok["heatmap"]["legend"])
+
+
+def test_a_failed_plan_page_says_failed(tmp_path):
+    from retarget.viz.static import plans_html
+
+    _plan(tmp_path, 0.95)
+    failed = json.loads((tmp_path / "plan.json").read_text())
+    page, _ = plans_html(failed)
+    assert "<title>irmt: panda FAILED</title>" in page
+    assert f"FAILED at waypoint {failed['failure']['waypoint']}" in page
+
+
+def test_study_map_base_marker_is_no_outcome_colour():
+    from matplotlib.colors import to_hex
+
+    from retarget.reach.maps import OUTCOME_COLOURS, plot_map
+    from retarget.reach.results import COLUMN_TYPES
+
+    zero = {float: 0.0, int: 0, bool: False}
+    base = {k: zero.get(t, "") for k, t in COLUMN_TYPES.items()}
+    rows = [
+        dict(
+            base,
+            robot="panda",
+            command="pull open drawer",
+            distance=d,
+            height=0.1,
+            bearing=0.0,
+            points=32,
+            success=ok,
+            task_success=ok,
+            fidelity=0.0,
+            status="ok",
+        )
+        for d, ok in ((0.5, True), (0.6, False))
+    ]
+    fig = plot_map(rows, title="panda: pull open drawer")
+    bases = [p for ax in fig.axes for p in ax.patches if p.get_gid() == "robot_base"]
+    assert bases
+    outcome = {c.lower() for c in OUTCOME_COLOURS.values()}
+    for p in bases:
+        assert to_hex(p.get_facecolor()) not in outcome and to_hex(p.get_edgecolor()) == "#000000"
+    labels = [t.get_text() for leg in fig.legends for t in leg.get_texts()]
+    assert "robot base" in labels

@@ -1,0 +1,129 @@
+"""The phased plan: transit → approach → grasp → interaction → release → retreat."""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from predictor.templates import template_prediction
+from retarget.cli import app
+from retarget.export import trajectory_csv
+from retarget.fixtures import Fixture
+from retarget.phases import PHASE_NAMES, PhasePiece, assemble_phases, resampled_collisions
+from retarget.plan import Placement, PlanOptions, plan_interaction
+from retarget.timing import check_limits
+from robots import load_robot
+
+runner = CliRunner()
+
+
+@pytest.fixture(scope="module")
+def panda():
+    return load_robot("panda")
+
+
+@pytest.fixture(scope="module")
+def phased(panda):
+    pred = template_prediction("pull open drawer")
+    return plan_interaction(panda, pred, Placement(0.6), PlanOptions(), start_q="home")
+
+
+def test_phases_in_order_contiguous_and_at_rest(panda, phased):
+    assert phased.success, phased.failure
+    names = [p.name for p in phased.phases]
+    assert names[:5] == list(PHASE_NAMES[:5])
+    assert names == [n for n in PHASE_NAMES if n in names]  # order kept
+    traj = phased.trajectory
+    for a, b in zip(phased.phases, phased.phases[1:], strict=False):
+        assert a.end == b.start and a.t_end == pytest.approx(b.t_start)
+        # Every boundary is at rest (each moving phase is timed on its own).
+        np.testing.assert_allclose(traj.qd[a.end], 0.0, atol=1e-9)
+    assert phased.phases[0].start == 0 and phased.phases[-1].end == len(traj) - 1
+    grasp = phased.phases[names.index("grasp")]
+    assert grasp.t_end - grasp.t_start == pytest.approx(0.5)
+    np.testing.assert_allclose(traj.qd[grasp.start : grasp.end + 1], 0.0, atol=1e-12)
+    np.testing.assert_allclose(traj.q[0], panda.q_home, atol=1e-9)
+    rep = check_limits(panda, traj, rate_hz=1000.0)
+    assert rep.ok(1e-6), rep
+
+
+def test_phased_plan_touches_nothing_at_1khz(phased):
+    assert resampled_collisions(phased, rate_hz=1000.0) is None
+
+
+def test_plan_json_and_csv_carry_the_phases(phased):
+    data = json.loads(json.dumps(phased.to_json()))
+    assert [p["name"] for p in data["phases"]] == [p.name for p in phased.phases]
+    fx = Fixture.from_json(data["fixture"])
+    assert fx.kind == "drawer_cabinet" and fx.task_joint == phased.fixture.task_joint
+    np.testing.assert_allclose(fx.pose, phased.fixture.pose)
+    rows = list(csv.reader(io.StringIO(trajectory_csv(data))))
+    assert rows[0][-2:] == ["phase", "gripper"]
+    body = rows[1:]
+    assert len(body) == len(phased.trajectory)
+    by_phase = {}
+    for r in body:
+        by_phase.setdefault(r[-2], set()).add(r[-1])
+    assert by_phase["transit"] == {"0"} and by_phase["interaction"] == {"1"}
+    assert by_phase["grasp"] == {"1"} and by_phase["release"] == {"0"}
+    g = data["phases"][[p["name"] for p in data["phases"]].index("grasp")]
+    assert body[g["start_index"] + 1][-2:] == ["grasp", "1"]
+
+
+def test_without_start_q_the_plan_is_as_before(panda):
+    pred = template_prediction("pull open drawer")
+    plan = plan_interaction(panda, pred, Placement(0.6), PlanOptions())
+    assert plan.success and plan.phases is None and plan.transit is None
+    data = plan.to_json()
+    assert data["phases"] is None and data["transit"] is None
+    assert data["fixture"]["kind"] == "drawer_cabinet"
+    header = trajectory_csv(data).splitlines()[0].split(",")
+    assert "phase" not in header and "gripper" not in header
+    # Same motion as the interaction part of the phased plan: starts at the pregrasp.
+    np.testing.assert_allclose(plan.trajectory.q[0], plan.joint_path.q[0], atol=1e-9)
+
+
+def test_assemble_rejects_gaps_and_keeps_continuous_turns():
+    kinova = load_robot("kinova")
+    q0 = kinova.q_home
+    a = kinova.angles(q0)
+    a1 = a.copy()
+    a1[0] += 0.4
+    q1 = kinova.configuration(a1)
+    phased = assemble_phases(
+        kinova,
+        [PhasePiece("approach", np.array([q0, q1])), PhasePiece("grasp", q1[None], 0.2)],
+    )
+    x = phased.trajectory.positions_nv()
+    assert x[-1, 0] == pytest.approx(a1[0])
+    assert np.abs(np.diff(x[:, 0])).max() < 0.05  # no 2π jump at the boundary
+    from retarget.errors import PlanningError
+
+    with pytest.raises(PlanningError, match="grasp.*away from where"):
+        assemble_phases(
+            kinova, [PhasePiece("approach", np.array([q0, q1])), PhasePiece("grasp", q0[None], 0.2)]
+        )
+
+
+def test_cli_start_q(tmp_path, panda):
+    out = tmp_path / "p"
+    args = ["plan", "--robot", "panda", "--command", "pull open drawer", "--points", "8"]
+    res = runner.invoke(app, [*args, "--out", str(out), "--start-q", "home"])
+    assert res.exit_code == 0, res.output
+    data = json.loads((out / "plan.json").read_text())
+    assert data["phases"][0]["name"] == "transit"
+    assert (out / "trajectory.csv").read_text().splitlines()[0].endswith("phase,gripper")
+    bad = tmp_path / "q.json"
+    bad.write_text(json.dumps([0.0] * 5))
+    res = runner.invoke(app, [*args, "--out", str(tmp_path / "b"), "--start-q", str(bad)])
+    assert res.exit_code == 2 and "5 values but panda has 7" in res.output
+    assert not (tmp_path / "b" / "plan.json").exists()
+    obs = tmp_path / "obstacles.json"
+    obs.write_text(json.dumps([{"name": "shelf", "kind": "box", "size": [0.5, -0.8, 0.02]}]))
+    res = runner.invoke(app, [*args, "--out", str(tmp_path / "c"), "--obstacles", str(obs)])
+    assert res.exit_code == 2 and "shelf" in res.output

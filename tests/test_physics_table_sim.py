@@ -1,0 +1,70 @@
+"""Panda's Table VII cells in physics (MuJoCo): the grasp depth keeps a handle placed 9.9 mm
+too far on the finger pads (without it the bar leaves past their tips: "grasp lost"), the
+cup taken along the settled approach is lifted, and a door path with 4 points (its chords up
+to 1 cm inside the hinge circle) opens an unperturbed door: the door cells' failures come
+from the hinge perturbation, not from the chords."""
+
+from __future__ import annotations
+
+from functools import cache
+
+import pytest
+
+pytest.importorskip("mujoco")
+
+from predictor.templates import template_prediction
+from retarget import Placement, PlanOptions, plan_interaction
+from retarget import plan as plan_module
+from retarget.sim import SimOptions, simulate
+from robots import load_robot
+
+
+@cache
+def _plan(command: str, points: int, depth: bool = True) -> dict:
+    robot = load_robot("panda")
+    if depth:
+        plan = plan_interaction(
+            robot, template_prediction(command), Placement(0.6), PlanOptions(points=points)
+        )
+    else:
+        saved = plan_module._builtin_grasp_depth
+        plan_module._builtin_grasp_depth = lambda name, urdf: 0.0
+        try:
+            plan = plan_interaction(
+                robot, template_prediction(command), Placement(0.6), PlanOptions(points=points)
+            )
+        finally:
+            plan_module._builtin_grasp_depth = saved
+    assert plan.success, plan.failure
+    return plan.to_json()
+
+
+# Trial 0 of the 60 cm 32-point drawer cell: the cabinet 9.9 mm farther, 1.2 mm right, turned
+# 2.8°, friction +2 % (retarget.sim.trials.trial_options).
+FAR = SimOptions(object_offset=(0.0099, -0.0012, 0.0), object_yaw=0.0487, friction_scale=1.02)
+
+
+def test_handle_too_far_is_lost_without_grasp_depth():
+    r = simulate(_plan("pull open drawer", 32, depth=False), FAR)
+    assert not r.task_completed
+    assert r.failure_reason.startswith("grasp lost")
+
+
+def test_handle_too_far_is_held_with_grasp_depth():
+    r = simulate(_plan("pull open drawer", 32), FAR)
+    assert r.task_completed, r.failure_reason
+    assert r.summary["grasp"] == "fingers"
+    assert r.summary["task_measure"] >= r.summary["task_required"]
+
+
+def test_cup_taken_along_the_settled_approach():
+    r = simulate(_plan("take cup", 8), SimOptions(object_offset=(-0.005, 0.005, 0.0)))
+    assert r.task_completed, r.failure_reason
+    assert r.summary["unintended_contacts"] == []
+    assert r.summary["task_measure"] >= 0.045  # lifted [m]
+
+
+def test_four_point_door_opens_unperturbed():
+    r = simulate(_plan("revolute open cupboard", 4), SimOptions())
+    assert r.task_completed, r.failure_reason
+    assert r.summary["grasp_slip"] < 0.02

@@ -1,0 +1,194 @@
+"""Issue 12, JSON inputs: plans given to ``irmt view`` (bad fields by path, q columns and joint
+names that do not fit the URDF, NaN waypoints, huge times refused before any allocation), and
+the library readers (Prediction, Scene, read_json) on hostile content."""
+
+from __future__ import annotations
+
+import copy
+import json
+import time
+
+import numpy as np
+import pytest
+
+from predictor.errors import InvalidPredictionError, PredictionError, PredictionFileError
+from predictor.jsonfile import loads, numbers, read_json
+from predictor.prediction import Prediction
+from predictor.templates import template_prediction
+from retarget.cli import EXIT_BAD_INPUT, run
+from retarget.errors import PlanningError, SceneFileError
+from retarget.scene import Scene
+from retarget.viz import PlanInputError, PlanRobotError
+from retarget.viz.planio import load_plan_robot, plan_motion, read_plan
+
+
+@pytest.fixture(scope="module")
+def plan_json(tmp_path_factory):
+    out = tmp_path_factory.mktemp("plan")
+    assert (
+        run(["plan", "--robot", "panda", "--command", "pull open drawer", "--out", str(out)]) == 0
+    )
+    return json.loads((out / "plan.json").read_text())
+
+
+def _edit(plan, path, value):
+    data = copy.deepcopy(plan)
+    node = data
+    for k in path[:-1]:
+        node = node[k]
+    if value is _DROP:
+        del node[path[-1]]
+    else:
+        node[path[-1]] = value
+    return data
+
+
+_DROP = object()
+
+BAD_PLANS = {
+    "string time": (("trajectory", "t", 3), "2.0", "trajectory.t[3]"),
+    "NaN in q": (("trajectory", "q", 5, 2), float("nan"), "trajectory.q[5][2]"),
+    "NaN waypoint": (("waypoints", 4, "position", 1), float("nan"), "waypoints[4].position[1]"),
+    "waypoint position text": (("waypoints", 0, "position"), "0 0 0", "waypoints[0].position"),
+    "quaternion as a string": (("waypoints", 2, "quaternion"), "0,0,0,1", "waypoints[2]"),
+    "waypoint not an object": (("waypoints", 1), [0, 0, 0], "waypoints[1]"),
+    "huge times": (("trajectory", "t", -1), 1e18, "more than the 3600 s"),
+    "times going back": (("trajectory", "t", 10), -1.0, "must not decrease"),
+    "ragged q": (("trajectory", "q", 7), [0.0, 1.0], "trajectory.q[7]"),
+    "joint names not text": (("joint_names", 0), 3, "joint_names"),
+    "repeated joint names": (("joint_names", 1), "panda_joint1", "repeat"),
+    "q width off names": (("joint_names",), ["a", "b"], "q_waypoints[0]: expected 2 entries"),
+    "robot as a number": (("robot",), 5, "robot"),
+    "trajectory as a list": (("trajectory",), [1, 2], "trajectory"),
+    "no waypoints": (("waypoints",), _DROP, "missing key"),
+    "bearing text": (("bearing",), "0.3", "bearing"),
+    "q_waypoints strings": (("q_waypoints", 0, 0), "x", "q_waypoints[0][0]"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD_PLANS))
+def test_bad_plan_fields_are_named(case, plan_json):
+    path, value, needle = BAD_PLANS[case]
+    bad = _edit(plan_json, path, value)
+    t0 = time.perf_counter()
+    with pytest.raises(PlanInputError) as info:
+        read_plan(bad, origin="p.json")
+    assert needle in str(info.value) and str(info.value).startswith("p.json"), str(info.value)
+    assert time.perf_counter() - t0 < 5.0  # refused up front, not after resampling
+
+
+def test_huge_times_do_not_allocate(plan_json):
+    """Today's 22.6 PiB allocation: the plan is refused before plan_motion samples it."""
+    bad = _edit(plan_json, ("trajectory", "t", -1), 1e15)
+    with pytest.raises(PlanInputError, match="3600 s"):
+        read_plan(bad)
+    good = read_plan(plan_json)
+    motion = plan_motion(good)
+    assert motion.duration == pytest.approx(plan_json["trajectory"]["t"][-1], abs=1e-9)
+
+
+def test_q_columns_or_joint_names_that_do_not_fit_the_urdf(plan_json):
+    fewer = copy.deepcopy(plan_json)
+    fewer.pop("joint_names")
+    fewer["trajectory"]["q"] = [row[:6] for row in fewer["trajectory"]["q"]]
+    fewer["trajectory"].pop("qd")
+    fewer["trajectory"].pop("qdd")
+    fewer["q_waypoints"] = [row[:6] for row in fewer["q_waypoints"]]
+    with pytest.raises(PlanRobotError, match="6 joint values but robot 'panda' has 7"):
+        load_plan_robot(read_plan(fewer))
+    renamed = _edit(plan_json, ("joint_names", 6), "wrist_roll")
+    with pytest.raises((PlanRobotError, PlanningError), match="wrist_roll"):
+        load_plan_robot(read_plan(renamed))
+
+
+def test_view_cli_exits_2_on_bad_plans(plan_json, tmp_path, capsys):
+    for i, case in enumerate(("NaN waypoint", "huge times", "q width off names")):
+        path, value, needle = BAD_PLANS[case]
+        f = tmp_path / f"bad{i}.json"
+        f.write_text(json.dumps(_edit(plan_json, path, value)))
+        assert run(["view", str(f), "--html", str(tmp_path / "page.html")]) == EXIT_BAD_INPUT
+        err = " ".join(capsys.readouterr().err.split())
+        assert needle in err and "Traceback" not in err, err
+    assert not (tmp_path / "page.html").exists()
+    f = tmp_path / "latin1.json"
+    f.write_bytes(json.dumps(plan_json).replace("panda", "pand\u00e9").encode("latin-1"))
+    assert run(["view", str(f), "--html", str(tmp_path / "page.html")]) == EXIT_BAD_INPUT
+    assert "not UTF-8" in capsys.readouterr().err
+
+
+# -------------------------------------------------------------------- library readers
+
+
+def test_heatmap_cap_is_checked_before_allocating():
+    huge = np.broadcast_to(np.float64(1.0), (5000, 5000))  # 25 M cells, no memory behind them
+    traj = template_prediction("pull open drawer").trajectory
+    cmd = template_prediction("pull open drawer").command
+    with pytest.raises(InvalidPredictionError, match="25,000,000 cells"):
+        Prediction(trajectory=traj, command=cmd, heatmap=huge)
+    ok = Prediction(trajectory=traj, command=cmd, heatmap=np.ones((4096, 1)))
+    assert ok.heatmap.shape == (4096, 1)
+
+
+def test_prediction_from_json_names_paths():
+    base = template_prediction("pull open drawer").to_json()
+    bad = copy.deepcopy(base)
+    bad["trajectory"][3][1] = "0.1"
+    with pytest.raises(InvalidPredictionError, match=r"trajectory\[3\]\[1\]: expected a number"):
+        Prediction.from_json(bad)
+    bad = copy.deepcopy(base)
+    bad["trajectory"][2][0] = True
+    with pytest.raises(InvalidPredictionError, match=r"trajectory\[2\]\[0\]"):
+        Prediction.from_json(bad)
+    bad = copy.deepcopy(base)
+    bad["heatmap"][0] = bad["heatmap"][0][:-1]
+    with pytest.raises(InvalidPredictionError, match=r"heatmap\[0\]|heatmap\[1\]"):
+        Prediction.from_json(bad)
+    same = Prediction.from_json(base)
+    assert np.array_equal(same.trajectory, template_prediction("pull open drawer").trajectory)
+
+
+def test_read_json_limits(tmp_path):
+    f = tmp_path / "x.json"
+    f.write_bytes(b"[" * 65 + b"]" * 65)
+    with pytest.raises(PredictionFileError, match="nested more than 64 levels"):
+        read_json(f, what="input", error=PredictionFileError)
+    f.write_bytes(b"[" * 64 + b"]" * 64)
+    assert read_json(f, what="input", error=PredictionFileError) is not None
+    f.write_bytes(b'{"a": [1, 2, 3' + b"9" * 5000 + b"]}")
+    with pytest.raises(PredictionFileError, match=r"5,001 digits at line 1, column 14"):
+        read_json(f, what="input", error=PredictionFileError)
+    f.write_bytes('{"a": "\u00e9"}'.encode("utf-8-sig"))  # a BOM is fine
+    assert read_json(f, what="input", error=PredictionFileError) == {"a": "\u00e9"}
+    with pytest.raises(PredictionFileError, match="larger|MB"):
+        read_json(f, what="input", error=PredictionFileError, max_bytes=4)
+    with pytest.raises(PredictionFileError, match="file path"):
+        read_json(None, what="input", error=PredictionFileError)  # type: ignore[arg-type]
+
+
+def test_numbers_reports_the_first_bad_element():
+    with pytest.raises(PredictionError, match=r"m\[1\]\[2\]: expected a number, got str"):
+        numbers([[1, 2, 3], [4, 5, "6"]], "m", PredictionError, ndim=2)
+    with pytest.raises(PredictionError, match=r"m\[1\]: expected 3 entries like the first row"):
+        numbers([[1, 2, 3], [4, 5]], "m", PredictionError, ndim=2)
+    with pytest.raises(PredictionError, match="more than the 10 allowed"):
+        numbers([[0] * 4] * 3, "m", PredictionError, ndim=2, max_size=10)
+    assert loads("[NaN]", what="t", error=PredictionError)[0] != 0  # NaN read, checked later
+
+
+def test_scene_library_errors_are_scene_errors(tmp_path):
+    path = tmp_path / "s.json"
+    Scene.standard(0.6).save(path)
+    data = json.loads(path.read_text())
+    data["depth_range"] = 0.3
+    with pytest.raises(SceneFileError, match="depth_range: expected a list"):
+        Scene.from_json(data, base_dir=tmp_path)
+    data = json.loads(path.read_text())
+    np.save(tmp_path / "s.depth.npy", np.zeros((10, 10)))  # the file lies about the camera
+    with pytest.raises(SceneFileError, match=r"shape \(10, 10\), the intrinsics say \(480, 640\)"):
+        Scene.from_json(data, base_dir=tmp_path)
+    data["image"] = [[["a"] * 3] * 640] * 480
+    data["depth"] = None
+    with pytest.raises(SceneFileError, match=r"image\[0\]\[0\]\[0\]"):
+        Scene.from_json(data, base_dir=tmp_path)
+    with pytest.raises(SceneFileError, match="file path"):
+        Scene.load(None)  # type: ignore[arg-type]

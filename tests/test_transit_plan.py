@@ -1,0 +1,136 @@
+"""Transit from the arm's posture to the pregrasp: straight when free, else RRT-Connect."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from predictor.templates import template_prediction
+from retarget.plan import Placement, PlanOptions, plan_interaction
+from retarget.transit import (
+    StartPostureError,
+    TransitOptions,
+    check_start,
+    parse_start_q,
+    plan_transit,
+)
+from retarget.world import CollisionWorld, obstacles_from_json
+from robots import load_robot
+
+SHELF_AND_BOX = [
+    {"name": "shelf", "kind": "box", "size": [0.5, 0.8, 0.02], "position": [0.75, 0.0, 0.3]},
+    {"name": "side_box", "kind": "box", "size": [0.3, 0.2, 0.5], "position": [0.35, 0.45, 0.25]},
+]
+
+
+@pytest.fixture(scope="module")
+def panda():
+    return load_robot("panda")
+
+
+@pytest.fixture(scope="module")
+def drawer(panda):
+    plan = plan_interaction(
+        panda, template_prediction("pull open drawer"), Placement(0.6), PlanOptions()
+    )
+    assert plan.success
+    return plan
+
+
+def test_parse_start_q_forms(panda, tmp_path):
+    np.testing.assert_array_equal(parse_start_q(panda, "home"), panda.q_home)
+    q = panda.q_home + 0.1
+    np.testing.assert_allclose(parse_start_q(panda, q.tolist()), q)
+    named = dict(zip(panda.joint_names, q.tolist(), strict=True))
+    np.testing.assert_allclose(parse_start_q(panda, named), q)
+    f = tmp_path / "q.json"
+    f.write_text(json.dumps({"q": q.tolist()}))
+    np.testing.assert_allclose(parse_start_q(panda, str(f)), q)
+
+
+def test_bad_start_postures_say_what(panda, tmp_path):
+    with pytest.raises(StartPostureError, match="6 values but panda has 7"):
+        parse_start_q(panda, [0.0] * 6)
+    bad = panda.q_home.tolist()
+    bad[3] = float("nan")
+    with pytest.raises(StartPostureError, match="panda_joint4"):
+        parse_start_q(panda, bad)
+    with pytest.raises(StartPostureError, match="no such file"):
+        parse_start_q(panda, str(tmp_path / "missing.json"))
+    with pytest.raises(StartPostureError, match="missing joints \\['panda_joint7'\\]"):
+        parse_start_q(panda, dict(zip(panda.joint_names[:6], [0.0] * 6, strict=True)))
+    out = panda.q_home.copy()
+    out[1] = 2.5  # beyond panda_joint2's 1.7628
+    with pytest.raises(StartPostureError, match="panda_joint2.*outside its limits"):
+        check_start(panda, None, out)
+    p = panda.tool_pose(panda.q_home).translation
+    crate = obstacles_from_json(
+        [{"name": "crate", "kind": "box", "size": [0.12, 0.12, 0.12], "position": p.tolist()}]
+    )
+    with pytest.raises(StartPostureError, match="in collision: .*crate"):
+        check_start(panda, CollisionWorld(panda, None, crate), panda.q_home)
+
+
+def test_straight_when_free(panda, drawer):
+    world = CollisionWorld(panda, drawer.fixture)
+    tr = plan_transit(world, panda.q_home, drawer.joint_path.q[0])
+    assert tr.success and tr.method == "straight" and len(tr.q) == 2
+    assert tr.straight_hit is None
+    np.testing.assert_array_equal(tr.q[0], panda.q_home)
+    np.testing.assert_array_equal(tr.q[-1], drawer.joint_path.q[0])
+
+
+def test_shelf_scene_goes_round_through_rrt_connect(panda, drawer):
+    world = CollisionWorld(panda, drawer.fixture, obstacles_from_json(SHELF_AND_BOX))
+    goal = drawer.joint_path.q[0]
+    tr = plan_transit(world, panda.q_home, goal, TransitOptions(seed=1))
+    assert tr.straight_hit is not None and "shelf" in tr.straight_hit.bodies
+    assert tr.success and tr.method == "rrt_connect" and len(tr.q) >= 3
+    np.testing.assert_allclose(tr.q[0], panda.q_home)
+    np.testing.assert_allclose(tr.q[-1], goal, atol=1e-9)
+    assert world.first_collision(tr.q) is None  # the 5 mm check, again
+    again = plan_transit(world, panda.q_home, goal, TransitOptions(seed=1))
+    np.testing.assert_allclose(again.q, tr.q)  # seeded: the same path
+
+
+def test_unreachable_goal_is_a_result(panda, drawer):
+    """A goal boxed in, or a budget too short: each a result naming why, never a hang."""
+    goal = drawer.joint_path.q[0]
+    p = panda.tool_pose(goal).translation
+    cage = []
+    for k, (dx, dy, dz) in enumerate(
+        [(0.2, 0, 0), (-0.2, 0, 0), (0, 0.2, 0), (0, -0.2, 0), (0, 0, 0.2), (0, 0, -0.2)]
+    ):
+        size = [0.41 if dx == 0 else 0.01, 0.41 if dy == 0 else 0.01, 0.41 if dz == 0 else 0.01]
+        cage.append({"name": f"cage_{k}", "kind": "box", "size": size,
+                     "position": (p + np.r_[dx, dy, dz]).tolist()})  # fmt: skip
+    world = CollisionWorld(panda, None, obstacles_from_json(cage))
+    tr = plan_transit(world, panda.q_home, goal, TransitOptions(budget=0.2))
+    # The arm cannot reach into a closed cage: its pregrasp posture pierces a wall.
+    assert not tr.success and tr.reason == "goal_in_collision" and "cage_" in tr.detail
+    # A budget too short for any search: not found, said so.
+    shelf = CollisionWorld(panda, drawer.fixture, obstacles_from_json(SHELF_AND_BOX))
+    tr = plan_transit(shelf, panda.q_home, goal, TransitOptions(budget=1e-4))
+    assert not tr.success and tr.reason == "transit_not_found"
+    assert "budget" in tr.detail and "shelf" in tr.detail
+    assert len(tr.q) == 1
+
+
+def test_plan_from_start_q_through_the_shelf(panda):
+    pred = template_prediction("pull open drawer")
+    obs = obstacles_from_json(SHELF_AND_BOX)
+    plan = plan_interaction(
+        panda, pred, Placement(0.6), PlanOptions(), start_q="home", obstacles=obs
+    )
+    assert plan.success, plan.failure
+    assert plan.transit.method == "rrt_connect"
+    data = plan.to_json()
+    assert data["transit"]["method"] == "rrt_connect"
+    assert data["transit"]["straight_segment"].startswith("collides: ")
+    assert data["phases"][0]["name"] == "transit"
+    with pytest.raises(StartPostureError, match="panda_joint1"):
+        bad = panda.q_home.copy()
+        bad[0] = 3.5
+        plan_interaction(panda, pred, Placement(0.6), PlanOptions(), start_q=bad)
