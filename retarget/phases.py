@@ -16,9 +16,8 @@ interaction); ``trajectory.csv``'s ``gripper`` column carries it as 0 (open) / 1
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, fields
-from typing import Any
 
 import numpy as np
 
@@ -379,12 +378,7 @@ def check_path_collisions(world, joint_path, labels: Sequence[str]) -> Collision
 
 
 def retreat_path(
-    robot,
-    q_end: np.ndarray,
-    distance: float,
-    ik_options=None,
-    accept: Callable[[np.ndarray], Any] | None = None,
-    rejected: list | None = None,
+    robot, q_end: np.ndarray, distance: float, ik_options=None
 ) -> tuple[np.ndarray, str] | None:
     """Joint path (N, nq) moving the tool up to ``distance`` [m] away from the released part,
     its orientation kept, and which way and how far.
@@ -393,12 +387,7 @@ def retreat_path(
     back and up, down (a bar's fingers slide off along it). Each is one IK run from
     ``q_end`` through the quarter, half, three-quarter and full distance; the first
     direction that reaches the full distance is taken, else the one that got farthest (at
-    least a quarter, 2 cm or more). None when no direction gets that far.
-
-    ``accept``: a check of a candidate path (None: free; else what it hits, appended to
-    ``rejected``), e.g. the collision world's :meth:`~retarget.world.CollisionWorld.
-    first_collision`, which covers arm ↔ arm too: the IK then skips its own self-collision
-    check, and a candidate the check rejects gives way to the next one."""
+    least a quarter, 2 cm or more). None when no direction gets that far."""
     from dataclasses import replace
 
     import pinocchio as pin
@@ -407,16 +396,6 @@ def retreat_path(
 
     # From q_end only: a retreat on another IK branch would be a new motion, not a retreat.
     ik = replace(ik_options or IkOptions(), random_starts=0, max_starts=1, backward_starts=0)
-    if accept is not None:  # the world's check covers the arm's own pairs
-        ik = replace(ik, check_self_collision=False)
-
-    def ok(found) -> bool:
-        if accept is None:
-            return True
-        hit = accept(found[0])
-        if hit is not None and rejected is not None:
-            rejected.append(hit)
-        return hit is None
     T = robot.tool_pose(q_end)
     back = -(T.rotation @ np.asarray(robot.approach_axis, float))
     up = np.array([0.0, 0.0, 1.0])
@@ -424,7 +403,7 @@ def retreat_path(
     diag = diag / (np.linalg.norm(diag) or 1.0)
     ways = (("back along the approach", back), ("up", up), ("back and up", diag), ("down", -up))
     fractions = (0.25, 0.5, 0.75, 1.0)
-    candidates: list[tuple[int, tuple[np.ndarray, str]]] = []
+    best = None
     for label, direction in ways:
         poses = [T] + [
             pin.SE3(T.rotation, T.translation + f * distance * direction) for f in fractions
@@ -439,15 +418,10 @@ def retreat_path(
         Q[0] = q_end
         found = (Q, f"{label}, {fractions[k - 1] * distance:.3f} m")
         if k == len(fractions):
-            if ok(found):
-                return found
-            continue
-        candidates.append((k, found))
-    # the farthest first, the earlier direction on a tie (as when kept as it came)
-    for _, found in sorted(candidates, key=lambda c: -c[0]):
-        if ok(found):
             return found
-    return None
+        if best is None or k > best[0]:
+            best = (k, found)
+    return None if best is None else best[1]
 
 
 def build_phases(
@@ -487,13 +461,8 @@ def build_phases(
     pieces.append(PhasePiece("release", Q[-1:], options.dwell))
     d = options.retreat if options.retreat is not None else max(retreat_distance, 0.05)
     if d > 0:
-        after = world.follower(Q[g_row])(q_end) if world is not None else None
-        rejected: list = []
-        accept = None if world is None else (lambda R: world.first_collision(R, after))
-        found = retreat_path(robot, q_end, d, ik_options, accept, rejected)
-        if found is None and rejected:
-            notes.append(f"retreat: {rejected[0].describe()}; omitted")
-        elif found is None:
+        found = retreat_path(robot, q_end, d, ik_options)
+        if found is None:
             notes.append(
                 f"retreat: no IK solution moving the tool 2 cm or more (of {d:.3f} m) back, up"
                 " or down; omitted"
@@ -501,7 +470,12 @@ def build_phases(
         else:
             R, how = found
             notes.append(f"retreat: {how}")
-            pieces.append(PhasePiece("retreat", R))
+            after = world.follower(Q[g_row])(q_end) if world is not None else None
+            hit = None if world is None else world.first_collision(R, after)
+            if hit is not None:
+                notes.append(f"retreat: {hit.describe()}; omitted")
+            else:
+                pieces.append(PhasePiece("retreat", R))
     return assemble_phases(robot, pieces, timing), tuple(notes)
 
 

@@ -9,7 +9,6 @@ what each produced. An unreachable waypoint is a result (``success`` False, ``fr
 
 from __future__ import annotations
 
-import functools
 import logging
 import math
 import time
@@ -318,6 +317,7 @@ class Plan:
             "command": self.command.to_json(),
             "points": self.options.points,
             "start_point": self.start.tolist(),
+            "grasp_depth": grasp_depth(self.robot),
             "start_pixel": None if self.start_pixel is None else self.start_pixel.tolist(),
             "bearing": float(self.bearing),
             "object": self.object.to_json(),
@@ -588,34 +588,15 @@ def _plan_world(
 
 def grasp_depth(robot: Robot) -> float:
     """[m] How far past the grasp feature's axis the tool point goes along its approach axis:
-    the robot's ``grasp_depth`` attribute, else a built-in arm's ``grasp_depth`` in
-    ``robots/arms.toml`` (the Panda's: 5 mm, so a handle placed up to 1 cm too far still
-    meets the finger pads rather than their tips), else 0."""
-    value = getattr(robot, "grasp_depth", None)
-    if value is None:
-        value = _builtin_grasp_depth(str(robot.name), str(robot.urdf_path))
-    value = float(value)
+    ``Robot.grasp_depth`` (a built-in arm takes its ``grasp_depth`` from
+    ``robots/arms.toml``; the Panda's is 5 mm, so a handle placed up to 1 cm too far still
+    meets the finger pads rather than their tips)."""
+    value = float(getattr(robot, "grasp_depth", 0.0))
     if not (math.isfinite(value) and abs(value) < 0.1):
         raise PlanningError(
             f"grasp_depth={value!r} of robot {robot.name!r}: give a depth [m] under 0.1 in size"
         )
     return value
-
-
-@functools.cache
-def _builtin_grasp_depth(name: str, urdf_path: str) -> float:
-    """``grasp_depth`` of the built-in arm ``name`` when ``urdf_path`` is its URDF, else 0."""
-    import tomllib
-    from importlib import resources
-    from pathlib import Path
-
-    from robots import builtin_arms
-
-    arm = builtin_arms().get(name)
-    if arm is None or Path(arm.urdf).resolve() != Path(urdf_path).resolve():
-        return 0.0
-    table = tomllib.loads(resources.files("robots").joinpath("arms.toml").read_text())
-    return float(table.get(name, {}).get("grasp_depth", 0.0))
 
 
 def insert_tool(path: CartesianPath, approach_axis: Any, depth: float) -> CartesianPath:

@@ -47,6 +47,7 @@ class BuiltinArm:
     home: np.ndarray
     acceleration: np.ndarray
     jerk: np.ndarray | None = None
+    grasp_depth: float = 0.0
 
 
 @cache
@@ -70,5 +71,6 @@ def builtin_arms() -> dict[str, BuiltinArm]:
             home=np.asarray(d["home"], float),
             acceleration=np.asarray(d["acceleration"], float),
             jerk=np.asarray(d["jerk"], float) if "jerk" in d else None,
+            grasp_depth=float(d.get("grasp_depth", 0.0)),
         )
     return out

@@ -445,6 +445,7 @@ def load_robot(
             if arm is not None and arm.jerk is not None and len(arm.jerk) == model.nv
             else None
         ),
+        grasp_depth=arm.grasp_depth if arm is not None else 0.0,
     )
     # Home: given, described, or the middle of the limits; always within limits.
     if home is not None:

@@ -28,7 +28,9 @@ class Robot:
     joints have them (continuous joints do not). ``v_max`` [rad/s or m/s] and ``a_max``
     [rad/s² or m/s²] are (nv,); ``j_max`` [rad/s³ or m/s³] (nv,) or None (see
     :meth:`jerk_limits`). ``q_home`` (nq,) is the home posture. ``notes`` records every
-    guess the loader made; ``warnings`` what the URDF lacks.
+    guess the loader made; ``warnings`` what the URDF lacks. ``grasp_depth`` [m]: how far past a
+    grasped feature's axis the tool point goes along the approach (finger pads that span
+    either side of the tool point hold a handle placed a little too far; 0 for a bare flange).
     """
 
     name: str
@@ -56,6 +58,7 @@ class Robot:
     notes: tuple[str, ...] = ()
     warnings: tuple[str, ...] = ()
     j_max: np.ndarray | None = None
+    grasp_depth: float = 0.0
 
     #: Jerk limits of an arm that states none: ``JERK_PER_ACCELERATION`` [1/s] × its
     #: acceleration limits (full acceleration reached in 0.1 s).

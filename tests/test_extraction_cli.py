@@ -68,11 +68,13 @@ def _plan_or_skip(args: list[str]):
 
 
 def _check_plan_follows(out: Path, trajectory: np.ndarray) -> dict:
-    """The plan is written and its 32 waypoints are the start, then start + J (bearing 0)."""
+    """The plan is written and its 32 waypoints are the start, then start + J (bearing 0), the
+    tool point kept the arm's grasp depth past them along the approach (+x here)."""
     plan = json.loads((out / "plan.json").read_text())
     pos = np.array([w["position"] for w in plan["waypoints"]])
     assert pos.shape == (32, 3)
-    np.testing.assert_allclose(pos[0], plan["start_point"])
+    depth = np.array([plan["grasp_depth"], 0.0, 0.0])
+    np.testing.assert_allclose(pos[0], np.array(plan["start_point"]) + depth, atol=1e-12)
     np.testing.assert_allclose(pos[1:] - pos[0], trajectory, atol=1e-9)
     return plan
 

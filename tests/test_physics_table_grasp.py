@@ -118,3 +118,16 @@ def test_revolute_close_needs_joint5_on_its_limit(panda):
     q5 = plan0.joint_path.q[:, 4]
     span = panda.q_max[4] - panda.q_min[4]
     assert float(np.min(q5 - panda.q_min[4])) < 0.01 * span
+
+
+@pytest.mark.parametrize("text", ["pull open drawer", "revolute open cupboard"])
+def test_fidelity_reference_is_the_tool_point(panda, text):
+    """The reach study's reference path starts at the tool point (a grasp depth past the
+    handle) and turns that offset with the door: the depth adds no deviation."""
+    from retarget.reach.run import plan_row, reference_points
+
+    plan = plan_interaction(panda, template_prediction(text), Placement(0.6), PlanOptions(points=8))
+    ref = reference_points(plan)
+    np.testing.assert_allclose(ref[0], plan.path.positions()[1], atol=1e-12)
+    assert np.linalg.norm(ref[0] - plan.start) == pytest.approx(0.005, abs=1e-9)
+    assert plan_row(plan)["fidelity"] < 0.01

@@ -6,6 +6,7 @@ from the hinge perturbation, not from the chords."""
 
 from __future__ import annotations
 
+import dataclasses
 from functools import cache
 
 import pytest
@@ -14,7 +15,6 @@ pytest.importorskip("mujoco")
 
 from predictor.templates import template_prediction
 from retarget import Placement, PlanOptions, plan_interaction
-from retarget import plan as plan_module
 from retarget.sim import SimOptions, simulate
 from robots import load_robot
 
@@ -22,19 +22,11 @@ from robots import load_robot
 @cache
 def _plan(command: str, points: int, depth: bool = True) -> dict:
     robot = load_robot("panda")
-    if depth:
-        plan = plan_interaction(
-            robot, template_prediction(command), Placement(0.6), PlanOptions(points=points)
-        )
-    else:
-        saved = plan_module._builtin_grasp_depth
-        plan_module._builtin_grasp_depth = lambda name, urdf: 0.0
-        try:
-            plan = plan_interaction(
-                robot, template_prediction(command), Placement(0.6), PlanOptions(points=points)
-            )
-        finally:
-            plan_module._builtin_grasp_depth = saved
+    if not depth:
+        robot = dataclasses.replace(robot, grasp_depth=0.0)
+    plan = plan_interaction(
+        robot, template_prediction(command), Placement(0.6), PlanOptions(points=points)
+    )
     assert plan.success, plan.failure
     return plan.to_json()
 

@@ -44,7 +44,19 @@ def reference_points(plan: Any) -> np.ndarray:
 
     local = interaction_points(plan.prediction)
     rot = rotation_about([0.0, 0.0, 1.0], float(plan.bearing))
-    return np.asarray(plan.start, dtype=float) + local @ rot.T
+    points = np.asarray(plan.start, dtype=float) + local @ rot.T
+    labels = tuple(getattr(plan.path, "labels", ()))
+    if "grasp" in labels:
+        # The tool point may sit a grasp depth past the start (retarget.plan.grasp_depth);
+        # that offset turns with the tool (a door's hinge turn) from where it is at the grasp.
+        from retarget.waypoints import tool_angles
+
+        depth = plan.path.positions()[labels.index("grasp")] - points[0]
+        if np.linalg.norm(depth) > 0.0:
+            angles, axis = tool_angles(plan.prediction, plan.preset)
+            turns = [rot @ rotation_about(axis, float(a - angles[0])) @ rot.T for a in angles]
+            points = points + np.array([t @ depth for t in turns])
+    return points
 
 
 def _trajectory_configurations(trajectory: Any) -> np.ndarray:

@@ -149,8 +149,8 @@ class MotionBound:
         J = d.J
         v, w = J[:3].T, J[3:].T  # (nv, 3)
         oMi = d.oMi
-        R = np.array([oMi[k].rotation for k in self._ujoints])
-        t = np.array([oMi[k].translation for k in self._ujoints])
+        H = np.array([oMi[k].homogeneous for k in self._ujoints])  # one conversion a joint
+        R, t = H[:, :3, :3], H[:, :3, 3]
         c = np.einsum("gij,gj->gi", R[self._jsel], self._centre_arr) + t[self._jsel]  # (G, 3)
         # lin = v + w × c for every (sphere, joint) pair, written out (np.cross is slow here)
         cx, cy, cz = c[:, 0:1], c[:, 1:2], c[:, 2:3]

@@ -183,6 +183,9 @@ class CollisionWorld:
         self.bound = MotionBound(self.model, arm)
         self._rest = {b: pin.SE3(T) for b, T in self._body_pose0.items()}
         self._local = {e.geom_id: pin.SE3(e.local) for e in self.entries if e.body is not None}
+        self._placing = {
+            b: [(e.geom_id, self._local[e.geom_id]) for e in es] for b, es in self._by_body.items()
+        }
         self._displaced: set[str] = set()
         self._state: WorldState | None = None
         self._grasping = False
@@ -212,20 +215,24 @@ class CollisionWorld:
     def _place(self, state: WorldState) -> None:
         if not self._by_body:
             return
-        given = dict(state.body_poses or {})
+        given = state.body_poses or {}
         if state.fixture_q and not given:
             poses = self.fixture.body_poses(dict(state.fixture_q))
             given = {b: poses[b] for b in self._by_body}
-        targets = set(given) | self._displaced
+        if not given and not self._displaced:  # at rest, and already there
+            return
+        targets = given.keys() | self._displaced if self._displaced else given.keys()
         objs = self.geometry.geometryObjects
+        placing = self._placing
         for body in targets:
-            if body not in self._by_body:
+            entries = placing.get(body)
+            if entries is None:
                 continue
             T = given.get(body)
             M = self._rest[body] if T is None else (T if isinstance(T, pin.SE3) else pin.SE3(T))
-            for e in self._by_body[body]:
-                objs[e.geom_id].placement = M * self._local[e.geom_id]
-        self._displaced = {b for b in given if b in self._by_body}
+            for gid, local in entries:
+                objs[gid].placement = M * local
+        self._displaced = {b for b in given if b in placing}
 
     # --- checks ------------------------------------------------------------------------------
 
@@ -314,8 +321,10 @@ class CollisionWorld:
     ) -> CollisionHit | None:
         """A contact anywhere along the motion through the rows of ``Q`` (N, nq), or None: the
         same postures as :meth:`first_collision` (``state`` fixed), visited coarse to fine
-        (each segment's samples in bit-reversed order), so that a motion that collides over
-        a stretch is found after a few checks. The hit is *a* contact, not the first."""
+        (the rows; then, on a long segment, 15 dyadic postures 1/2, 1/4, 3/4, ... 15/16
+        before the motion bound's grid is even built; then each segment's grid in
+        bit-reversed order), so that a motion that collides over a stretch is found after a
+        few checks. The hit is *a* contact, not the first."""
         Q = np.asarray(Q, float)
         if not self.available or len(Q) == 0:
             return None
@@ -323,9 +332,26 @@ class CollisionWorld:
         self.set_state(state)
         model, data, manager, bound = self.model, self.data, self._manager, self.bound
         self.last_samples = 0
+        for i, q in enumerate(Q):  # the rows first
+            self.last_samples += 1
+            if pin.computeCollisions(model, data, manager, q, True):
+                pairs = tuple(self.contacts(q)) or (("?", "?"),)
+                return CollisionHit(i, 0.0, pairs[0], pairs, np.array(q))
+        # A coarse dyadic pass (1/2, 1/4, 3/4, ... 15/16) over the long segments, before the
+        # motion bound's grid is built: a motion that collides over a stretch is found here.
+        for i in range(len(Q) - 1):
+            dv = np.abs(pin.difference(model, Q[i], Q[i + 1]))
+            if float(dv @ bound.weights) <= _COARSE_LEVELS * step:
+                continue
+            for f in _DYADIC:
+                q = pin.interpolate(model, Q[i], Q[i + 1], f)
+                self.last_samples += 1
+                if pin.computeCollisions(model, data, manager, q, True):
+                    pairs = tuple(self.contacts(q)) or (("?", "?"),)
+                    return CollisionHit(i, f, pairs[0], pairs, np.array(q))
         speeds = [bound.speeds(q) for q in Q]
-        # Ends first (rows), then every segment's interior, coarse to fine.
-        todo: list[tuple[int, float]] = [(i, 0.0) for i in range(len(Q))]
+        # Then every segment's interior, coarse to fine.
+        todo: list[tuple[int, float]] = []
         for i in range(len(Q) - 1):
             fr = bound.fractions(Q[i], Q[i + 1], step, speeds[i], speeds[i + 1])[:-1]
             todo += [(i, float(fr[k])) for k in _bit_reversed(len(fr))]
@@ -415,6 +441,7 @@ class CollisionWorld:
             a = a - (a @ axis) * axis
             by_turn = j.kind == "revolute" and float(np.linalg.norm(a)) < 0.01
             R_g = np.array(M_g.rotation)
+            R_F, t_F, zero = np.array(F.rotation), np.array(F.translation), np.zeros(3)
             lo, hi = float(j.lower), float(j.upper)
             prismatic = j.kind == "prismatic"
 
@@ -436,13 +463,11 @@ class CollisionWorld:
                     sin = cross[0] * axis[0] + cross[1] * axis[1] + cross[2] * axis[2]
                     v = v0 + math.atan2(sin, float(a @ b))
                 v = min(max(v, lo), hi)
-                if prismatic:
-                    motion = pin.SE3(np.eye(3), v * axis_local)
+                if prismatic:  # F * (I, v a): the child frame slid along the axis
+                    M = pin.SE3(R_F, t_F + v * axis)
                 else:
-                    motion = pin.SE3(pin.exp3(v * axis_local), np.zeros(3))
-                return WorldState(
-                    fixture_q={name: v}, body_poses={bname: F * motion}, grasping=True
-                )
+                    M = F * pin.SE3(pin.exp3(v * axis_local), zero)
+                return WorldState(fixture_q={name: v}, body_poses={bname: M}, grasping=True)
 
             follow.bound = self.bound
             return follow
@@ -477,10 +502,20 @@ def _shape_geometry(coal, shape):
     return coal.Sphere(size[0])
 
 
+#: Levels of the coarse pass of :meth:`CollisionWorld.any_collision` (1/2 ... 1/16).
+_COARSE_LEVELS = 16
+_DYADIC = tuple(
+    (2 * k + 1) / 2**lev for lev in range(1, 5) for k in range(2 ** (lev - 1))
+)  # 1/2, 1/4, 3/4, 1/8, ..., 15/16
+
+
 def _bit_reversed(n: int) -> list[int]:
     """0..n-1 in coarse-to-fine order (the midpoint first, then the quarter points, ...)."""
     if n <= 0:
         return []
     bits = max(1, (n - 1).bit_length())
-    keys = [int(format(k, f"0{bits}b")[::-1], 2) for k in range(n)]
-    return sorted(range(n), key=lambda k: keys[k])
+    k = np.arange(n, dtype=np.int64)
+    keys = np.zeros(n, np.int64)
+    for b in range(bits):  # the bits of k, reversed
+        keys |= ((k >> b) & 1) << (bits - 1 - b)
+    return np.argsort(keys, kind="stable").tolist()
