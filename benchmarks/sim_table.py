@@ -21,16 +21,10 @@ from multiprocessing import get_context
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-COMMANDS = (
-    "pull open drawer",
-    "revolute open cupboard",
-    "push close drawer",
-    "revolute close cupboard",
-    "take cup",
-    "mix bowl",
-    "shake bottle",
-)
-POINTS = (32, 16, 8, 4)
+from retarget.reach.spec import POINT_COUNTS, TABLE_VII_COMMANDS  # after the thread settings
+
+COMMANDS = TABLE_VII_COMMANDS
+POINTS = POINT_COUNTS
 DISTANCES = (0.6, 0.8)
 _ROBOTS: dict = {}
 

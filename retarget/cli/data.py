@@ -37,7 +37,10 @@ def register(app: typer.Typer) -> None:
 
     @data_app.command("import")
     def import_cmd(
-        root: Annotated[Path, typer.Argument(help="Folder of the layout (annotations.json ...).")],
+        root: Annotated[
+            Path,
+            typer.Argument(metavar="ROOT", help="Folder of the layout (annotations.json ...)."),
+        ],
         out: Annotated[Path, typer.Option("--out", help="New data set folder (irmt.dataset/1).")],
         layout: Annotated[
             str, typer.Option(help="Layout of ROOT: 'epic-hotspots' (interaction-hotspots EPIC).")

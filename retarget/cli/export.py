@@ -19,7 +19,9 @@ def _name(stem: str, partial: bool, suffix: str) -> str:
 def register(app: typer.Typer) -> None:
     @app.command("export")
     def export_cmd(
-        plan: Annotated[Path, typer.Argument(help="The plan.json written by irmt plan.")],
+        plan: Annotated[
+            Path, typer.Argument(metavar="PLAN.json", help="The plan.json written by irmt plan.")
+        ],
         format_: Annotated[
             str,
             typer.Option(

@@ -69,7 +69,11 @@ def register(app: typer.Typer) -> None:
     @app.command("extract")
     def extract_cmd(
         recording: Annotated[
-            Path, typer.Argument(help="A recording folder (depth/*.png, intrinsics.json) or .npz.")
+            Path,
+            typer.Argument(
+                metavar="RECORDING",
+                help="A recording folder (depth/*.png, intrinsics.json) or .npz.",
+            ),
         ],
         boxes: Annotated[
             Path, typer.Option(help="Hand boxes: CSV or JSON rows frame,x1,y1,x2,y2,score.")
@@ -309,7 +313,9 @@ def register(app: typer.Typer) -> None:
 
     @motions.command("add")
     def motions_add(
-        name: Annotated[str, typer.Argument(help='The new motion\'s name, e.g. "wipe".')],
+        name: Annotated[
+            str, typer.Argument(metavar="NAME", help='The new motion\'s name, e.g. "wipe".')
+        ],
         from_: Annotated[Path, typer.Option("--from", help="The data set to read.")],
         motion: Annotated[
             str | None, typer.Option(help="The data set's motion label (default: NAME).")

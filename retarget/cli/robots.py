@@ -72,7 +72,9 @@ def register(app: typer.Typer) -> None:
 
     @group.command("inspect")
     def robots_inspect(
-        robot: Annotated[str, typer.Argument(help="A built-in name or a URDF path.")],
+        robot: Annotated[
+            str, typer.Argument(metavar="NAME|URDF", help="A built-in name or a URDF path.")
+        ],
         tool_frame: Annotated[str | None, typer.Option(help="Tool frame (link) to use.")] = None,
         package_dir: Annotated[
             list[Path] | None, typer.Option(help="Folder holding package:// meshes (repeat).")

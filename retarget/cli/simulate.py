@@ -18,7 +18,9 @@ from ._common import console, fail
 def register(app: typer.Typer) -> None:
     @app.command("simulate")
     def simulate_cmd(
-        plan: Annotated[Path, typer.Argument(help="A plan.json written by `irmt plan`.")],
+        plan: Annotated[
+            Path, typer.Argument(metavar="PLAN.json", help="A plan.json written by `irmt plan`.")
+        ],
         out: Annotated[Path, typer.Option(help="Folder for sim.json, sim.html and the plots.")],
         grasp: Annotated[
             str, typer.Option(help="auto (fingers when the URDF has them), fingers or attachment.")

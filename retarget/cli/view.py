@@ -40,8 +40,9 @@ def register(app: typer.Typer) -> None:
         plans: Annotated[
             list[Path],
             typer.Argument(
+                metavar="PLAN.json|STUDY...",
                 help="plan.json file(s) and/or study folders (irmt reach --out DIR, or their"
-                " results.csv); several are shown side by side."
+                " results.csv); several are shown side by side.",
             ),
         ],
         html: Annotated[
