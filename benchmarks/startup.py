@@ -14,6 +14,11 @@ slowest package imports, so a regression names its cause.
 
 The machine may be shared: with ``--compare`` both trees run under the same load, and the
 CPU column (user + system time of the process) moves much less with the load than wall time.
+
+Bytecode: an installed irmt runs from ``.pyc`` files. Where ``PYTHONDONTWRITEBYTECODE`` is set
+(as in some sandboxes), every run would compile irmt's ~60 modules from source (about 0.1 s), so
+by default the processes keep their bytecode in a temporary ``-X pycache_prefix`` folder (the
+tree stays clean) and the first, warming run fills it; ``--no-pyc`` keeps the inherited setting.
 """
 
 from __future__ import annotations
@@ -29,6 +34,8 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+_PY_FLAGS: list[str] = []  # -X pycache_prefix=... (set by main)
+_ENV: dict[str, str] = dict(os.environ)
 
 
 def _cases(out: Path) -> dict[str, list[str]]:
@@ -55,11 +62,11 @@ def _run(args: list[str], tree: Path = ROOT) -> tuple[float, float]:
     c0 = _cpu()
     t0 = time.perf_counter()
     proc = subprocess.run(
-        [sys.executable, "-m", "retarget.cli", *args],
+        [sys.executable, *_PY_FLAGS, "-m", "retarget.cli", *args],
         cwd=tree,
         stdout=subprocess.DEVNULL,
         stderr=subprocess.PIPE,
-        env={**os.environ, "COLUMNS": "100"},
+        env={**_ENV, "COLUMNS": "100"},
     )
     dt = time.perf_counter() - t0
     if proc.returncode not in (0, 1):
@@ -69,8 +76,9 @@ def _run(args: list[str], tree: Path = ROOT) -> tuple[float, float]:
 
 def _importtime(args: list[str], top: int = 10) -> list[tuple[float, str]]:
     proc = subprocess.run(
-        [sys.executable, "-X", "importtime", "-m", "retarget.cli", *args],
+        [sys.executable, *_PY_FLAGS, "-X", "importtime", "-m", "retarget.cli", *args],
         cwd=ROOT,
+        env=_ENV,
         stdout=subprocess.DEVNULL,
         stderr=subprocess.PIPE,
         text=True,
@@ -96,14 +104,28 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=10, help="runs of each case [-]")
     ap.add_argument("--imports", action="store_true", help="also list the slowest imports")
     ap.add_argument("--compare", type=Path, help="another irmt tree to time alongside [path]")
+    ap.add_argument(
+        "--no-pyc", action="store_true", help="no bytecode cache of our own (see the docstring)"
+    )
     args = ap.parse_args()
     trees = {"this tree": ROOT}
     if args.compare is not None:
         trees = {f"{args.compare}": args.compare.resolve(), "this tree": ROOT}
     with tempfile.TemporaryDirectory() as tmp:
+        if args.no_pyc:
+            pyc = (
+                "inherited (PYTHONDONTWRITEBYTECODE="
+                + os.environ.get("PYTHONDONTWRITEBYTECODE", "unset")
+                + ")"
+            )
+        else:
+            _PY_FLAGS[:] = ["-X", f"pycache_prefix={tmp}/pyc"]
+            _ENV.pop("PYTHONDONTWRITEBYTECODE", None)
+            pyc = "cached (-X pycache_prefix, a temporary folder)"
         cases = _cases(Path(tmp) / "plan")
         for tree in trees.values():
-            _run(cases["irmt --help"], tree)  # warm the file cache once
+            for argv in cases.values():
+                _run(argv, tree)  # warm the file cache (and the bytecode) once
         times: dict[tuple[str, str], list[tuple[float, float]]] = {
             (t, k): [] for t in trees for k in cases
         }
@@ -115,7 +137,7 @@ def main() -> None:
         load = os.getloadavg()[0]
         print(
             f"python {sys.version.split()[0]}, {args.repeat} runs each, load average"
-            f" {load0:.1f} -> {load:.1f} (wall times grow with it; CPU times less)"
+            f" {load0:.1f} -> {load:.1f} (wall times grow with it; CPU times less); bytecode {pyc}"
         )
         head = ("median [s]", "best [s]", "CPU med [s]", "target [s]")
         print(f"{'case':30s} " + " ".join(f"{h:>11s}" for h in head))

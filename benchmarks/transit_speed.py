@@ -11,7 +11,8 @@ issue: a shelf above the drawer and a box beside the arm. Rows:
 - plan without start_q (approach + interaction, collision-checked), for reference.
 
 Targets: transit median <= 50 ms, the whole plan <= 30 ms. Times are wall-clock medians on
-this machine (it is shared: the load is printed).
+this machine (it is shared: the load is printed). After the live table the script prints
+the round-2 speed work's before/after medians (``ROUND2``), measured back to back.
 
     python benchmarks/transit_speed.py [N]
 """
@@ -28,6 +29,22 @@ SHELF_AND_BOX = [
     {"name": "shelf", "kind": "box", "size": [0.5, 0.8, 0.02], "position": [0.75, 0.0, 0.3]},
     {"name": "side_box", "kind": "box", "size": [0.3, 0.2, 0.5], "position": [0.35, 0.45, 0.25]},
 ]
+
+
+#: Round 2 (issue 11 speed): medians [ms] before / after, two back-to-back pairs of
+#: ``transit_speed.py 20`` runs at load average 1.2-1.6 on 2 shared cores (the before runs
+#: used a copy of the tree as it was). What changed: coal's naive broad phase instead of
+#: the dynamic AABB tree (a check 15 -> 9 us at this world size), a coarse dyadic pass in
+#: any_collision before the motion-bound grid is built (the colliding straight transit:
+#: 10 checks, no grid), a vectorised bit-reversal, cheaper fixture following (the drawer's
+#: pose without np.eye / SE3 products, its shapes placed from a precomputed list).
+ROUND2 = (
+    ("transit: straight segment (free)", "21.6 / 14.6", "9.5 / 13.3"),
+    ("transit: RRT-Connect (shelf + box)", "52.7 / 41.9", "21.5 / 26.3"),
+    ("whole plan from home (free)", "81.8 / 93.2", "75.0 / 97.6"),
+    ("whole plan from home (shelf + box)", "113.3 / 141.3", "128.7 / 121.7"),
+    ("plan without start_q (checked)", "38.2 / 43.4", "59.9 / 48.4"),
+)
 
 
 def main(argv: list[str]) -> int:
@@ -97,6 +114,12 @@ def main(argv: list[str]) -> int:
     for label, med, p90, target, info in rows:
         tgt = "" if target is None else f"{target:.0f}"
         print(f"{label:38s} {med:10.1f} {p90:8.1f} {tgt:>7s}  {info}")
+    print()
+    print("round 2 reference (medians ms, two back-to-back runs each; whole plans are within")
+    print("the machine's noise, the transit rows are not):")
+    print(f"{'case':38s} {'before':>15s} {'after':>15s}")
+    for label, before, after in ROUND2:
+        print(f"{label:38s} {before:>15s} {after:>15s}")
     return 0
 
 

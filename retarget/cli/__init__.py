@@ -1,7 +1,10 @@
 """The ``irmt`` command line: one Typer app, one module per topic.
 
 Each topic module exposes ``register(app: typer.Typer) -> None``; heavy imports (torch, meshcat,
-matplotlib) happen inside the commands, so ``irmt --help`` stays fast.
+matplotlib) happen inside the commands. Topics load lazily: :data:`COMMANDS` names every
+top-level command, its topic module and its one-line help, so ``irmt --help`` imports no topic
+and ``irmt plan`` imports only ``retarget.cli.plan`` (``tests/test_cli_startup.py`` keeps the
+table equal to the commands the topics register).
 
 Exit codes, the same for every command (:data:`EXIT_CODES`), set here once for all of them:
 
@@ -17,14 +20,13 @@ Exit codes, the same for every command (:data:`EXIT_CODES`), set here once for a
 
 from __future__ import annotations
 
+import functools
 import importlib
 import json
 import os
 import sys
-import tempfile
 import time
-import traceback
-from collections.abc import Sequence
+from collections.abc import Iterator, MutableMapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -33,6 +35,7 @@ from typer._click import exceptions as _click_exceptions
 from typer.core import TyperGroup
 
 __all__ = [
+    "COMMANDS",
     "EXIT_BAD_INPUT",
     "EXIT_CODES",
     "EXIT_INTERNAL",
@@ -58,6 +61,63 @@ EXIT_CODES = {
 
 TOPICS = ("robots", "plan", "view", "reach", "learn", "extract", "simulate", "export", "data")
 
+# Every top-level command, in the order ``irmt --help`` lists them: (topic module under
+# retarget.cli, the first paragraph of its help). The help is shown without importing the topic.
+COMMANDS: dict[str, tuple[str, str]] = {
+    "plan": (
+        "plan",
+        "Plan one interaction on one arm; writes OUT/plan.json and OUT/trajectory.csv.",
+    ),
+    "demo": (
+        "plan",
+        'The built-in default end to end: Panda, "pull open drawer", a camera scene at 60 cm.',
+    ),
+    "view": (
+        "view",
+        "Replay plans, or show studies' placements, in Meshcat (live, or one offline page with"
+        " --html).",
+    ),
+    "reach": (
+        "reach",
+        "Reachability study: plan every robot × command × placement × point count.",
+    ),
+    "train": (
+        "learn",
+        "Train IRMT-Net (the loss of eq. 7, Adam); writes config.json, checkpoint.pt and"
+        " loss_log.csv/png.",
+    ),
+    "evaluate": (
+        "learn",
+        "Print Tables II, III, V and VI in the paper's shape, the paper's numbers beside.",
+    ),
+    "predict": (
+        "learn",
+        "Write OUT/prediction.json (for irmt plan --prediction) and OUT/heatmap.png.",
+    ),
+    "extract": (
+        "extract",
+        "Extract the hand trajectory of a demonstration (Section IV.B) and append it, with its"
+        " motion label, to a data set; writes a PNG of the raw centres, the kept ones and the"
+        " final trajectory.",
+    ),
+    "simulate": (
+        "simulate",
+        "Execute PLAN in physics (MuJoCo): exit 0 task completed, 1 task failed, 2 bad input.",
+    ),
+    "export": (
+        "export",
+        "Write a plan's trajectory for ROS 2: a JointTrajectory message as YAML (and the same as"
+        " a FollowJointTrajectory goal), or a rosbag2 folder read by ros2 bag play and by the"
+        " rosbags library.",
+    ),
+    "robots": ("robots", "Built-in arms and URDF inspection."),
+    "motions": (
+        "extract",
+        "The command vocabulary (actions, objects, motions); user motions from demonstrations.",
+    ),
+    "data": ("data", "Build data sets: import public layouts, draw synthetic ones."),
+}
+
 _PASS_THROUGH = (typer.Exit, typer.Abort, _click_exceptions.ClickException)
 
 
@@ -80,10 +140,15 @@ def _os_message(exc: OSError) -> str:
 
 def crash_log_dir() -> Path:
     """Where tracebacks of internal errors go: ``$IRMT_LOG_DIR`` or the system temp folder."""
+    import tempfile
+
     return Path(os.environ.get("IRMT_LOG_DIR") or tempfile.gettempdir())
 
 
 def _write_crash_log(exc: BaseException, argv: Sequence[str]) -> Path | None:
+    import tempfile
+    import traceback
+
     text = (
         f"irmt internal error, {time.strftime('%Y-%m-%d %H:%M:%S %Z')}\n"
         f"command: irmt {' '.join(argv)}\npython: {sys.version.split()[0]}\n\n"
@@ -123,8 +188,100 @@ def handle_error(exc: BaseException, argv: Sequence[str] = ()) -> int:
     return EXIT_INTERNAL
 
 
+@functools.cache
+def topic_commands(topic: str) -> dict[str, Any]:
+    """The click commands (and groups) topic module ``retarget.cli.<topic>`` registers, built
+    once a process: the module is imported here, on the first use of one of its commands."""
+    module = importlib.import_module(f"retarget.cli.{topic}")
+    sub = typer.Typer(add_completion=False, pretty_exceptions_enable=False, rich_markup_mode=None)
+    module.register(sub)
+    commands = dict(typer.main.get_group(sub).commands)
+    from ._fastparse import install_fast_coercion
+
+    install_fast_coercion(commands.values())
+    return commands
+
+
+class _LazyCommands(MutableMapping[str, Any]):
+    """The root group's commands: every name of :data:`COMMANDS` is listed; a topic module is
+    imported (and its commands built) when one of its commands is first looked up."""
+
+    def __init__(self, eager: MutableMapping[str, Any]) -> None:
+        self._loaded: dict[str, Any] = dict(eager)
+
+    def loaded(self, name: str) -> Any | None:
+        """The command ``name`` if its topic is loaded already, else None (no import)."""
+        return self._loaded.get(name)
+
+    def __getitem__(self, name: str) -> Any:
+        if name not in self._loaded and name in COMMANDS:
+            for key, cmd in topic_commands(COMMANDS[name][0]).items():
+                self._loaded.setdefault(key, cmd)
+        return self._loaded[name]
+
+    def __setitem__(self, name: str, cmd: Any) -> None:
+        self._loaded[name] = cmd
+
+    def __delitem__(self, name: str) -> None:
+        del self._loaded[name]
+
+    def __iter__(self) -> Iterator[str]:
+        yield from COMMANDS
+        yield from (n for n in self._loaded if n not in COMMANDS)
+
+    def __len__(self) -> int:
+        return len(COMMANDS) + sum(n not in COMMANDS for n in self._loaded)
+
+    def __contains__(self, name: object) -> bool:
+        return name in COMMANDS or name in self._loaded
+
+
 class IrmtGroup(TyperGroup):
-    """The app's click group: maps every exception of a command to irmt's exit codes."""
+    """The app's click group: loads topics lazily (:data:`COMMANDS`) and maps every exception
+    of a command to irmt's exit codes."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self.commands = _LazyCommands(self.commands)
+
+    def get_help_option(self, ctx: Any) -> Any:
+        from ._fastparse import fast_param
+
+        opt = super().get_help_option(ctx)
+        fast_param(opt)
+        return opt
+
+    def list_commands(self, ctx: Any) -> list[str]:
+        """Every command name, in :data:`COMMANDS` order, without loading a topic."""
+        return list(self.commands)
+
+    def format_commands(self, ctx: Any, formatter: Any) -> None:
+        """The command list of ``--help``, from :data:`COMMANDS` for topics not loaded yet
+        (the same text click would print from the commands themselves)."""
+        from typer._click.utils import make_default_short_help
+
+        lazy = self.commands
+        rows: list[tuple[str, Any]] = []
+        for name in self.list_commands(ctx):
+            cmd = lazy.loaded(name) if isinstance(lazy, _LazyCommands) else lazy.get(name)
+            if cmd is None and name in COMMANDS:
+                rows.append((name, COMMANDS[name][1]))  # what click makes of a plain help
+            elif cmd is not None and not cmd.hidden:
+                rows.append((name, cmd))
+        if rows:
+            limit = formatter.width - 6 - max(len(name) for name, _ in rows)
+            with formatter.section("Commands"):
+                formatter.write_dl(
+                    [
+                        (
+                            name,
+                            make_default_short_help(c, limit).strip()
+                            if isinstance(c, str)
+                            else c.get_short_help_str(limit),
+                        )
+                        for name, c in rows
+                    ]
+                )
 
     def invoke(self, ctx: Any) -> Any:
         try:
@@ -152,14 +309,12 @@ app = typer.Typer(
     cls=IrmtGroup,
 )
 
-for _topic in TOPICS:
-    try:
-        _module = importlib.import_module(f"retarget.cli.{_topic}")
-    except ModuleNotFoundError as _exc:  # a topic not written yet
-        if _exc.name != f"retarget.cli.{_topic}":
-            raise
-        continue
-    _module.register(app)
+
+@app.callback()
+def _root() -> None:
+    # The commands come from COMMANDS, loaded by IrmtGroup; a callback makes Typer build a
+    # group (not a lone command) with none registered up front. Help: the Typer's ``help``.
+    return None
 
 
 def run(argv: Sequence[str] | None = None) -> int:
@@ -182,5 +337,23 @@ def run(argv: Sequence[str] | None = None) -> int:
 
 
 def main() -> None:
-    """Entry point of the ``irmt`` console script (exits with :func:`run`'s code)."""
-    sys.exit(run())
+    """Entry point of the ``irmt`` console script (exits with :func:`run`'s code).
+
+    Two start-up savings of a whole process (``benchmarks/startup.py``):
+
+    - ``OPENBLAS_NUM_THREADS`` defaults to 1 (a value you set is kept): irmt's matrices are
+      7×7, and the worker threads numpy's and scipy's OpenBLAS start at import, then spin,
+      cost about 0.25 s of CPU per command on a 2-core machine (and more under a process
+      pool: ``irmt reach`` runs one arm per process);
+    - before exiting, every live object moves to the collector's permanent generation
+      (``gc.freeze``): the interpreter's shutdown then skips its collection passes over the
+      objects numpy, scipy and pinocchio created, about 0.08 s. Objects are still freed; only
+      reference cycles alive at exit are left to the OS (irmt's outputs are closed, and
+      atomically replaced, before this point).
+    """
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+    code = run()
+    import gc
+
+    gc.freeze()
+    sys.exit(code)

@@ -4,7 +4,9 @@ The page is the plan's own page (:func:`retarget.viz.scene.add_plan`: robot mesh
 waypoints, the fixture from :mod:`retarget.fixtures`) driven by the *executed* joint states
 instead of the plan's trajectory, with the fixture where the trial placed it and its slide or
 hinge given the values physics recorded (``add_plan(fixture_q=...)``), so the drawer slides or
-the door swings as it did; a free body (cup, bottle) takes its recorded poses. The planned tool
+the door swings as it did; a free body (cup, bottle) takes its recorded poses; the fingers take
+the openings physics recorded (:mod:`retarget.viz.gripper`) and a label names the trial's
+phase at each time (from the recorded ``phase`` column). The planned tool
 path (the reference, blue) is drawn beside the executed one (orange). Plots: the fixture's task
 joint (or the grasped body's height) against time, and the tracking errors against time.
 """
@@ -41,7 +43,53 @@ def _replay_plan(result: SimResult) -> dict:
     t = np.asarray(st["t"], float)
     plan["trajectory"] = {"t": t.tolist(), "q": q.tolist(), "qd": None, "qdd": None}
     plan.pop("object", None)  # the fixture stands for it
+    plan["phases"] = _recorded_phases(t, list(st.get("phase") or []))
     return plan
+
+
+_CLOSED_IN = ("grasp", "interaction")
+
+
+def _recorded_phases(t: np.ndarray, phase: list[str]) -> list[dict] | None:
+    """The trial's phases as plan.json ``phases`` entries (times [s] of the recording), from
+    its per-sample ``phase`` column; the gripper closed in the grasp and the interaction."""
+    if len(phase) != len(t) or not len(t):
+        return None
+    out, start = [], 0
+    for i in range(1, len(phase) + 1):
+        if i == len(phase) or phase[i] != phase[start]:
+            end = min(i, len(t) - 1)
+            out.append(
+                {
+                    "name": str(phase[start]),
+                    "start_index": start,
+                    "end_index": end,
+                    "t_start": float(t[start]),
+                    "t_end": float(t[end]),
+                    "gripper": "close" if phase[start] in _CLOSED_IN else "open",
+                }
+            )
+            start = i
+    return out
+
+
+def _recorded_gripper(result: SimResult, plan: dict, t: np.ndarray):
+    """``(view robot, (times [s], closure))`` from the finger openings physics recorded, or
+    ``(None, None)``: a trial that held the object by attachment left the fingers open."""
+    from retarget.viz.gripper import finger_rig
+    from retarget.viz.planio import load_plan_robot
+
+    grip = result.states.get("gripper")
+    if grip is None or len(grip) != len(t):
+        return None, None
+    vr = load_plan_robot(plan)
+    robot = vr.robot
+    rig = finger_rig(robot, robot.visual_model or robot.collision_model)
+    if rig is None:
+        return vr, None
+    if result.summary.get("grasp") != "fingers":
+        return vr, (t - t[0], np.zeros(len(t)))
+    return vr, (t - t[0], rig.closure_of_sum(np.asarray(grip, float)))
 
 
 def perturbed_fixture(result: SimResult, fixture: Any) -> Any:
@@ -60,7 +108,7 @@ def replay_html(result: SimResult, fixture: Any, *, fps: float = FPS) -> str:
 
     from retarget.viz.animation import plan_animation
     from retarget.viz.scene import add_plan, set_camera, tube
-    from retarget.viz.static import recording_visualizer, static_html
+    from retarget.viz.static import phase_tracks, recording_visualizer, static_html
 
     st = result.states
     t = np.asarray(st["t"], float)
@@ -73,8 +121,17 @@ def replay_html(result: SimResult, fixture: Any, *, fps: float = FPS) -> str:
         for name, values in st["fixture_q"].items()
         if name not in free
     }
+    view_robot, gripper = _recorded_gripper(result, plan, t)
     vis = recording_visualizer()
-    scene = add_plan(vis, plan, root="plan", fps=fps, fixture_q=fixture_q or None)
+    scene = add_plan(
+        vis,
+        plan,
+        root="plan",
+        fps=fps,
+        fixture_q=fixture_q or None,
+        view_robot=view_robot,
+        gripper=gripper,
+    )
     if free and scene.motion is not None and scene.fixture_frames:
         for k, tk in enumerate(scene.motion.t):  # the held body as physics moved it
             i = min(int(np.searchsorted(t - t[0], tk)), len(t) - 1)
@@ -105,7 +162,13 @@ def replay_html(result: SimResult, fixture: Any, *, fps: float = FPS) -> str:
     pts += [pose[None, :3, 3] for _b, _s, pose in placed.shapes()]
     allp = np.vstack([np.asarray(p, float).reshape(-1, 3) for p in pts if len(p)])
     target = set_camera(vis, np.array([allp.min(axis=0), allp.max(axis=0)]))
-    return static_html(vis, title="irmt: simulation replay", caption=caption, camera_target=target)
+    return static_html(
+        vis,
+        title="irmt: simulation replay",
+        caption=caption,
+        camera_target=target,
+        phases=phase_tracks([scene.plan]),
+    )
 
 
 def _plots(result: SimResult, fixture: Any, out: Path) -> list[Path]:

@@ -7,6 +7,7 @@ submodules do: :mod:`~retarget.viz.scene` (one plan into a Meshcat scene),
 :mod:`~retarget.viz.animation` (its timed motion), :mod:`~retarget.viz.static` (the offline
 page), :mod:`~retarget.viz.compare` (several plans side by side), :mod:`~retarget.viz.live`
 (a live viewer on a free port), :mod:`~retarget.viz.plots` (matplotlib PNGs).
+:mod:`~retarget.viz.gripper` moves the finger links with a phased plan's gripper command.
 :mod:`~retarget.viz.study` shows a reachability study's folder (``irmt reach --out DIR``): each
 robot at home and every run as a sphere at its start point, coloured by outcome.
 """

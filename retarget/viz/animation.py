@@ -4,7 +4,8 @@ One keyframe per resampled trajectory sample (``fps`` per second, the last at th
 end), one clip per robot geometry node: the viewer's own Animations panel then plays, pauses and
 scrubs it (its ``time`` slider is in seconds of the trajectory). Only placements are animated:
 the meshes are sent once (:mod:`retarget.viz.scene`). The fixture's moving bodies (the drawer,
-the door, a held cup) get a clip each too (:func:`retarget.viz.fixture.fixture_frames`).
+the door, a held cup) get a clip each too (:func:`retarget.viz.fixture.fixture_frames`), and
+the finger links follow the gripper's closure per frame (:mod:`retarget.viz.gripper`).
 """
 
 from __future__ import annotations
@@ -40,6 +41,9 @@ def plan_animation(scenes: PlanScene | Sequence[PlanScene], fps: float | None = 
         names = [viz.getViewerNodeName(g, pin.GeometryType.VISUAL) for g in gm.geometryObjects]
         data = viz.data
         fixture = s.fixture_frames or []
+        rig, closure = s.fingers, s.closure
+        fingers = {}  # closure -> placements relative to the parent joints (few distinct)
+        moved = set(rig.geometry) if rig is not None and closure is not None else set()
         for k_frame, (t, a) in enumerate(zip(s.motion.t, s.motion.angles, strict=True)):
             frame = float(t) * rate
             q = robot.configuration(a)
@@ -47,8 +51,17 @@ def plan_animation(scenes: PlanScene | Sequence[PlanScene], fps: float | None = 
             pin.updateGeometryPlacements(robot.model, data, gm, gd)
             fv = anim.at_frame(viz.viewer, frame)
             for k, name in enumerate(names):
+                if k in moved:
+                    continue  # a finger: placed below with the gripper's closure
                 # The mesh scale stays in the node's static transform; animate pose only.
                 fv[name].set_transform(gd.oMg[k].homogeneous)
+            if moved:
+                c = round(float(closure[min(k_frame, len(closure) - 1)]), 6)
+                rel = fingers.get(c)
+                if rel is None:
+                    rel = fingers[c] = rig.placements(c)
+                for j, (g, pj) in enumerate(zip(rig.geometry, rig.parent_joints, strict=True)):
+                    fv[names[g]].set_transform(data.oMi[pj].homogeneous @ rel[j])
             if k_frame < len(fixture):  # the drawer slides, the door swings, with the hand
                 for body, pose in fixture[k_frame].items():
                     fv[f"fixture/{body}"].set_transform(pose)

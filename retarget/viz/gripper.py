@@ -5,13 +5,18 @@ A :class:`robots.Robot` is a model reduced to the arm joints: its finger joints 
 joint. :func:`finger_rig` rebuilds the URDF's full kinematic model (``pinocchio``, no meshes)
 to place that geometry for any value of the finger joints: a finger joint is a locked one-
 coordinate joint (prismatic or revolute) below the joint that carries the tool frame; its open
-value is the locked one, its closed value the joint limit farther from it (the lower limit for
-a Panda's finger slides, as the physics replay closes them) unless given. A bare flange (UR5)
-has none: the rig is ``None`` and nothing changes.
+value is the locked one, its closed value the joint limit that brings the finger's links
+nearest the tool's approach axis (the line the fingers close on; the lower limit for a
+Panda's finger slides, which the physics replay also commands; the limit farther from the
+open value when both are as near), unless given. A hand locked at its closed limit has nothing
+to close, and a bare flange (UR5) has no finger joint: the rig is ``None``, nothing changes.
 
 :func:`gripper_closure` turns a phased plan (``plan["phases"]``, each holding a gripper command)
 into a closure in [0, 1] per time [s] (0 open, 1 closed): where the command changes the
 closure moves linearly over that phase (the grasp and release dwells), else it holds.
+:func:`contact_closure` finds where closing fingers first touch the grasped part (a drawer's
+handle bar, a cup), so the page's hand stops on it as the physics replay's does, instead of
+closing through it.
 """
 
 from __future__ import annotations
@@ -25,7 +30,7 @@ import pinocchio as pin
 
 from .errors import PlanInputError
 
-__all__ = ["FingerRig", "finger_rig", "gripper_closure", "sim_closure"]
+__all__ = ["FingerRig", "contact_closure", "finger_rig", "gripper_closure", "sim_closure"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -95,9 +100,10 @@ def finger_rig(
     ``robot``: its visual or collision model), or None when the robot has no locked finger
     joint under its tool or none of that geometry hangs on a finger link.
 
-    ``closed``: finger joint name -> closed value [m or rad] (default: the joint limit
-    farther from the open value). Raises :class:`PlanInputError` when ``closed`` names a
-    joint that is no finger joint or gives a value outside the joint's limits.
+    ``closed``: finger joint name -> closed value [m or rad] (default: the joint limit that
+    brings the finger nearest the tool's approach axis, see the module doc). Raises
+    :class:`PlanInputError` when ``closed`` names a joint that is no finger joint or gives a
+    value outside the joint's limits.
     """
     locked = dict(getattr(robot, "locked", None) or {})
     urdf = getattr(robot, "urdf_path", "")
@@ -148,7 +154,7 @@ def finger_rig(
             ends = [v for v in (lo, hi) if np.isfinite(v) and abs(v) < 1e6]
             if not ends:
                 continue  # an unlimited joint has no "closed": leave it as it is
-            c = max(ends, key=lambda v: abs(v - o))
+            c = _closing_limit(full, robot, q_open, jid, ends, o)
         if abs(c - o) < 1e-12:
             continue
         keep.append(jid)
@@ -196,6 +202,37 @@ def finger_rig(
     )
 
 
+def _closing_limit(
+    full: pin.Model, robot: Any, q_open: np.ndarray, jid: int, ends: list[float], o: float
+) -> float:
+    """The limit of finger joint ``jid`` at which the frames moving with it lie nearest (on
+    average) the tool's approach axis through the tool point; the one farther from the open
+    value ``o`` on a tie (a single revolute link whose frame sits on its own axis)."""
+    tool = robot.tool_frame
+    if len(ends) < 2 or not full.existFrame(tool):
+        return max(ends, key=lambda v: abs(v - o))
+    axis = np.asarray(robot.approach_axis, float)
+    moving = [
+        f
+        for f in range(len(full.frames))
+        if full.frames[f].parentJoint == jid
+        or _descendants_of(full, jid, full.frames[f].parentJoint)
+    ]
+    data = full.createData()
+    spread = []
+    for v in ends:
+        q = q_open.copy()
+        q[full.idx_qs[jid]] = v
+        pin.framesForwardKinematics(full, data, q)
+        m = data.oMf[full.getFrameId(tool)]
+        a = m.rotation @ axis
+        d = [data.oMf[f].translation - m.translation for f in moving]
+        spread.append(float(np.mean([np.linalg.norm(x - (x @ a) * a) for x in d])))
+    if abs(spread[0] - spread[1]) < 1e-6:
+        return max(ends, key=lambda v: abs(v - o))
+    return ends[int(np.argmin(spread))]
+
+
 def gripper_closure(plan: Mapping[str, Any], times: Sequence[float]) -> np.ndarray | None:
     """The gripper's closure (N,) in [0, 1] at ``times`` [s from the trajectory's start] of a
     phased plan, or None for a plan without phases (the hand stays as it is drawn, open).
@@ -236,3 +273,56 @@ def sim_closure(rig: FingerRig, gripper: Sequence[float]) -> np.ndarray:
     """Closure (N,) from a physics trial's recorded gripper state (the finger values'
     sum per sample, ``SimResult.states["gripper"]``)."""
     return rig.closure_of_sum(np.asarray(gripper, float))
+
+
+def contact_closure(
+    rig: FingerRig,
+    robot: Any,
+    q: np.ndarray,
+    shapes: Sequence[tuple[Any, np.ndarray]],
+    steps: int = 40,
+) -> float:
+    """The largest closure in [0, 1] at which ``rig``'s geometry (a rig built on the robot's
+    collision model) does not yet touch ``shapes`` [(fixture Shape, 4x4 base-frame pose [m])],
+    with the arm at configuration ``q`` (nq,): where the fingers stop on the grasped part.
+    1 when they close on nothing (or already touch it open), to within 1/``steps`` / 2**10."""
+    import coal
+
+    from retarget.world.world import _shape_geometry
+
+    if not shapes or robot.collision_model is None:
+        return 1.0
+    data = robot.new_data()
+    pin.forwardKinematics(robot.model, data, q)
+    parts = [(_shape_geometry(coal, sh), _transform(pose)) for sh, pose in shapes]
+    objs = [robot.collision_model.geometryObjects[g].geometry for g in rig.geometry]
+    req, res = coal.DistanceRequest(), coal.DistanceResult()
+
+    def touching(c: float) -> bool:
+        rel = rig.placements(c)
+        for k, pj in enumerate(rig.parent_joints):
+            tf = _transform(data.oMi[pj].homogeneous @ rel[k])
+            for geom, where in parts:
+                res.clear()
+                if coal.distance(objs[k], tf, geom, where, req, res) <= 0.0:
+                    return True
+        return False
+
+    if touching(0.0):
+        return 1.0
+    grid = np.linspace(0.0, 1.0, steps + 1)
+    hit = next((i for i in range(1, len(grid)) if touching(float(grid[i]))), None)
+    if hit is None:
+        return 1.0
+    lo, hi = float(grid[hit - 1]), float(grid[hit])
+    for _ in range(10):
+        mid = (lo + hi) / 2
+        lo, hi = (lo, mid) if touching(mid) else (mid, hi)
+    return lo
+
+
+def _transform(m: np.ndarray):
+    import coal
+
+    m = np.asarray(m, float)
+    return coal.Transform3s(m[:3, :3].copy(), m[:3, 3].copy())

@@ -7,7 +7,9 @@ for side-by-side comparison). Nodes, relative to the root:
 
 - ``robot/visuals/<geometry>``: the arm (Pinocchio's ``MeshcatVisualizer`` node names), its
   visual meshes, or the collision geometry, or simple link shapes (see
-  :func:`retarget.viz.planio.load_plan_robot`);
+  :func:`retarget.viz.planio.load_plan_robot`); the finger links move with a phased plan's
+  gripper command (:mod:`retarget.viz.gripper`: closing over the grasp dwell, opening over
+  the release);
 - ``fixture/<body>/<shape>``: the plan's fixture (cabinet and drawer, cupboard and door, cup,
   ...: :mod:`retarget.viz.fixture`), its articulation animated with the hand; a plan without
   one (older plans) shows ``object``, its simple solid (translucent box or cylinder); ``image``
@@ -214,6 +216,27 @@ class PlanScene:
     fixture: Any = None
     fixture_frames: list[dict[str, np.ndarray]] | None = None
     reach: float = 0.0
+    fingers: Any = None
+    closure: np.ndarray | None = None
+
+    def finger_poses(self, q: np.ndarray, closure: float) -> dict[str, np.ndarray]:
+        """Viewer node name -> 4x4 pose [m, root frame] of each moving finger geometry at
+        configuration ``q`` (nq,) with the gripper at ``closure`` (0 open, 1 closed); empty
+        without a :class:`~retarget.viz.gripper.FingerRig`."""
+        rig = self.fingers
+        if rig is None:
+            return {}
+        viz = self.visualizer
+        data = self.robot.new_data()
+        pin.forwardKinematics(self.robot.model, data, q)
+        rel = rig.placements(closure)
+        gm = viz.visual_model
+        return {
+            viz.getViewerNodeName(gm.geometryObjects[g], pin.GeometryType.VISUAL): (
+                data.oMi[pj].homogeneous @ rel[k]
+            )
+            for k, (g, pj) in enumerate(zip(rig.geometry, rig.parent_joints, strict=True))
+        }
 
     @property
     def robot(self):
@@ -241,6 +264,7 @@ def add_plan(
     triads: int = 4,
     label_every: int | None = None,
     fixture_q: Any = None,
+    gripper: Any = None,
 ) -> PlanScene:
     """Draw one plan into ``vis`` under ``/meshcat/<root>`` (see the module doc).
 
@@ -253,6 +277,9 @@ def add_plan(
     ``fixture_q``: the fixture's task-joint values per animation frame when known (a physics
     replay): (N,) on the resampled frames, ``(times [s], values)``, or a mapping joint name ->
     either (:func:`retarget.viz.fixture.fixture_frames`); default: derived from the tool path.
+    ``gripper``: the gripper's closure (0 open, 1 closed) as ``(times [s], closure)`` when
+    known (a physics replay), resampled onto the frames; default: from the plan's phases
+    (:func:`retarget.viz.gripper.gripper_closure`; a plan without phases keeps the hand open).
     """
     plan = read_plan(plan)
     vr = view_robot if view_robot is not None else load_plan_robot(plan)
@@ -271,11 +298,12 @@ def add_plan(
         q0 = robot.q_home.copy()
     viz.display(q0)
     pts = [_link_origins(robot, motion, q0)]
-
-    # -- the object, its image, the start point --------------------------------------------
     from .fixture import draw_fixture, fixture_frames, plan_fixture
 
     fixture = plan_fixture(plan)
+    rig, closure = _fingers(plan, robot, viz, motion, gripper, fixture)
+
+    # -- the object, its image, the start point --------------------------------------------
     obj = plan.get("object")
     if fixture is not None:
         pts.append(draw_fixture(node, fixture))
@@ -371,7 +399,7 @@ def add_plan(
     bounds[0, 2] = min(bounds[0, 2], 0.0)
     for w in warn[len(vr.warnings) :]:  # the robot's own were logged when it was loaded
         log.warning("%s: %s", plan.get("_origin", "plan"), w)
-    return PlanScene(
+    scene = PlanScene(
         plan=plan,
         root=root,
         view_robot=vr,
@@ -384,7 +412,60 @@ def add_plan(
         fixture=fixture,
         fixture_frames=frames,
         reach=_reach(robot),
+        fingers=rig,
+        closure=closure,
     )
+    if closure is not None and len(closure) and closure[0] != 0.0:
+        for name, pose in scene.finger_poses(q0, float(closure[0])).items():
+            viz.viewer[name].set_transform(pose)
+    return scene
+
+
+def _fingers(plan, robot, viz, motion: Motion | None, gripper: Any, fixture: Any = None):
+    """The finger rig of the drawn geometry and the closure per motion frame (or Nones).
+    Derived from the phases, the closure stops where the fingers touch the fixture's
+    grasped part (:func:`retarget.viz.gripper.contact_closure`); a given one is used as is."""
+    from .gripper import finger_rig, gripper_closure
+
+    if motion is None:
+        return None, None
+    if gripper is not None:
+        times, values = (np.asarray(v, float).reshape(-1) for v in gripper)
+        if len(times) != len(values) or not len(times):
+            from .errors import PlanInputError
+
+            raise PlanInputError(
+                f"{plan.get('_origin', 'plan')}: gripper closure has {len(values)} values for"
+                f" {len(times)} times; give one closure in [0, 1] per time [s]"
+            )
+        closure = np.clip(np.interp(motion.t, times, values), 0.0, 1.0)
+    else:
+        closure = gripper_closure(plan, motion.t)
+    if closure is None:
+        return None, None
+    rig = finger_rig(robot, viz.visual_model)
+    if rig is None:
+        return None, None
+    if gripper is None and fixture is not None and np.any(closure > 0):
+        stop = _grip_stop(robot, motion, closure, fixture)
+        closure = closure * stop
+    return rig, closure
+
+
+def _grip_stop(robot, motion: Motion, closure: np.ndarray, fixture: Any) -> float:
+    """The closure at which the fingers touch the grasped part, the arm where it closes."""
+    from .gripper import contact_closure, finger_rig
+
+    collision = robot.collision_model
+    rig = finger_rig(robot, collision) if collision is not None else None
+    if rig is None or fixture.grasp is None or fixture.grasp.kind == "none":
+        return 1.0
+    grasped = fixture.grasp.body
+    held = [(sh, pose) for b, sh, pose in fixture.shapes() if sh.role == "handle"]
+    if not held:  # a cup or a bottle: the fingers close on the body itself
+        held = [(sh, pose) for b, sh, pose in fixture.shapes() if b.name == grasped]
+    k = int(np.flatnonzero(closure > 0)[0])
+    return contact_closure(rig, robot, robot.configuration(motion.angles[k]), held)
 
 
 def _reach(robot) -> float:

@@ -14,6 +14,11 @@ reads the page address's fragment:
 
 Changing the fragment re-applies it (nodes hidden before are shown again).
 
+A phased plan's page (``phases`` in ``plan.json``) shows the current phase (transit, approach,
+grasp, interaction, release, retreat) and the gripper's command in a label, ``#irmt-phase``, at
+the bottom left, updated with the animation's time (playing or scrubbed); ``ui=0`` hides it
+with the caption.
+
 Meshes are sent once; only placements are animated, so the page grows with the trajectory's
 length by about 180 bytes per geometry and frame (a Panda: about 2 kB a frame, 60 kB per
 second of motion at 30 frames per second).
@@ -35,6 +40,7 @@ from ._io import write_text_atomic
 
 __all__ = [
     "RecordingWindow",
+    "phase_tracks",
     "plans_html",
     "recording_visualizer",
     "static_html",
@@ -63,8 +69,10 @@ _CONTROL_JS = r"""
     }
     var ui = p.get("ui") === "0" ? "none" : "";
     viewer.gui.domElement.style.display = ui;
-    var c = document.getElementById("irmt-caption");
-    if (c) { c.style.display = ui; }
+    ["irmt-caption", "irmt-phase"].forEach(function (id) {
+      var c = document.getElementById(id);
+      if (c) { c.style.display = ui; }
+    });
     if (p.has("t")) {
       var t = parseFloat(p.get("t"));
       var a = viewer.animator;
@@ -77,6 +85,66 @@ _CONTROL_JS = r"""
   window.addEventListener("hashchange", apply);
 })();
 """
+
+
+_PHASE_JS = r"""
+(function () {
+  var tracks = __TRACKS__;
+  var el = document.getElementById("irmt-phase");
+  if (!el || !tracks.length) { return; }
+  var shown = null;
+  function at(phases, t) {
+    for (var i = 0; i < phases.length; i++) {
+      if (t < phases[i][2] || i === phases.length - 1) { return phases[i]; }
+    }
+  }
+  function now() {
+    var a = viewer.animator;
+    return a.actions.reduce(function (m, x) { return Math.max(m, x.time); }, 0);
+  }
+  function update() {
+    var t = now();
+    var text = tracks.map(function (tr) {
+      var p = at(tr.phases, t);
+      return (tr.label ? tr.label + ": " : "phase: ") + p[0] + " (gripper " + p[3] + ")";
+    }).join("\n");
+    if (text !== shown) { el.textContent = text; shown = text; }
+    el.setAttribute("data-time", t.toFixed(3));
+  }
+  window.irmtPhase = update;
+  update();
+  (function loop() { update(); requestAnimationFrame(loop); })();
+})();
+"""
+
+
+def phase_tracks(plans: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """The phase label's data of each phased plan: ``{"label": robot name or "" (one plan),
+    "phases": [[name, t_start, t_end, gripper], ...]}`` with times [s] from the trajectory's
+    start (the animation's time)."""
+    out = []
+    for plan in plans:
+        phases = plan.get("phases")
+        traj = plan.get("trajectory") or {}
+        if not phases or not traj.get("t"):
+            continue
+        t0 = float(traj["t"][0])
+        rows = []
+        prev = None
+        for p in phases:
+            cmd = p.get("gripper")
+            word = {("open", "close"): "closes", ("close", "open"): "opens"}.get((prev, cmd))
+            rows.append(
+                [
+                    str(p.get("name")),
+                    float(p.get("t_start", 0.0)) - t0,
+                    float(p.get("t_end", 0.0)) - t0,
+                    word or ("closed" if cmd == "close" else "open"),
+                ]
+            )
+            prev = cmd
+        out.append({"label": str(plan.get("robot", "")) if len(plans) > 1 else "", "phases": rows})
+    return out
 
 
 class _Node(dict):
@@ -169,11 +237,13 @@ def static_html(
     title: str = "irmt",
     caption: str = "",
     camera_target: Any = None,
+    phases: list[dict[str, Any]] | None = None,
 ) -> str:
     """The recorded scene of ``vis`` (built on :func:`recording_visualizer`) as one HTML page
     that opens offline in a browser (see the module doc for its address fragment).
     ``camera_target`` [m, scene frame]: the point the camera looks at and orbits around
-    (default: the origin, as in meshcat)."""
+    (default: the origin, as in meshcat); ``phases``: the phase label's tracks
+    (:func:`phase_tracks`; none: no label)."""
     window = vis.window
     if not isinstance(window, RecordingWindow):
         raise TypeError(
@@ -190,6 +260,11 @@ def static_html(
     cap = ""
     if caption:
         cap = f'<div id="irmt-caption">{html_lib.escape(caption).replace(chr(10), "<br>")}</div>'
+    phase_div, phase_js = "", ""
+    if phases:
+        phase_div = '<div id="irmt-phase"></div>'
+        tracks = json.dumps(phases).replace("</", "<\\/")
+        phase_js = f"<script>\n{_PHASE_JS.replace('__TRACKS__', tracks)}\n</script>"
     return f"""<!DOCTYPE html>
 <html>
 <head>
@@ -201,11 +276,15 @@ body {{ margin: 0; }}
 #irmt-caption {{ position: absolute; left: 8px; top: 8px; padding: 6px 10px;
   font: 13px sans-serif; background: rgba(255, 255, 255, 0.85); border-radius: 4px;
   max-width: 45vw; pointer-events: none; }}
+#irmt-phase {{ position: absolute; left: 8px; bottom: 8px; padding: 6px 10px;
+  font: bold 16px sans-serif; background: rgba(255, 255, 255, 0.85); border-radius: 4px;
+  white-space: pre; pointer-events: none; }}
 </style>
 </head>
 <body>
 <div id="meshcat-pane"></div>
 {cap}
+{phase_div}
 <script>
 {js}
 </script>
@@ -232,6 +311,7 @@ var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
 <script>
 {_CONTROL_JS}
 </script>
+{phase_js}
 </body>
 </html>
 """
@@ -276,7 +356,14 @@ def plans_html(
     name = title or "irmt: " + ", ".join(
         str(s.plan.get("robot")) + ("" if s.plan.get("success") else " FAILED") for s in scenes
     )
-    return static_html(vis, title=name, caption=caption, camera_target=target), scenes
+    page = static_html(
+        vis,
+        title=name,
+        caption=caption,
+        camera_target=target,
+        phases=phase_tracks([s.plan for s in scenes]),
+    )
+    return page, scenes
 
 
 def write_html(path: str | os.PathLike[str], plans: Any, **kwargs: Any) -> Path:

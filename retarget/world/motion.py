@@ -37,6 +37,12 @@ import pinocchio as pin
 __all__ = ["MotionBound", "joint_reach_weights", "substeps"]
 
 
+#: MotionBound's tables per (model, geometry), read-only once built (a world per plan reuses
+#: its robot's: about 1 ms of the world's construction).
+_BOUND_CACHE: dict[tuple[int, int, int, int], tuple[object, object, dict]] = {}
+_BOUND_CACHE_SIZE = 8
+
+
 def _is_prismatic(joint: pin.JointModel) -> bool:
     s = joint.shortname()
     return s.startswith("JointModelP")
@@ -105,6 +111,11 @@ class MotionBound:
     ):
         self.model = model
         self.data = model.createData()
+        key = (id(model), id(geometry), model.nv, 0 if geometry is None else geometry.ngeoms)
+        cached = _BOUND_CACHE.get(key) if not extra_spheres else None
+        if cached is not None and cached[0] is model and cached[1] is geometry:
+            self.__dict__.update(cached[2])  # the same model and geometry: the same tables
+            return
         extra: dict[int, float] = {}
         for k, c, r in extra_spheres:
             extra[int(k)] = max(extra.get(int(k), 0.0), float(np.linalg.norm(c)) + float(r))
@@ -134,6 +145,11 @@ class MotionBound:
         self._ujoints = sorted(set(self._joints))
         self._jsel = np.array([self._ujoints.index(k) for k in self._joints], int)
         self._centre_arr = np.array(self._centres, float).reshape(-1, 3)
+        if not extra_spheres:  # the models kept alive with the tables: their ids stay theirs
+            tables = {k: v for k, v in self.__dict__.items() if k not in ("model", "data")}
+            _BOUND_CACHE[key] = (model, geometry, tables)
+            while len(_BOUND_CACHE) > _BOUND_CACHE_SIZE:  # the oldest out: bounded memory
+                _BOUND_CACHE.pop(next(iter(_BOUND_CACHE)))
 
     @staticmethod
     def _wnorm(w: np.ndarray) -> np.ndarray:
