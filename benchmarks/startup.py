@@ -5,7 +5,8 @@ the same work the ``irmt`` console script does), timed with a wall clock from ``
 exit, ``--repeat`` times, interleaved across cases. The table prints the median and the best;
 the issue-13 targets are ``irmt --help`` <= 0.2 s and ``irmt plan`` on a built-in arm <= 0.6 s
 (median of 10). ``--imports`` adds ``python -X importtime`` for the plan case: the ten
-slowest package imports, so a regression names its cause.
+slowest packages (the self times of each top-level package's modules, summed), so a regression
+names its cause.
 
     python benchmarks/startup.py                 # 10 repeats of each case
     python benchmarks/startup.py --repeat 3 --imports
@@ -83,19 +84,18 @@ def _importtime(args: list[str], top: int = 10) -> list[tuple[float, str]]:
         stderr=subprocess.PIPE,
         text=True,
     )
-    rows = []
+    own: dict[str, int] = {}  # self time [us] of every module, summed by top-level package
     for line in proc.stderr.splitlines():
         parts = line.split("|")
         if not line.startswith("import time:") or len(parts) != 3:
             continue
         try:
-            cum = int(parts[1])
+            self_us = int(parts[0].split(":", 1)[1])
         except ValueError:  # the header line
             continue
-        name = parts[2].strip()
-        if "." not in name:  # a package at any depth: where the time goes, by package
-            rows.append((cum / 1e6, name))
-    rows.sort(reverse=True)
+        package = parts[2].strip().split(".", 1)[0]
+        own[package] = own.get(package, 0) + self_us
+    rows = sorted(((us / 1e6, name) for name, us in own.items()), reverse=True)
     return rows[:top]
 
 
@@ -155,7 +155,7 @@ def main() -> None:
                     f" {statistics.median(cpu):11.3f} {mark}"
                 )
         if args.imports:
-            print("\nslowest package imports of irmt plan (cumulative, nested ones included [s]):")
+            print("\nslowest packages to import for irmt plan (each one's own modules [s]):")
             for dt, name in _importtime(cases["irmt plan (panda, drawer)"]):
                 print(f"  {dt:7.3f}  {name}")
 

@@ -408,7 +408,7 @@ def retreat_path(
         poses = [T] + [
             pin.SE3(T.rotation, T.translation + f * distance * direction) for f in fractions
         ]
-        jp = solve_path(robot, poses, ik, q_start=q_end)
+        jp = solve_path(robot, poses, ik, q_start=q_end, carry_on=False)  # the prefix only
         k = jp.reached_count - 1  # target poses reached in order after the start
         if k < 1 or fractions[k - 1] * distance < 0.02 - 1e-12:
             continue

@@ -3,8 +3,9 @@
 The robot's collision pairs are used as loaded (``robots`` already drops the pairs on the same
 or adjacent joints and those touching at home, an SRDF's "adjacent" and "default"); pairs on the
 same or adjacent joints are dropped again here, on a copy, for models built elsewhere. Checks go
-through a dynamic AABB-tree broad phase (``pinocchio.BroadPhaseManager_DynamicAABBTree...``):
-about 10 µs a configuration for the Panda's 75 mesh pairs against 33 µs pair by pair.
+through coal's naive broad phase (``pinocchio.BroadPhaseManager_NaiveCollisionManager``): about
+9 µs a configuration for the Panda's 75 mesh pairs, against 18 µs with the dynamic AABB tree and
+33 µs pair by pair (the same answers: a broad phase only skips pairs whose boxes are apart).
 """
 
 from __future__ import annotations
@@ -53,9 +54,15 @@ class SelfCollisionChecker:
         self.available = len(pairs) > 0
         self.data = self.model.createData()
         self.geometry_data = pin.GeometryData(geometry)
-        self._manager = pin.BroadPhaseManager_DynamicAABBTreeCollisionManager(
+        self._manager = pin.BroadPhaseManager_NaiveCollisionManager(
             self.model, self.geometry, self.geometry_data
         )
+        # Pair-by-pair checks (for the names) get their own GeometryData, built once.
+        self._pair_data = pin.GeometryData(geometry)
+        self._pair_names = [
+            (geometry.geometryObjects[cp.first].name, geometry.geometryObjects[cp.second].name)
+            for cp in geometry.collisionPairs
+        ]
 
     def in_collision(self, q: np.ndarray) -> bool:
         """True when any pair collides at ``q`` (nq,)."""
@@ -67,13 +74,10 @@ class SelfCollisionChecker:
         """The names of the geometry pairs in collision at ``q`` (pair by pair, slower)."""
         if not self.available:
             return []
-        g, gd = self.geometry, pin.GeometryData(self.geometry)
-        pin.computeCollisions(self.model, self.data, g, gd, q, False)
-        out = []
-        for k, cp in enumerate(g.collisionPairs):
-            if gd.collisionResults[k].isCollision():
-                out.append((g.geometryObjects[cp.first].name, g.geometryObjects[cp.second].name))
-        return out
+        gd = self._pair_data
+        pin.computeCollisions(self.model, self.data, self.geometry, gd, q, False)
+        results = gd.collisionResults
+        return [self._pair_names[k] for k, r in enumerate(results) if r.isCollision()]
 
     def first_collision(self, qs: np.ndarray) -> int | None:
         """Index of the first row of ``qs`` (N, nq) in collision, None if none is."""

@@ -347,7 +347,12 @@ class PathSolver:
         return self._checker
 
     def solve(
-        self, path, *, rng: np.random.Generator | None = None, q_start: np.ndarray | None = None
+        self,
+        path,
+        *,
+        rng: np.random.Generator | None = None,
+        q_start: np.ndarray | None = None,
+        carry_on: bool = True,
     ) -> JointPath:
         """See :func:`solve_path`."""
         robot, o, ik = self.robot, self.options, self.ik
@@ -385,7 +390,7 @@ class PathSolver:
         if best is None:
             _, name, q0 = fallback if fallback is not None else (0.0, "home", robot.q_home)
             best = self._refine(tracker, [tracker.track(name, q0, stop_at_failure=True)], checker)
-        if not best.complete:
+        if not best.complete and carry_on:
             # Carry on past the failure so every waypoint has numbers; keep the failure found.
             again = tracker.track(best.start, best.q0, stop_at_failure=False)
             if best.first_failure is not None:
@@ -507,6 +512,7 @@ def solve_path(
     *,
     rng: np.random.Generator | None = None,
     q_start: np.ndarray | None = None,
+    carry_on: bool = True,
 ) -> JointPath:
     """Joint configurations reaching the tool poses of ``path`` in order.
 
@@ -517,11 +523,14 @@ def solve_path(
     posture, is tried first. An unreachable waypoint is a result (``success`` False, the
     ``fraction`` achieved, the first failing waypoint and its reason), never an exception.
     The solver state is cached per robot, options and thread (see :class:`PathSolver`).
+    ``carry_on`` False: after a failure the later waypoints are not tracked again for their
+    numbers (their rows are the stopped run's; the reached prefix, ``first_failure`` and the
+    reason are the same), for callers that use only the reached prefix.
     """
     o = options if options is not None else IkOptions()
     if not isinstance(o, IkOptions):
         raise IkInputError(f"options must be an IkOptions, got {type(o).__name__}")
-    return _solver_for(robot, o).solve(path, rng=rng, q_start=q_start)
+    return _solver_for(robot, o).solve(path, rng=rng, q_start=q_start, carry_on=carry_on)
 
 
 def _check_collisions(run: _Run, checker: SelfCollisionChecker, start_waypoint: int = 0):
@@ -539,9 +548,13 @@ def _check_collisions(run: _Run, checker: SelfCollisionChecker, start_waypoint: 
             break
         i += hit
         k = int(np.searchsorted(run.waypoint_index[:last], i))
-        pairs = checker.colliding_pairs(run.dense[i])
-        label = ", ".join(f"{a} / {b}" for a, b in pairs[:3]) or "a collision pair"
-        run.fail(k, FailureReason.SELF_COLLISION, f"{label} in contact")
+        if run.first_failure is None or k < run.first_failure:  # else the detail is unused
+            pairs = checker.colliding_pairs(run.dense[i])
+            label = ", ".join(f"{a} / {b}" for a, b in pairs[:3]) or "a collision pair"
+            detail = f"{label} in contact"
+        else:
+            detail = ""
+        run.fail(k, FailureReason.SELF_COLLISION, detail)
         i = int(run.waypoint_index[k]) + 1
 
 
