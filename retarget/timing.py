@@ -512,7 +512,26 @@ def _toppra():
         # toppra logs every solve at INFO; keep our users' logs readable.
         logging.getLogger("toppra").setLevel(logging.WARNING)
         _toppra.quiet = True
+        _cache_available_solvers(toppra)
     return toppra, toppra.algorithm, constraint
+
+
+def _cache_available_solvers(toppra) -> None:
+    """Make toppra's ``solverwrapper.available_solvers`` answer from a cache: every
+    ``TOPPRA(...)`` calls it (two ``importlib.util.find_spec`` look-ups, about 0.2 ms, 7
+    times a phased plan) although irmt names its solver wrapper ("seidel") and never uses
+    the answer. The answer is the same tuple as toppra's own, computed once."""
+    sw = toppra.solverwrapper
+    original = sw.available_solvers
+    if getattr(original, "_irmt_cached", False):
+        return
+    answer = original(output_msg=False)
+
+    def available_solvers(output_msg=True):
+        return original(output_msg=True) if output_msg else answer  # it prints: as it was
+
+    available_solvers._irmt_cached = True
+    sw.available_solvers = available_solvers
 
 
 def _constraints(v: np.ndarray, a: np.ndarray):

@@ -83,3 +83,15 @@ def test_retreat_path_unchanged_by_the_shortcut(panda, drawer_end):
     lift = panda.tool_pose(R[-1]).translation - panda.tool_pose(drawer_end).translation
     assert lift[2] == pytest.approx(0.025, abs=1e-3)
     assert np.hypot(lift[0], lift[1]) < 1e-3
+
+
+def test_toppra_solver_list_is_cached_with_the_same_answer():
+    from toppra.solverwrapper import solverwrapper as raw
+
+    from retarget.timing import _toppra
+
+    toppra, _, _ = _toppra()
+    cached = toppra.solverwrapper.available_solvers
+    assert getattr(cached, "_irmt_cached", False)
+    assert cached(output_msg=False) == raw.available_solvers(output_msg=False)
+    assert dict(cached(output_msg=False))["seidel"] is True  # the wrapper irmt names

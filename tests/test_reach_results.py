@@ -199,9 +199,7 @@ def test_summary_has_table_vii_shape(tmp_path):
     text = (tmp_path / "summary.md").read_text()
     assert text == res.summary
     assert "## panda" in text and "## ur5" in text
-    assert (
-        "| Distance | Motion | Object | 32 points | 4 points | Avg. task success (%) |" in text
-    )
+    assert "| Distance | Motion | Object | 32 points | 4 points | Avg. task success (%) |" in text
     assert "| 30 cm | pull open | drawer | 1/1 | 1/1 | 100.0 |" in text
     assert "|  | shake | bottle | 1/1 | 0/1 | 50.0 |" in text
     assert "| 90 cm | pull open | drawer | 0/1 | 0/1 | 0.0 |" in text

@@ -87,9 +87,7 @@ def register(app: typer.Typer) -> None:
         ] = 3,
         max_runs: Annotated[
             int,
-            typer.Option(
-                "--max-runs", min=1, help="Refuse a study of more runs than this [-]."
-            ),
+            typer.Option("--max-runs", min=1, help="Refuse a study of more runs than this [-]."),
         ] = 100_000,
     ) -> None:
         """Reachability study: plan every robot × command × placement × point count.
