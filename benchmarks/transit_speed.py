@@ -46,6 +46,18 @@ ROUND2 = (
     ("plan without start_q (checked)", "38.2 / 43.4", "59.9 / 48.4"),
 )
 
+#: The second pass, on a quiet machine (calibration row 0.8 ms in every run), before / after
+#: alternated: the IK's self-collision check on coal's naive broad phase (18 -> 8.6 us) with
+#: one reused GeometryData for naming pairs (0.29 -> 0.10 ms a call), a retreat solve that
+#: stops at its first failure, and toppra's installed-solver lookup cached. 140 plans compared
+#: field by field before and after: no difference.
+ROUND2_SECOND_PASS = (
+    ("whole plan from home (free)", "73.8 / 74.9", "60.5 / 60.1"),
+    ("whole plan from home (shelf + box)", "83.9 / 89.4", "74.9 / 72.4"),
+    ("plan without start_q (checked)", "29.7 / 31.6", "29.8 / 30.2"),
+    ("transit: RRT-Connect (shelf + box)", "19.5 / 19.6", "19.7 / 19.2"),
+)
+
 
 def main(argv: list[str]) -> int:
     from predictor.templates import template_prediction
@@ -119,6 +131,10 @@ def main(argv: list[str]) -> int:
     print("the machine's noise, the transit rows are not):")
     print(f"{'case':38s} {'before':>15s} {'after':>15s}")
     for label, before, after in ROUND2:
+        print(f"{label:38s} {before:>15s} {after:>15s}")
+    print()
+    print("round 2, second pass (quiet machine, before / after alternated):")
+    for label, before, after in ROUND2_SECOND_PASS:
         print(f"{label:38s} {before:>15s} {after:>15s}")
     return 0
 
