@@ -313,6 +313,27 @@ def test_page_fingers_close_and_the_label_follows_the_phase(browser, demo_plan, 
     assert shown["result"]["value"] != "none"
 
 
+@pytest.mark.browser
+def test_label_names_the_last_phase_once_the_clip_has_finished(browser, demo_plan, tmp_path):
+    """A finished clip shows its last pose, while three.js resets its actions' times to 0:
+    the label follows the animator's own time (measured: 4.52 s, "retreat"), not "transit"."""
+    html, _ = plans_html(demo_plan)
+    page = tmp_path / "plan.html"
+    page.write_text(html, encoding="utf-8")
+    end = float(demo_plan["trajectory"]["t"][-1])
+    browser.shot(page, "ui=0", tmp_path / "load.png")
+    browser.call(
+        "Runtime.evaluate",
+        expression=(
+            "(function () { var a = viewer.animator; a.pause();"
+            " a.actions.forEach(function (x) { x.time = 0; });"
+            f" a.display_progress({end}); window.irmtPhase(); }})()"
+        ),
+        returnByValue=True,
+    )
+    assert _label(browser) == "phase: retreat (gripper open)"
+
+
 # ------------------------------------------------------------------ the physics replay
 
 

@@ -99,8 +99,9 @@ _PHASE_JS = r"""
     }
   }
   function now() {
-    var a = viewer.animator;
-    return a.actions.reduce(function (m, x) { return Math.max(m, x.time); }, 0);
+    // The animator's own time follows play, seek, scrub and reset, and stays at the end
+    // when the clip finishes (the actions' times then read 0 while the last pose shows).
+    return viewer.animator.time;
   }
   function update() {
     var t = now();
