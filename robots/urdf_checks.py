@@ -484,25 +484,34 @@ class _Checker:
                             f"keep one <{tag}>",
                         )
 
+    def named(self, elements: list[ET.Element], kind: str) -> dict[str, ET.Element]:
+        """``elements`` (all <link> or all <joint>) by name; each must have its own."""
+        out: dict[str, ET.Element] = {}
+        for e in elements:
+            name = e.get("name")
+            if not name:
+                raise UrdfTreeError(
+                    self.path,
+                    self.doc.line(e),
+                    f"a <{kind}>",
+                    "it has no name",
+                    'give it name="..."',
+                )
+            if name in out:
+                raise UrdfTreeError(
+                    self.path,
+                    self.doc.line(e),
+                    f"{kind} {name!r}",
+                    f"the name is used twice (also at line {self.doc.line(out[name])})",
+                    f"give every {kind} its own name",
+                )
+            out[name] = e
+        return out
+
     def run(self) -> None:
         root, doc, path = self.doc.root, self.doc, self.path
         self.single_children()
-        links: dict[str, ET.Element] = {}
-        for lk in root.findall("link"):
-            name = lk.get("name")
-            if not name:
-                raise UrdfTreeError(
-                    path, doc.line(lk), "a <link>", "it has no name", 'give it name="..."'
-                )
-            if name in links:
-                raise UrdfTreeError(
-                    path,
-                    doc.line(lk),
-                    f"link {name!r}",
-                    f"the name is used twice (also at line {doc.line(links[name])})",
-                    "give every link its own name",
-                )
-            links[name] = lk
+        links = self.named(root.findall("link"), "link")
         joints = root.findall("joint")
         if len(joints) > MAX_JOINTS:
             raise UrdfTreeError(
@@ -512,24 +521,11 @@ class _Checker:
                 f"it has {len(joints)} joints, more than the {MAX_JOINTS} irmt loads",
                 "load a URDF of the arm alone",
             )
-        names: dict[str, ET.Element] = {}
+        names = self.named(joints, "joint")
         parent_of: dict[str, tuple[str, str]] = {}
         children: dict[str, list[str]] = {}
         for j in joints:
             name = j.get("name")
-            if not name:
-                raise UrdfTreeError(
-                    path, doc.line(j), "a <joint>", "it has no name", 'give it name="..."'
-                )
-            if name in names:
-                raise UrdfTreeError(
-                    path,
-                    doc.line(j),
-                    f"joint {name!r}",
-                    f"the name is used twice (also at line {doc.line(names[name])})",
-                    "give every joint its own name",
-                )
-            names[name] = j
             parent, child = self.joint(j, set(links))
             if child in parent_of:
                 other = parent_of[child][0]
