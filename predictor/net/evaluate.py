@@ -48,6 +48,7 @@ __all__ = [
     "TrajectoryScores",
     "evaluate",
     "evaluate_checkpoint",
+    "format_tables",
     "per_motion_mean_trajectories",
 ]
 
@@ -169,19 +170,24 @@ class Evaluation:
 
     def format_text(self) -> str:
         """The three tables as plain text (benchmarks, logs)."""
-        lines: list[str] = []
-        for title, header, rows in self.tables():
-            widths = [max(len(str(c)) for c in col) for col in zip(header, *rows, strict=True)]
-            lines.append(title)
-            lines.append("  ".join(h.ljust(w) for h, w in zip(header, widths, strict=True)))
-            for row in rows:
-                lines.append("  ".join(c.ljust(w) for c, w in zip(row, widths, strict=True)))
-            lines.append("")
-        lines.append(
-            f"object accuracy (Fc_o on images) {self.object_accuracy:.3f}; action accuracy "
+        return format_tables(self.tables()) + (
+            f"\nobject accuracy (Fc_o on images) {self.object_accuracy:.3f}; action accuracy "
             f"(Fc_v on h_p) {self.action_accuracy:.3f}"
         )
-        return "\n".join(lines)
+
+
+def format_tables(tables: Sequence[tuple[str, Sequence[str], Sequence[Sequence[str]]]]) -> str:
+    """Plain-text rendering of (title, header, rows) tables: aligned columns, a blank line
+    after each table."""
+    lines: list[str] = []
+    for title, header, rows in tables:
+        widths = [max(len(str(c)) for c in col) for col in zip(header, *rows, strict=True)]
+        lines.append(title)
+        lines.append("  ".join(h.ljust(w) for h, w in zip(header, widths, strict=True)))
+        for row in rows:
+            lines.append("  ".join(c.ljust(w) for c, w in zip(row, widths, strict=True)))
+        lines.append("")
+    return "\n".join(lines)
 
 
 def per_motion_mean_trajectories(

@@ -22,7 +22,14 @@ import math
 from collections.abc import Sequence
 from typing import Any
 
-from predictor.net.evaluate import CENTER_BIAS, MEAN_BASELINE, METHOD_NAMES, NET, Evaluation
+from predictor.net.evaluate import (
+    CENTER_BIAS,
+    MEAN_BASELINE,
+    METHOD_NAMES,
+    NET,
+    Evaluation,
+    format_tables,  # the tables of paper_tables as aligned plain text
+)
 
 __all__ = [
     "LSTM",
@@ -255,16 +262,3 @@ def paper_tables(runs: Sequence[Evaluation]) -> list[Table]:
         )
     )
     return tables
-
-
-def format_tables(tables: Sequence[Table]) -> str:
-    """Plain-text rendering of :func:`paper_tables` (aligned columns)."""
-    lines: list[str] = []
-    for title, header, rows in tables:
-        widths = [max(len(str(c)) for c in col) for col in zip(header, *rows, strict=True)]
-        lines.append(title)
-        lines.append("  ".join(h.ljust(w) for h, w in zip(header, widths, strict=True)))
-        for row in rows:
-            lines.append("  ".join(c.ljust(w) for c, w in zip(row, widths, strict=True)))
-        lines.append("")
-    return "\n".join(lines)
