@@ -46,6 +46,7 @@ __all__ = [
     "joint_margins",
     "keep_on_path",
     "path_deviation",
+    "path_quality",
     "segment_deviation",
 ]
 
@@ -279,11 +280,20 @@ def _tool_poses(robot, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     p = np.empty((len(Q), 3))
     R = np.empty((len(Q), 3, 3))
     fk, update = pin.forwardKinematics, pin.updateFramePlacement
-    for i, q in enumerate(Q):
-        fk(model, data, q)
+    Q = np.asarray(Q, float)
+    # A row equal to the one before (a dwell: the arm still while the gripper acts) repeats
+    # its pose: forward kinematics once per distinct run.
+    new = np.ones(len(Q), bool)
+    new[1:] = np.any(Q[1:] != Q[:-1], axis=1)
+    rows = np.flatnonzero(new)
+    for i in rows:
+        fk(model, data, Q[i])
         M = update(model, data, fid)
         p[i] = M.translation
         R[i] = M.rotation
+    if len(rows) < len(Q):
+        src = np.maximum.accumulate(np.where(new, np.arange(len(Q)), 0))
+        p, R = p[src], R[src]
     return p, R
 
 
@@ -315,9 +325,13 @@ def _measure(robot, path, trajectory, rate_hz: float):
     s = trajectory.sample(rate_hz)
     if W < 2:
         return PathDeviation(0.0, 0.0, samples=0, rate_hz=rate_hz), s
-    p, R = _tool_poses(robot, s.q)
+    # Only between the first and the last waypoint: a phased plan's transit and retreat
+    # have no Cartesian reference.
+    inside = (s.t >= wt[0]) & (s.t <= wt[-1])
+    t = s.t[inside]
+    p, R = _tool_poses(robot, s.q[inside])
     P, Rw, free = _waypoint_arrays(path, W)
-    seg = np.clip(np.searchsorted(wt, s.t, side="right") - 1, 0, W - 2)
+    seg = np.clip(np.searchsorted(wt, t, side="right") - 1, 0, W - 2)
     dpos, dang = segment_deviation(p, R, seg, P, Rw, free)
     ip, ia = int(np.argmax(dpos)), int(np.argmax(dang))
     dev = PathDeviation(
@@ -325,9 +339,9 @@ def _measure(robot, path, trajectory, rate_hz: float):
         angle=float(dang[ia]),
         position_segment=int(seg[ip]),
         angle_segment=int(seg[ia]),
-        position_time=float(s.t[ip]),
-        angle_time=float(s.t[ia]),
-        samples=len(s.t),
+        position_time=float(t[ip]),
+        angle_time=float(t[ia]),
+        samples=len(t),
         rate_hz=float(rate_hz),
     )
     return dev, s
@@ -592,13 +606,17 @@ def _interpolate(A: pin.SE3, B: pin.SE3, f: float) -> pin.SE3:
 class OnPath:
     """What :func:`keep_on_path` produced: the (densified) joint path, its trajectory and
     :class:`PathQuality` (both None when fewer than two waypoints were reached), the rows
-    added and the rounds spent."""
+    added and the rounds spent; ``pieces``: with ``split_at``, the
+    :class:`retarget.phases.TimedPiece` s (approach, interaction); ``jerk_note``: why no
+    jerk-bounded timing was found, when one was asked for and not found."""
 
     joint_path: object
     trajectory: object
     quality: PathQuality | None
     rows_added: int
     rounds: int
+    pieces: tuple | None = None
+    jerk_note: str = ""
 
     @property
     def deviation(self) -> PathDeviation:
@@ -614,19 +632,33 @@ class OnPath:
 
 
 def keep_on_path(
-    robot, path, joint_path, timing_options=None, tolerance=None, ik_options=None
+    robot,
+    path,
+    joint_path,
+    timing_options=None,
+    tolerance=None,
+    ik_options=None,
+    *,
+    split_at: int | None = None,
+    measure: bool = True,
 ) -> OnPath:
     """Densify ``joint_path`` where its timed curve leaves ``path``'s reference by more than
     ``tolerance`` (see the module doc), time it, and measure the deviation at 1 kHz.
 
     ``path`` is the :class:`retarget.waypoints.CartesianPath` the joint path was solved on,
     with the same ``ik_options`` (its dense targets are rebuilt from them). A joint path that
-    did not reach every waypoint is timed over its reached prefix without densification."""
+    did not reach every waypoint is timed over its reached prefix without densification.
+
+    ``split_at``: the index of a waypoint (the grasp) where the arm stops: the path before it
+    and the path after it are each a curve of their own (checked, densified and timed apart,
+    :func:`retarget.phases.time_pieces`; ``OnPath.pieces``), and ``trajectory`` is the two
+    joined at rest there. ``measure`` False leaves ``quality`` None (the caller measures the
+    trajectory it builds from the pieces, :func:`path_quality`)."""
     from dataclasses import replace
 
     from .errors import TrajectoryLimitError
     from .ik.options import IkOptions
-    from .timing import TimingOptions, geometric_path, time_parameterize
+    from .timing import TimingOptions, time_parameterize
 
     tol = tolerance if tolerance is not None else PathTolerance()
     if not isinstance(tol, PathTolerance):
@@ -643,10 +675,7 @@ def keep_on_path(
         free = None if free is None or not np.any(free) else np.asarray(free, bool)
         limit = 4 * len(jp.reached_dense()) + 64  # rows at most: bounds the time spent
         for rounds in range(1, tol.max_rounds + 1):  # noqa: B007
-            geo = geometric_path(robot, jp, to)
-            dpos, dang = curve_deviation(robot, path, jp, geo)
-            ratio = np.maximum(dpos / (tol.refine * tol.position), dang / (tol.refine * tol.angle))
-            ratio = np.where(_margin_dips(robot, geo, io, len(dpos)), np.maximum(ratio, 1.5), ratio)
+            ratio, geo = _curve_ratio(robot, path, jp, to, tol, io, split_at)
             bad = np.flatnonzero(ratio > 1.0)
             if not bad.size:
                 break
@@ -665,31 +694,136 @@ def keep_on_path(
             added += n
         else:
             rounds = tol.max_rounds
-    jerk_note = ""
-    try:
-        trajectory = time_parameterize(robot, jp, to)
-    except TrajectoryLimitError as exc:
-        if not to.jerk_limit:
-            raise
-        # No jerk-bounded timing of this path (a PCHIP path, only C¹): the plan says so.
-        jerk_note = str(exc)
-        trajectory = time_parameterize(robot, jp, replace(to, jerk_limit=False))
-    deviation, sampled = _measure(robot, path, trajectory, tol.rate_hz)
+    notes: list[str] = []
+
+    def timer(Q) -> object:
+        try:
+            return time_parameterize(robot, Q, to)
+        except TrajectoryLimitError as exc:
+            if not to.jerk_limit:
+                raise
+            # No jerk-bounded timing of this path (a PCHIP path, only C¹): the plan says so.
+            notes.append(str(exc))
+            return time_parameterize(robot, Q, replace(to, jerk_limit=False))
+
+    pieces = None
+    if split_at is not None and _splits(jp, split_at):
+        from .phases import PhasePiece, assemble_phases, time_pieces
+
+        labels = ["grasp" if k == split_at else "" for k in range(len(jp.waypoint_index))]
+        pieces = time_pieces(robot, jp, labels, timer)
+        parts = [PhasePiece(p.name, p.q, 0.0, p.trajectory, p.waypoint_times) for p in pieces]
+        trajectory = assemble_phases(robot, parts, to).trajectory
+    else:
+        trajectory = timer(jp)
+    jerk_note = notes[0] if notes else ""
+    quality = (
+        path_quality(robot, path, trajectory, tol, to, io, added, jerk_note) if measure else None
+    )
+    return OnPath(jp, trajectory, quality, added, rounds, pieces, jerk_note)
+
+
+def path_quality(
+    robot, path, trajectory, tolerance, timing_options, ik_options, rows_added=0, jerk_note=""
+) -> PathQuality:
+    """The :class:`PathQuality` of ``trajectory`` (with its ``waypoint_times``) on ``path``:
+    the tool's deviation between the waypoints and the smallest joint margin over the whole
+    trajectory, both at ``tolerance.rate_hz`` (1 kHz)."""
+    deviation, sampled = _measure(robot, path, trajectory, tolerance.rate_hz)
     margin, fraction, joint = joint_margins(robot, sampled)
     jerk = None
     if trajectory.profile == "jerk limited":
-        jerk = tuple(float(x) for x in robot.jerk_limits() * to.speed**3)
-    quality = PathQuality(
-        tolerance=tol,
+        jerk = tuple(float(x) for x in robot.jerk_limits() * timing_options.speed**3)
+    return PathQuality(
+        tolerance=tolerance,
         deviation=deviation,
         margin=margin,
         margin_fraction=fraction,
         margin_joint=joint,
-        margin_default=float(io.limit_margin_fraction),
+        margin_default=float(ik_options.limit_margin_fraction),
         profile=trajectory.profile,
-        rows_added=added,
+        rows_added=rows_added,
         jerk_limits=jerk,
-        jerk_requested=bool(to.jerk_limit),
+        jerk_requested=bool(timing_options.jerk_limit),
         jerk_note=jerk_note,
     )
-    return OnPath(jp, trajectory, quality, added, rounds)
+
+
+def _splits(joint_path, split_at: int) -> bool:
+    """The waypoint ``split_at`` is reached and lies strictly inside the reached rows."""
+    W = int(joint_path.reached_count)
+    if not 0 <= split_at < W:
+        return False
+    row = int(np.asarray(joint_path.waypoint_index)[split_at])
+    return 0 < row < len(joint_path.reached_dense()) - 1
+
+
+class _Rows:
+    """A stretch of a joint path's rows, shaped like a JointPath for :func:`curve_deviation`."""
+
+    def __init__(self, q: np.ndarray, waypoint_index: np.ndarray):
+        self._q = q
+        self.waypoint_index = waypoint_index
+        self.reached_count = len(waypoint_index)
+
+    def reached_dense(self) -> np.ndarray:
+        return self._q
+
+
+class _Poses:
+    """Waypoints ``poses`` (and ``free_axes``) of a stretch of a Cartesian path."""
+
+    def __init__(self, poses, free_axes):
+        self.poses = tuple(poses)
+        self.free_axes = free_axes
+
+
+class _SplitCurve:
+    """Two geometric paths end to end in one parameter (the second shifted by the first's
+    length): where :func:`densify` reads its IK seeds from."""
+
+    def __init__(self, a, b):
+        self.a, self.b = a, b
+        self.off = float(a.row_s[-1])
+        self.row_s = np.concatenate([a.row_s, b.row_s[1:] + self.off])
+
+    def __call__(self, ss: np.ndarray, order: int = 0) -> np.ndarray:
+        ss = np.asarray(ss, float)
+        out = np.empty((len(ss), self.a.X.shape[1]))
+        first = ss <= self.off
+        for geo, m, shift in ((self.a, first, 0.0), (self.b, ~first, self.off)):
+            if m.any():
+                out[m] = geo.X[:1] if geo.spline is None else geo(ss[m] - shift, order)
+        return out
+
+
+def _curve_ratio(robot, path, jp, to, tol, io, split_at):
+    """Per dense interval, the spline's deviation over ``refine`` × the tolerance (1.5 at
+    least where it dips into the joint-limit margin), and the curve densification seeds
+    from: the whole path's spline, or with ``split_at`` the two pieces' own."""
+    from .timing import geometric_path
+
+    if split_at is None or not _splits(jp, split_at):
+        geo = geometric_path(robot, jp, to)
+        parts = [(path, jp, geo)]
+    else:
+        Q = np.asarray(jp.reached_dense(), float)
+        W = int(jp.reached_count)
+        wi = np.asarray(jp.waypoint_index, int)[:W]
+        r = int(wi[split_at])
+        free = getattr(path, "free_axes", None)
+        ga = geometric_path(robot, Q[: r + 1], to)
+        gb = geometric_path(robot, Q[r:], to)
+        parts = [
+            (_Poses(path.poses[: split_at + 1], free), _Rows(Q[: r + 1], wi[: split_at + 1]), ga),
+            (_Poses(path.poses[split_at:W], free), _Rows(Q[r:], wi[split_at:] - r), gb),
+        ]
+        geo = _SplitCurve(ga, gb)
+    ratios = []
+    for sub_path, rows, g in parts:
+        dpos, dang = curve_deviation(robot, sub_path, rows, g)
+        ratio = np.maximum(dpos / (tol.refine * tol.position), dang / (tol.refine * tol.angle))
+        ratios.append(
+            np.where(_margin_dips(robot, g, io, len(dpos)), np.maximum(ratio, 1.5), ratio)
+        )
+    return np.concatenate(ratios), geo

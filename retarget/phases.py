@@ -5,7 +5,9 @@ Each moving phase is a joint path timed on its own by TOPP-RA
 zero at every phase boundary, in particular where the gripper acts. The grasp and release
 phases are dwells (the arm still, ``dwell`` [s] each) during which the gripper closes or
 opens. The transit's straight joint-space segments are timed one by one, rest to rest, so
-that the timed motion stays on the segments its collision check covered. The pieces are
+that the timed motion stays on the segments its collision check covered; each is timed in
+closed form (:mod:`retarget.straight`: the time-optimal bang–coast–bang profile TOPP-RA
+converges to on a straight line), except with a jerk limit. The pieces are
 joined end to start into one :class:`~retarget.timing.Trajectory` (the boundary sample
 shared), which resamples exactly (each piece's own TOPP-RA profile).
 
@@ -22,6 +24,7 @@ from dataclasses import dataclass, fields
 import numpy as np
 
 from .errors import PlanningError
+from .straight import time_straight
 from .timing import TimingOptions, Trajectory, time_parameterize
 
 __all__ = [
@@ -32,12 +35,14 @@ __all__ = [
     "PhaseOptions",
     "PhasePiece",
     "PhasedTrajectory",
+    "TimedPiece",
     "assemble_phases",
     "build_phases",
     "check_path_collisions",
     "grasp_waypoint",
     "resampled_collisions",
     "retreat_path",
+    "time_pieces",
 ]
 
 PHASE_NAMES = ("transit", "approach", "grasp", "interaction", "release", "retreat")
@@ -100,12 +105,16 @@ class Phase:
 class PhasePiece:
     """Input of :func:`assemble_phases`: a phase name and its joint path (N, nq) (a dwell:
     one configuration (1, nq) and ``dwell`` [s]); ``trajectory``: the path already timed
-    (used as is)."""
+    (used as is); ``waypoint_times`` [s]: the times, in the piece's own clock, at which it
+    passes Cartesian waypoints of the plan (the approach's and the interaction's), carried
+    into the joined trajectory's ``waypoint_times`` so that its tool deviation can be
+    measured (:func:`retarget.path_tolerance.path_deviation`)."""
 
     name: str
     q: np.ndarray
     dwell: float = 0.0
     trajectory: Trajectory | None = None
+    waypoint_times: np.ndarray | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -162,11 +171,13 @@ def assemble_phases(
             traj = pc.trajectory
         elif len(Q) == 1 or pc.dwell > 0:
             traj = _rest(robot, Q[0], pc.dwell, o)
+        elif len(Q) == 2 and (traj := time_straight(robot, Q[0], Q[1], o)) is not None:
+            pass  # a straight segment: its time-optimal profile in closed form
         else:
             traj = time_parameterize(robot, Q, o)
         parts.append((pc.name, traj))
         prev_end = Q[-1]
-    return _join(robot, parts, o)
+    return _join(robot, parts, o, [pc.waypoint_times for pc in pieces])
 
 
 def _rest(robot, q: np.ndarray, duration: float, o: TimingOptions) -> Trajectory:
@@ -195,7 +206,9 @@ def _rest(robot, q: np.ndarray, duration: float, o: TimingOptions) -> Trajectory
     )
 
 
-def _join(robot, parts: list[tuple[str, Trajectory]], o: TimingOptions) -> PhasedTrajectory:
+def _join(
+    robot, parts: list[tuple[str, Trajectory]], o: TimingOptions, waypoint_times=None
+) -> PhasedTrajectory:
     from .timing import _Coordinates, _layout
 
     coords = _Coordinates(_layout(robot.model))
@@ -259,6 +272,11 @@ def _join(robot, parts: list[tuple[str, Trajectory]], o: TimingOptions) -> Phase
         Xd, Xdd = np.concatenate(Xds), np.concatenate(Xdds)
     trajs = [tr for _, tr in parts]
     starts = np.array(offsets)
+    wts = [
+        starts[k] + np.asarray(w, float)
+        for k, w in enumerate(waypoint_times or ())
+        if w is not None and len(w)
+    ]
 
     def evaluate(tq):
         tq = np.atleast_1d(np.asarray(tq, float))
@@ -285,6 +303,7 @@ def _join(robot, parts: list[tuple[str, Trajectory]], o: TimingOptions) -> Phase
         q_layout=coords.layout,
         speed=o.speed,
         stretch=max(tr.stretch for tr in trajs),
+        waypoint_times=np.concatenate(wts) if wts else None,
         _positions=X,
         _spline=evaluate,
         **_profile_field(parts),
@@ -378,24 +397,34 @@ def check_path_collisions(world, joint_path, labels: Sequence[str]) -> Collision
 
 
 def retreat_path(
-    robot, q_end: np.ndarray, distance: float, ik_options=None
+    robot,
+    q_end: np.ndarray,
+    distance: float,
+    ik_options=None,
+    world=None,
+    state=None,
 ) -> tuple[np.ndarray, str] | None:
     """Joint path (N, nq) moving the tool up to ``distance`` [m] away from the released part,
     its orientation kept, and which way and how far.
 
     Directions, in order of preference: back along the tool's approach axis, straight up,
-    back and up, down (a bar's fingers slide off along it). Each is one IK run from
-    ``q_end`` through the quarter, half, three-quarter and full distance; the first
-    direction that reaches the full distance is taken, else the one that got farthest (at
-    least a quarter, 2 cm or more). None when no direction gets that far."""
-    from dataclasses import replace
-
+    back and up, down (a bar's fingers slide off along it). Each is tracked from ``q_end``
+    by the IK (its options: limit margins, tolerances) through the quarter, half,
+    three-quarter and full distance, stopping at the first point it cannot reach, that
+    jumps (``max_joint_jump``) or that puts the arm in self-collision; with ``world`` (and the
+    world ``state`` the interaction left), a motion touching the world is cut before the
+    contact. The first direction that reaches the full distance is taken, else the one that
+    got farthest (2 cm or more). None when no direction gets that far."""
     import pinocchio as pin
 
-    from .ik import IkOptions, solve_path
+    from .ik import IkOptions
+    from .ik.path import _solver_for
 
-    # From q_end only: a retreat on another IK branch would be a new motion, not a retreat.
-    ik = replace(ik_options or IkOptions(), random_starts=0, max_starts=1, backward_starts=0)
+    o = ik_options or IkOptions()
+    solver = _solver_for(robot, o)
+    ik, checker = solver.ik, solver.checker
+    model = robot.model
+    q_end = np.asarray(q_end, float)
     T = robot.tool_pose(q_end)
     back = -(T.rotation @ np.asarray(robot.approach_axis, float))
     up = np.array([0.0, 0.0, 1.0])
@@ -405,23 +434,72 @@ def retreat_path(
     fractions = (0.25, 0.5, 0.75, 1.0)
     best = None
     for label, direction in ways:
-        poses = [T] + [
-            pin.SE3(T.rotation, T.translation + f * distance * direction) for f in fractions
-        ]
-        jp = solve_path(robot, poses, ik, q_start=q_end, carry_on=False)  # the prefix only
-        k = jp.reached_count - 1  # target poses reached in order after the start
+        # From q_end only: a retreat on another IK branch would be a new motion, not a retreat.
+        ik.set_free_axes(None)
+        ik.reset(q_end)
+        rows = [q_end]
+        for f in fractions:
+            target = pin.SE3(T.rotation, T.translation + f * distance * direction)
+            if not ik.converge(target, o.tol_position, o.tol_orientation, o.max_iterations):
+                break
+            q = np.array(ik.q, float)
+            if np.abs(pin.difference(model, rows[-1], q)).max() > o.max_joint_jump:
+                break
+            rows.append(q)
+        R = np.array(rows)
+        if checker is not None and checker.available and len(R) > 1:
+            k = checker.first_collision(R[1:])
+            R = R if k is None else R[: k + 1]
+        if world is not None and len(R) > 1:
+            hit = world.first_collision(R, state)
+            R = R if hit is None else R[: hit.row + 1]
+        k = len(R) - 1  # retreat points reached in order
         if k < 1 or fractions[k - 1] * distance < 0.02 - 1e-12:
             continue
-        Q = np.array(jp.reached_dense(), float)
-        if np.abs(robot.difference(q_end, Q[0])).max() > 1e-3:
-            continue  # the IK settled on another branch: not a retreat
-        Q[0] = q_end
-        found = (Q, f"{label}, {fractions[k - 1] * distance:.3f} m")
+        found = (R, f"{label}, {fractions[k - 1] * distance:.3f} m")
         if k == len(fractions):
             return found
         if best is None or k > best[0]:
             best = (k, found)
     return None if best is None else best[1]
+
+
+@dataclass(frozen=True, eq=False)
+class TimedPiece:
+    """The approach or the interaction timed on its own, at rest at both ends: its rows
+    ``q`` (N, nq) of the joint path, ``trajectory``, and ``waypoint_times`` [s] (its own
+    clock) of the Cartesian waypoints it passes (the interaction's without the grasp when
+    an approach precedes it: the grasp is the approach's last)."""
+
+    name: str
+    q: np.ndarray
+    trajectory: Trajectory
+    waypoint_times: np.ndarray
+
+
+def time_pieces(robot, joint_path, labels: Sequence[str], timer) -> tuple[TimedPiece, ...]:
+    """The approach (pregrasp → grasp rows; none when the grasp is the first row) and the
+    interaction (grasp → last reached row) of ``joint_path``, each timed by ``timer(Q)``
+    (a function of an (N, nq) array giving a :class:`Trajectory` with one waypoint time per
+    row, e.g. :func:`retarget.timing.time_parameterize`), so that the arm stops at the grasp
+    where the gripper closes."""
+    Q = np.asarray(joint_path.reached_dense(), float)
+    W = int(joint_path.reached_count)
+    wi = np.asarray(joint_path.waypoint_index, int)[:W]
+    g = min(grasp_waypoint(labels), W - 1)
+    g_row = int(wi[g])
+    out: list[TimedPiece] = []
+    if g_row > 0:
+        Qa = Q[: g_row + 1]
+        ta = timer(Qa)
+        out.append(TimedPiece("approach", Qa, ta, np.asarray(ta.waypoint_times)[wi[: g + 1]]))
+    Qb = Q[g_row:]
+    tb = timer(Qb)
+    first = g + 1 if g_row > 0 else g
+    out.append(
+        TimedPiece("interaction", Qb, tb, np.asarray(tb.waypoint_times)[wi[first:W] - g_row])
+    )
+    return tuple(out)
 
 
 def build_phases(
@@ -434,12 +512,16 @@ def build_phases(
     options: PhaseOptions,
     retreat_distance: float,
     ik_options=None,
+    timed: Sequence[TimedPiece] | None = None,
 ) -> tuple[PhasedTrajectory, tuple[str, ...]]:
     """The phased trajectory of a successful joint path: transit (``transit_q`` (N, nq), start
     to pregrasp; None: no transit), approach, grasp dwell, interaction, release dwell,
     retreat (checked against the world left by the interaction; skipped, with a note, when
     unreachable or in collision). Returns it and the notes. The transit's straight segments
-    are each timed rest to rest, the others as one piece each."""
+    are each timed rest to rest (in closed form, :mod:`retarget.straight`), the approach and
+    the interaction as one piece each (``timed``: as :func:`time_pieces` timed them already,
+    e.g. :func:`retarget.path_tolerance.keep_on_path`); the joined trajectory carries the
+    Cartesian waypoints' times (``waypoint_times``)."""
     Q = np.asarray(joint_path.q_dense, float)
     wi = np.asarray(joint_path.waypoint_index)
     g = grasp_waypoint(labels)
@@ -453,29 +535,32 @@ def build_phases(
         Tq = np.asarray(transit_q, float)
         for i in range(len(Tq) - 1):
             pieces.append(PhasePiece("transit", Tq[i : i + 2]))
-    if g_row > 0:
-        pieces.append(PhasePiece("approach", Q[: g_row + 1]))
-    pieces.append(PhasePiece("grasp", Q[g_row : g_row + 1], options.dwell))
-    pieces.append(PhasePiece("interaction", Q[g_row:]))
+    if timed is None:
+        timed = time_pieces(
+            robot, joint_path, labels, lambda X: time_parameterize(robot, X, timing)
+        )
+    by_name = {tp.name: tp for tp in timed}
+    for name in ("approach", "interaction"):
+        tp = by_name.get(name)
+        if tp is not None:
+            pieces.append(PhasePiece(name, tp.q, 0.0, tp.trajectory, tp.waypoint_times))
+        if name == "approach":
+            pieces.append(PhasePiece("grasp", Q[g_row : g_row + 1], options.dwell))
     q_end = Q[-1]
     pieces.append(PhasePiece("release", Q[-1:], options.dwell))
     d = options.retreat if options.retreat is not None else max(retreat_distance, 0.05)
     if d > 0:
-        found = retreat_path(robot, q_end, d, ik_options)
+        after = world.follower(Q[g_row])(q_end) if world is not None else None
+        found = retreat_path(robot, q_end, d, ik_options, world, after)
         if found is None:
             notes.append(
-                f"retreat: no IK solution moving the tool 2 cm or more (of {d:.3f} m) back, up"
-                " or down; omitted"
+                f"retreat: no collision-free IK solution moving the tool 2 cm or more (of"
+                f" {d:.3f} m) back, up or down; omitted"
             )
         else:
             R, how = found
             notes.append(f"retreat: {how}")
-            after = world.follower(Q[g_row])(q_end) if world is not None else None
-            hit = None if world is None else world.first_collision(R, after)
-            if hit is not None:
-                notes.append(f"retreat: {hit.describe()}; omitted")
-            else:
-                pieces.append(PhasePiece("retreat", R))
+            pieces.append(PhasePiece("retreat", R))
     return assemble_phases(robot, pieces, timing), tuple(notes)
 
 

@@ -26,8 +26,8 @@ from .errors import PlanningError
 from .grasp import GraspPreset, grasp_presets
 from .ik import IkOptions, JointPath, solve_path
 from .objects import ObjectSolid, object_solid
-from .path_tolerance import PathQuality, PathTolerance, keep_on_path
-from .phases import CollisionReport, Phase, PhaseOptions
+from .path_tolerance import PathQuality, PathTolerance, keep_on_path, path_quality
+from .phases import CollisionReport, Phase, PhaseOptions, grasp_waypoint
 from .scene import STANDARD_HEIGHT, Scene, locate_start
 from .timing import TimingOptions, Trajectory, check_rate, ensure_toppra, time_parameterize
 from .transit import Transit, TransitOptions
@@ -479,20 +479,51 @@ def plan_interaction(
     joint_path = solve_path(robot, path, options.ik, rng=rng, q_start=q_start)
     path, joint_path = _approach_along_tool(robot, path, joint_path, options.ik, rng, depth)
     t2 = time.perf_counter()
-    trajectory = quality = None
+    trajectory = quality = on_path = None
+    phased = q_start is not None
     if joint_path.reached_count >= 2 and options.path_tolerance is not None:
+        # Phased: the arm stops at the grasp, so the approach and the interaction are two
+        # curves, kept on their path and timed apart, and measured once joined with the rest.
         on_path = keep_on_path(
-            robot, path, joint_path, options.timing_options(), options.path_tolerance, options.ik
+            robot,
+            path,
+            joint_path,
+            options.timing_options(),
+            options.path_tolerance,
+            options.ik,
+            split_at=grasp_waypoint(path.labels) if phased else None,
+            measure=not phased,
         )
         joint_path, trajectory, quality = on_path.joint_path, on_path.trajectory, on_path.quality
     elif joint_path.reached_count >= 2:
         trajectory = time_parameterize(robot, joint_path, options.timing_options())
     t3 = time.perf_counter()
     world_out = _plan_world(
-        robot, prediction, scene, options, start, bearing, path, joint_path, obstacles, q_start
+        robot,
+        prediction,
+        scene,
+        options,
+        start,
+        bearing,
+        path,
+        joint_path,
+        obstacles,
+        q_start,
+        None if on_path is None else on_path.pieces,
     )
     if world_out.get("trajectory") is not None:
         trajectory = world_out["trajectory"]
+    if on_path is not None and quality is None and trajectory is not None:
+        quality = path_quality(
+            robot,
+            path,
+            trajectory,
+            options.path_tolerance,
+            options.timing_options(),
+            options.ik,
+            on_path.rows_added,
+            on_path.jerk_note,
+        )
     t4 = time.perf_counter()
     timings.update(
         waypoints=1e3 * (t1 - t0),
@@ -525,7 +556,17 @@ def plan_interaction(
 
 
 def _plan_world(
-    robot, prediction, scene, options, start, bearing, path, joint_path, obstacles, q_start
+    robot,
+    prediction,
+    scene,
+    options,
+    start,
+    bearing,
+    path,
+    joint_path,
+    obstacles,
+    q_start,
+    timed=None,
 ) -> dict:
     """The issue-11 stages after IK and timing: the fixture and collision world, the check
     along the motions, the transit from ``start_q`` and the phased trajectory."""
@@ -578,6 +619,7 @@ def _plan_world(
             options.phases,
             _pregrasp(path),
             options.ik,
+            timed,
         )
         out["notes"] = notes
         out["trajectory"] = phased.trajectory

@@ -127,3 +127,58 @@ def test_cli_start_q(tmp_path, panda):
     obs.write_text(json.dumps([{"name": "shelf", "kind": "box", "size": [0.5, -0.8, 0.02]}]))
     res = runner.invoke(app, [*args, "--out", str(tmp_path / "c"), "--obstacles", str(obs)])
     assert res.exit_code == 2 and "shelf" in res.output
+
+
+def test_phased_quality_is_the_final_trajectorys(panda, phased):
+    """The deviation and the joint margin a phased plan reports are those of the trajectory
+    it carries (transit, dwells and retreat included), recomputed from scratch: the
+    approach and the interaction are timed apart (the arm stops at the grasp) and measured
+    after joining, not on a one-piece curve the plan does not execute."""
+    from retarget.path_tolerance import joint_margins, path_deviation
+
+    traj = phased.trajectory
+    wt = traj.waypoint_times
+    assert wt is not None and len(wt) == len(phased.path.poses)
+    ph = {p.name: p for p in phased.phases}
+    assert wt[0] == pytest.approx(ph["approach"].t_start, abs=1e-12)
+    assert wt[1] == pytest.approx(ph["grasp"].t_start, abs=1e-12)  # the grasp waypoint
+    # the interaction's waypoints after the dwell (the first repeats the grasp: J[0] = 0)
+    assert wt[2] >= ph["interaction"].t_start - 1e-12
+    assert wt[-1] == pytest.approx(ph["interaction"].t_end, abs=1e-12)
+    dev = path_deviation(panda, phased.path, traj, 1000.0)
+    q = phased.quality
+    assert dev.position == pytest.approx(q.deviation.position, abs=1e-12)
+    assert dev.angle == pytest.approx(q.deviation.angle, abs=1e-12)
+    assert dev.position <= 2e-3 and q.ok
+    # the margin over the whole motion at 1 kHz, transit and retreat included
+    margin, frac, joint = joint_margins(panda, traj.sample(1000.0))
+    assert margin == pytest.approx(q.margin, abs=1e-12) and joint == q.margin_joint
+    assert frac >= 0.03 - 1e-9
+
+
+def test_transit_straight_segments_are_time_optimal(panda, phased):
+    """Each straight transit segment is timed in closed form (bang-coast-bang): a velocity
+    or acceleration limit is met with equality, none exceeded."""
+    from retarget.straight import time_straight
+
+    ph = {p.name: p for p in phased.phases}
+    tr = phased.transit
+    assert tr.method == "straight"
+    ref = time_straight(panda, tr.q[0], tr.q[-1], PlanOptions().timing_options())
+    assert ph["transit"].t_end - ph["transit"].t_start == pytest.approx(ref.duration, abs=1e-9)
+
+
+def test_retreat_avoids_the_world_instead_of_being_dropped(panda):
+    """The open door stands where backing off along the approach would sweep the arm
+    (panda_link4 / door panel): the retreat takes the next direction that is clear (up, its
+    full 10 cm) rather than being omitted, and the plan still touches nothing at 1 kHz."""
+    pred = template_prediction("revolute open cupboard")
+    plan = plan_interaction(panda, pred, Placement(0.6), PlanOptions(), start_q="home")
+    assert plan.success, plan.failure
+    assert "retreat: up, 0.100 m" in plan.notes
+    ret = {p.name: p for p in plan.phases}["retreat"]
+    s = plan.trajectory.sample(1000.0)
+    m = (s.t >= ret.t_start) & (s.t <= ret.t_end)
+    z = [panda.tool_pose(q).translation[2] for q in s.q[m]]
+    assert z[-1] - z[0] == pytest.approx(0.10, abs=1e-4)
+    assert resampled_collisions(plan, rate_hz=1000.0) is None
