@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["ObjectSolid", "object_solid"]
+__all__ = ["ObjectSolid", "object_solid", "solid_from_fixture"]
 
 # Objects a hand reaches from the front (their interaction point lies on a front face).
 _BOXES = {
@@ -76,3 +76,40 @@ def object_solid(name: str, start: np.ndarray, bearing: float) -> ObjectSolid:
     d, w, h = _BOXES.get(name, (0.2, 0.2, 0.2))
     centre = start + (d / 2 + 0.02) * forward  # a handle stands 2 cm proud of the face
     return ObjectSolid("box", centre, (d, w, h), bearing, name)
+
+
+#: Fixture kinds drawn as an upright cylinder (the others as a box).
+_ROUND_KINDS = ("cup", "bottle", "bowl")
+
+
+def solid_from_fixture(fixture, bearing: float) -> ObjectSolid:
+    """The solid that bounds ``fixture`` (a :class:`retarget.fixtures.Fixture`, its bodies at
+    their initial joint values, its support left out), so that a plan's ``object`` and its
+    ``fixture`` describe one object: a box turned by ``bearing`` [rad] about z, its depth along
+    the bearing, or for a cup, a bottle or a bowl an upright cylinder about the same centre.
+    Each shape counts by the corners of its own bounding box (a cylinder's: radius, radius,
+    half length), so the solid never cuts the fixture."""
+    c, s = math.cos(bearing), math.sin(bearing)
+    R = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])  # bearing frame in the base
+    signs = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], float)
+    pts = []
+    support = fixture.support.name
+    for body, shape, T in fixture.shapes(None):
+        if body.name == support:
+            continue
+        size = shape.size
+        half = {
+            "box": np.asarray(size, float) / 2,
+            "cylinder": np.array([size[0], size[0], size[1] / 2]),
+        }.get(shape.kind, np.full(3, size[0]))
+        T = np.asarray(T, float)
+        pts.append((signs * half) @ T[:3, :3].T + T[:3, 3])
+    P = np.concatenate(pts) @ R  # in the bearing frame
+    lo, hi = P.min(axis=0), P.max(axis=0)
+    centre = R @ ((lo + hi) / 2)
+    depth, width, height = (float(v) for v in hi - lo)
+    if fixture.kind in _ROUND_KINDS:
+        return ObjectSolid(
+            "cylinder", centre, (max(depth, width) / 2, height), bearing, fixture.object_name
+        )
+    return ObjectSolid("box", centre, (depth, width, height), bearing, fixture.object_name)

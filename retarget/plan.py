@@ -25,7 +25,7 @@ from robots import Robot
 from .errors import PlanningError
 from .grasp import GraspPreset, grasp_presets
 from .ik import IkOptions, JointPath, solve_path
-from .objects import ObjectSolid, object_solid
+from .objects import ObjectSolid, object_solid, solid_from_fixture
 from .path_tolerance import PathQuality, PathTolerance, keep_on_path, path_quality
 from .phases import CollisionReport, Phase, PhaseOptions, grasp_waypoint
 from .scene import STANDARD_HEIGHT, Scene, locate_start
@@ -543,7 +543,11 @@ def plan_interaction(
         path=path,
         joint_path=joint_path,
         trajectory=trajectory,
-        object=object_solid(prediction.command.object, start, bearing),
+        object=(
+            solid_from_fixture(world_out["fixture"], bearing)
+            if world_out.get("fixture") is not None
+            else object_solid(prediction.command.object, start, bearing)
+        ),
         timing_ms=timings,
         start_pixel=pixel,
         quality=quality,
