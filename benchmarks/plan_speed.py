@@ -343,16 +343,16 @@ def qp_backends(robot, repeat: int = 2000) -> list[tuple[str, float]]:
         out.append((name, min(ts)))
 
     ik = DifferentialIk(robot, o)
-    clock("irmt direct (dposv, then daqp.solve)", lambda: ik.backend(P))
+    clock("irmt direct (solve1, then daqp.solve)", lambda: ik.backend(P))
     clock(
         "daqp.solve alone",
         lambda: ik.backend._solve(P.H, P.g, ik.backend._A, P.ub, P.lb, ik.backend._sense),
     )
-    near = IkProblem(robot, o)  # a tracking step: the bounds do not bind, one dposv solves it
+    near = IkProblem(robot, o)  # a tracking step: the bounds do not bind, one solve1 solves it
     near.set_target(pin.SE3(T.rotation, robot.tool_pose(q).translation + 0.005))
     near.evaluate(q)
     near.assemble(q)
-    clock("irmt direct, bounds not binding (dposv only)", lambda: ik.backend(near))
+    clock("irmt direct, bounds not binding (solve1 only)", lambda: ik.backend(near))
     ikp = DifferentialIk(robot, IkOptions(dt=0.05, solver="proxqp"))
     clock("irmt direct proxqp (dense, updated)", lambda: ikp.backend(P))
     for name in ("daqp", "proxqp", "osqp"):

@@ -6,7 +6,8 @@ exit, ``--repeat`` times, interleaved across cases. The table prints the median 
 the issue-13 targets are ``irmt --help`` <= 0.2 s and ``irmt plan`` on a built-in arm <= 0.6 s
 (median of 10). ``--imports`` adds ``python -X importtime`` for the plan case: the ten
 slowest packages (the self times of each top-level package's modules, summed), so a regression
-names its cause.
+names its cause, and which of the packages plan should not need (scipy, matplotlib, ...) it
+imported.
 
     python benchmarks/startup.py                 # 10 repeats of each case
     python benchmarks/startup.py --repeat 3 --imports
@@ -75,7 +76,11 @@ def _run(args: list[str], tree: Path = ROOT) -> tuple[float, float]:
     return dt, _cpu() - c0
 
 
-def _importtime(args: list[str], top: int = 10) -> list[tuple[float, str]]:
+#: Packages ``irmt plan`` on a built-in arm should not import (issue 13): listed if it does.
+WATCHED = ("scipy", "matplotlib", "yourdfpy", "trimesh", "torch", "mujoco", "pydantic")
+
+
+def _importtime(args: list[str], top: int = 10) -> tuple[list[tuple[float, str]], set[str]]:
     proc = subprocess.run(
         [sys.executable, *_PY_FLAGS, "-X", "importtime", "-m", "retarget.cli", *args],
         cwd=ROOT,
@@ -96,7 +101,7 @@ def _importtime(args: list[str], top: int = 10) -> list[tuple[float, str]]:
         package = parts[2].strip().split(".", 1)[0]
         own[package] = own.get(package, 0) + self_us
     rows = sorted(((us / 1e6, name) for name, us in own.items()), reverse=True)
-    return rows[:top]
+    return rows[:top], set(own)
 
 
 def main() -> None:
@@ -156,8 +161,11 @@ def main() -> None:
                 )
         if args.imports:
             print("\nslowest packages to import for irmt plan (each one's own modules [s]):")
-            for dt, name in _importtime(cases["irmt plan (panda, drawer)"]):
+            rows, packages = _importtime(cases["irmt plan (panda, drawer)"])
+            for dt, name in rows:
                 print(f"  {dt:7.3f}  {name}")
+            loaded = [p for p in WATCHED if p in packages]
+            print(f"imported of {', '.join(WATCHED)}: {', '.join(loaded) or 'none'}")
 
 
 if __name__ == "__main__":

@@ -209,7 +209,7 @@ def _rest(robot, q: np.ndarray, duration: float, o: TimingOptions) -> Trajectory
 def _join(
     robot, parts: list[tuple[str, Trajectory]], o: TimingOptions, waypoint_times=None
 ) -> PhasedTrajectory:
-    from .timing import _Coordinates, _layout
+    from .timing import _Coordinates, _layout, _sorted_unique
 
     coords = _Coordinates(_layout(robot.model))
     ts, Xs, Xds, Xdds = [], [], [], []
@@ -284,7 +284,7 @@ def _join(
         out_x = np.empty((len(tq), X.shape[1]))
         out_d = np.empty_like(out_x)
         out_dd = np.empty_like(out_x)
-        for k in np.unique(idx):
+        for k in _sorted_unique(idx):
             m = idx == k
             tr = trajs[k]
             local = np.clip(tq[m] - starts[k], 0.0, tr.duration)

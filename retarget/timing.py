@@ -38,6 +38,7 @@ import numpy as np
 import pinocchio as pin
 
 from .errors import InvalidTimingOptionError, TimingInfeasibleError, TrajectoryLimitError
+from .spline import CubicSplinePath
 
 __all__ = [
     "MAX_RATE_HZ",
@@ -397,10 +398,19 @@ def _sample_times(duration: float, rate_hz: float, keep=None) -> np.ndarray:
     if keep is None or len(keep) == 0:
         return ts
     kept = np.clip(np.asarray(keep, float), 0.0, duration)
-    kept = np.unique(np.concatenate([[0.0], kept, [duration]]))
+    kept = _sorted_unique(np.concatenate([[0.0], kept, [duration]]))
     i = np.clip(np.searchsorted(kept, ts), 1, len(kept) - 1)
     near = np.minimum(np.abs(ts - kept[i - 1]), np.abs(ts - kept[i])) < 1e-6
-    return np.union1d(ts[~near], kept)
+    return _sorted_unique(np.concatenate([ts[~near], kept]))
+
+
+def _sorted_unique(a: np.ndarray) -> np.ndarray:
+    """``np.unique`` of a finite 1-D float array (what it computes), without the
+    ``numpy.ma`` import that numpy 2.4's ``unique`` makes on its first call (7 ms of start-up)."""
+    a = np.sort(a)
+    if a.size > 1:
+        a = a[np.concatenate([[True], a[1:] != a[:-1]])]
+    return a
 
 
 # --- limits ------------------------------------------------------------------------------------
@@ -462,19 +472,62 @@ def check_limits(
 
 
 def ensure_toppra() -> None:
-    """Import toppra now (about 0.4 s the first time: scipy.interpolate), so that a timed
-    stage measures TOPP-RA, not its import."""
+    """Import toppra now (about 0.05 s the first time, with scipy deferred: see
+    :func:`_import_toppra_lazily`), so that a timed stage measures TOPP-RA, not its import."""
     _toppra()
 
 
-def _import_toppra_without_pyplot() -> None:
-    """Import toppra without loading the ``matplotlib.pyplot`` its plotting helpers import
-    (0.3 s of the CLI's start-up).
+#: Modules toppra imports at load but irmt never uses: ``matplotlib.pyplot`` (its ``plot_*``
+#: helpers, 0.3 s), ``scipy.interpolate`` (its own spline classes; irmt's path is
+#: :class:`retarget.spline.CubicSplinePath`) and ``scipy.sparse`` (the ECOS wrapper), with
+#: their parents: about 0.55 s of the CLI's start-up in all. Value: whether ``from m import
+#: name`` gets a lazy stand-in for ``name`` (True) or the name must exist at import (False).
+_DEFERRED = {
+    "matplotlib": False,
+    "matplotlib.pyplot": False,
+    "scipy": False,
+    "scipy.interpolate": True,
+    "scipy.sparse": False,
+}
 
-    While toppra loads (and only if nobody imported matplotlib yet), ``matplotlib`` and
-    ``matplotlib.pyplot`` are stand-ins that import the real module on first attribute use;
-    they leave ``sys.modules`` right after, so everyone else gets the real matplotlib, and
-    toppra's ``plot_*`` helpers, which irmt never calls, still work.
+
+class _LazyName:
+    """Stands for ``module.attr`` (a class or function toppra imported by name): the real
+    object is imported and used on the first call or attribute access."""
+
+    __slots__ = ("_attr", "_module", "_obj")
+
+    def __init__(self, module: str, attr: str):
+        self._module = module
+        self._attr = attr
+        self._obj = None
+
+    def _resolve(self):
+        if self._obj is None:
+            import importlib
+
+            self._obj = getattr(importlib.import_module(self._module), self._attr)
+        return self._obj
+
+    def __call__(self, *args, **kwargs):
+        return self._resolve()(*args, **kwargs)
+
+    def __getattr__(self, name: str):
+        return getattr(self._resolve(), name)
+
+    def __repr__(self) -> str:
+        return f"<lazy {self._module}.{self._attr}>"
+
+
+def _import_toppra_lazily() -> None:
+    """Import toppra without loading the modules of :data:`_DEFERRED` it imports.
+
+    While toppra loads (and only for those of them nobody imported yet), each is a stand-in
+    module in ``sys.modules``: ``import m`` binds the stand-in, whose attributes later come
+    from the real module (imported on first use), and ``from m import name`` binds a
+    :class:`_LazyName`. The stand-ins leave ``sys.modules`` right after, so everyone else gets
+    the real modules, and toppra's own API (``toppra.SplineInterpolator``, the ``plot_*``
+    helpers, the ECOS wrapper) still works: it imports what it needs when called.
     """
     import importlib
     import sys
@@ -484,15 +537,28 @@ def _import_toppra_without_pyplot() -> None:
         return
 
     class _OnFirstUse(types.ModuleType):
+        lazy_names = False
+
         def __getattr__(self, attr: str):
-            if attr.startswith("__") or sys.modules.get(self.__name__) is self:
+            if attr.startswith("__"):
+                raise AttributeError(attr)
+            if sys.modules.get(self.__name__) is self:  # toppra is loading
+                if self.lazy_names:
+                    return _LazyName(self.__name__, attr)
                 raise AttributeError(attr)
             return getattr(importlib.import_module(self.__name__), attr)
 
-    stand_ins = {m: _OnFirstUse(m) for m in ("matplotlib", "matplotlib.pyplot")}
-    stand_ins["matplotlib"].pyplot = stand_ins["matplotlib.pyplot"]
-    if any(m in sys.modules for m in stand_ins):
-        stand_ins = {}
+    stand_ins = {}
+    for name, lazy in _DEFERRED.items():
+        if name in sys.modules:
+            continue  # loaded already (a real parent with a stood-in child works too)
+        mod = _OnFirstUse(name)
+        mod.lazy_names = lazy
+        stand_ins[name] = mod
+    for name in list(stand_ins):
+        parent, _, child = name.rpartition(".")
+        if parent in stand_ins:
+            setattr(stand_ins[parent], child, stand_ins[name])  # ``import a.b as c``
     sys.modules.update(stand_ins)
     try:
         import toppra  # noqa: F401
@@ -503,7 +569,7 @@ def _import_toppra_without_pyplot() -> None:
 
 
 def _toppra():
-    _import_toppra_without_pyplot()
+    _import_toppra_lazily()
     import toppra
     import toppra.algorithm
     import toppra.constraint as constraint
@@ -627,8 +693,8 @@ class _Profile:
     path acceleration is constant (s̈ = u_k, ṡ² linear in s), as TOPP-RA assumes, so the
     positions lie exactly on the path and the joint accelerations are exact quadratics in s.
 
-    ``path`` is a cubic PPoly-backed path (``cspl`` of toppra's spline, or PCHIP) whose knots
-    are all grid points; ``sd`` (N + 1,) the path speeds at the grid points."""
+    ``path`` is a cubic PPoly-backed path (``cspl`` of :class:`CubicSplinePath`, or PCHIP)
+    whose knots are all grid points; ``sd`` (N + 1,) the path speeds at the grid points."""
 
     def __init__(self, path, grid: np.ndarray, sd: np.ndarray):
         self.path = path
@@ -806,10 +872,9 @@ def geometric_path(robot, path, options: TimingOptions | None = None) -> Geometr
     X, of = _merge(coords.angles(Q), o.merge_tolerance)
     if len(X) < 2:
         return GeometricPath(np.zeros(1), X, np.zeros(len(Q)), "point", None)
-    toppra, _, _ = _toppra()
     d = np.diff(X, axis=0)
     s = np.concatenate([[0.0], np.cumsum(np.sqrt(np.einsum("ij,ij->i", d, d)))])
-    spline = toppra.SplineInterpolator(s, X)
+    spline = CubicSplinePath(s, X)  # toppra.SplineInterpolator(s, X), without scipy
     kind = "cubic"
     lo, hi = robot.angle_limits()
     finite = np.isfinite(lo)

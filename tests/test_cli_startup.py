@@ -63,10 +63,106 @@ def test_plan_on_a_builtin_arm_imports_only_what_it_uses(tmp_path):
     rc, mods = _modules_after(argv, tmp_path)
     assert rc == 0
     assert (out / "plan.json").is_file()
-    assert _loaded(mods, HEAVY[2:]) == []  # toppra and scipy.interpolate do the timing
+    assert _loaded(mods, (*HEAVY[1:], "scipy")) == []  # toppra does the timing, no scipy
     assert {"toppra", "pinocchio", "retarget.cli.plan"} <= mods
     others = [m for m in mods if m.startswith("retarget.cli.") and m[13:] in set(TOPICS) - {"plan"}]
     assert others == []
+
+
+def _fresh(code: str) -> dict:
+    """The JSON a fresh interpreter prints after ``OUT =`` on its last line of stderr."""
+    proc = subprocess.run(
+        [sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=120
+    )
+    assert "\nOUT" in proc.stderr, proc.stderr[-3000:]
+    return json.loads(proc.stderr.rsplit("\nOUT", 1)[1])
+
+
+def test_a_plan_in_a_fresh_process_loads_no_scipy():
+    out = _fresh(
+        "import json, sys\n"
+        "from predictor.templates import template_prediction\n"
+        "from retarget.plan import Placement, PlanOptions, plan_interaction\n"
+        "from robots import load_robot\n"
+        "p = plan_interaction(load_robot('panda'), template_prediction('pull open drawer'),"
+        " Placement(0.6), PlanOptions())\n"
+        "tr = p.trajectory\n"
+        "sys.stderr.write('\\nOUT' + json.dumps({'ok': p.success, 'n': len(tr),"
+        " 'T': tr.duration, 'mods': sorted(sys.modules)}))\n"
+    )
+    assert out["ok"] and out["n"] > 50 and 0.3 < out["T"] < 3.0
+    mods = set(out["mods"])
+    assert _loaded(mods, ("scipy.linalg", "scipy.interpolate", "scipy.sparse")) == []
+    assert _loaded(mods, ("scipy", "matplotlib")) == []
+    assert {"toppra", "toppra.algorithm", "retarget.spline"} <= mods
+
+
+def test_toppras_own_api_still_works_after_the_lazy_import():
+    # toppra imported irmt's way (scipy and matplotlib stood in while it loads), then used as
+    # its users would: the names it imported from scipy import scipy on first use.
+    out = _fresh(
+        "import json, sys\n"
+        "import numpy as np\n"
+        "from retarget.timing import ensure_toppra\n"
+        "ensure_toppra()\n"
+        "before = sorted(m for m in sys.modules if m.startswith(('scipy', 'matplotlib')))\n"
+        "import toppra\n"
+        "from toppra.solverwrapper import ecos_solverwrapper as ew\n"
+        "rng = np.random.default_rng(4)\n"
+        "s = np.cumsum(rng.uniform(0.1, 1.0, 9)); X = rng.standard_normal((9, 3))\n"
+        "sp = toppra.SplineInterpolator(s, X)\n"
+        "from scipy.interpolate import CubicSpline\n"
+        "ref = CubicSpline(s, X)\n"
+        "t = np.linspace(s[0], s[-1], 50)\n"
+        "err = max(float(np.abs(sp(t, k) - ref(t, k)).max()) for k in range(3))\n"
+        "simple = toppra.SimplePath(s, X)\n"
+        "serr = float(np.abs(simple(s) - X).max())\n"
+        "lil = ew.scipy.sparse.lil_matrix((2, 3)).shape\n"
+        "real = [type(sys.modules[m]).__name__ for m in ('scipy', 'scipy.interpolate',"
+        " 'scipy.sparse')]\n"
+        "sys.stderr.write('\\nOUT' + json.dumps({'before': before, 'err': err, 'serr': serr,"
+        " 'cspl': type(sp.cspl).__name__, 'lil': lil, 'real': real,"
+        " 'repr': repr(toppra.interpolator.CubicSpline)}))\n"
+    )
+    assert out["before"] == []  # nothing of scipy or matplotlib until toppra's API is used
+    assert out["err"] < 1e-12 and out["cspl"] == "CubicSpline"  # scipy's, through toppra
+    assert out["serr"] < 1e-12  # SimplePath (scipy's BPoly) interpolates its points
+    assert out["lil"] == [2, 3]  # the ECOS wrapper's scipy.sparse
+    assert out["real"] == ["module", "module", "module"]  # the stand-ins are gone
+    assert out["repr"] == "<lazy scipy.interpolate.CubicSpline>"
+
+
+def test_the_ik_step_without_scipy_solves_as_before_and_falls_through_to_daqp():
+    import warnings
+
+    import numpy as np
+
+    from retarget.ik.solver import _backend
+
+    rng = np.random.default_rng(2)
+    J = rng.standard_normal((6, 7))
+    H = J.T @ J + 1e-3 * np.eye(7)
+    g = rng.standard_normal(7) * 1e-3
+
+    class _P:  # the fields of IkProblem the back end reads
+        def __init__(self, H, g, bound):
+            self.H, self.g = H, g
+            self.lb, self.ub = np.full(7, -bound), np.full(7, bound)
+
+    b = _backend("daqp", 7)
+    free = -np.linalg.solve(H, g)
+    x = b(_P(H, g, 10.0 * np.abs(free).max()))  # the bounds do not bind: one solve
+    assert b.constrained_calls == 0
+    np.testing.assert_allclose(x, free, rtol=1e-12, atol=1e-15)
+    tight = 0.5 * np.abs(free).max()
+    x = b(_P(H, g, tight))  # they bind: DAQP
+    assert b.constrained_calls == 1
+    assert np.abs(x).max() <= tight and np.abs(x).max() == pytest.approx(tight, rel=1e-9)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # numpy's "invalid value in solve1"
+        x = b(_P(np.zeros((7, 7)), g, 1.0))  # singular: no free step, DAQP (an LP here)
+    assert b.constrained_calls == 2
+    np.testing.assert_allclose(x, -np.sign(g), atol=1e-9)  # the LP's corner: min g.x
 
 
 def test_the_command_table_is_what_the_topics_register():

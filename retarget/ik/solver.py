@@ -4,11 +4,16 @@ The QP of each step is built by :class:`retarget.ik.problem.IkProblem` and solve
 end named in :class:`IkOptions` ``solver``:
 
 - ``"daqp"`` (default): the box-constrained QP is first solved without its bounds by one
-  Cholesky solve (LAPACK ``dposv``); when that minimiser lies within the bounds it *is* the QP's
-  solution (strict convexity), otherwise DAQP is called directly (``daqp.solve``) on the
-  preallocated arrays. Both skip qpsolvers' per-call conversions, measured at about 6 µs of
-  the 9 µs of ``qpsolvers.solve_qp(..., solver="daqp")`` on a 7-joint arm
-  (``benchmarks/plan_speed.py`` prints the comparison).
+  LAPACK solve (numpy's ``solve1`` gufunc, the kernel under ``np.linalg.solve`` without its
+  per-call checks: 1.6 µs on a 7-joint arm, where ``np.linalg.solve`` takes 5 µs and scipy's
+  ``dposv`` 1.4 µs but costs 0.16 s of start-up to import); when that minimiser lies within
+  the bounds it *is* the QP's solution (strict convexity), otherwise DAQP is called directly
+  (``daqp.solve``) on the preallocated arrays. Both skip qpsolvers' per-call conversions,
+  measured at about 6 µs of the 9 µs of ``qpsolvers.solve_qp(..., solver="daqp")``
+  (``benchmarks/plan_speed.py`` prints the comparison). ``H = Jᵀ W J + μ I`` with
+  ``μ >= IkOptions.damping > 0`` is positive definite by construction (in floating point too,
+  unless ``‖J‖² ~ μ / 1e-16``); an ``H`` the solve fails on (singular: a non-finite result)
+  falls through to DAQP, as a failed Cholesky did.
 - ``"proxqp"``: ProxSuite's dense solver with box constraints, set up once and updated.
 - ``"qpsolvers:<name>"``: ``qpsolvers.solve_problem`` with that back end (slow; for checks).
 """
@@ -23,7 +28,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
-from scipy.linalg.lapack import dposv
 
 from ..errors import IkInputError, QpSolverError
 from .options import IkOptions
@@ -44,8 +48,22 @@ _ON_LIMIT = 1e-6
 _SINGULAR = 1e-3
 
 
+def _public_solve(H: np.ndarray, g: np.ndarray) -> np.ndarray:
+    """``np.linalg.solve``, NaN (as the gufunc gives) for a singular ``H``."""
+    try:
+        return np.linalg.solve(H, g)
+    except np.linalg.LinAlgError:
+        return np.full(g.shape, np.nan)
+
+
+try:  # the gufunc np.linalg.solve wraps: the same LAPACK gesv, 3 µs less a call
+    from numpy.linalg._umath_linalg import solve1 as _solve_unconstrained
+except ImportError:  # a numpy that moved it: the public wrapper
+    _solve_unconstrained = _public_solve
+
+
 class _DaqpBackend:
-    """Unconstrained Cholesky step when it is feasible, else DAQP on the box QP."""
+    """Unconstrained step (one linear solve) when it is feasible, else DAQP on the box QP."""
 
     name = "daqp"
 
@@ -58,11 +76,12 @@ class _DaqpBackend:
         self.constrained_calls = 0
 
     def __call__(self, P: IkProblem) -> np.ndarray:
-        _, x, info = dposv(P.H, P.g)
-        if info == 0:
-            x = -x
-            if min((x - P.lb).min(), (P.ub - x).min()) >= 0.0:
-                return x
+        x = -_solve_unconstrained(P.H, P.g)
+        # Python floats: 2 µs less than numpy's element-wise compare on 7 values. NaN (a
+        # singular H) fails the comparison and falls through to DAQP.
+        bounds = zip(P.lb.tolist(), x.tolist(), P.ub.tolist(), strict=False)
+        if all(lo <= v <= hi for lo, v, hi in bounds):
+            return x
         self.constrained_calls += 1
         x, _, flag, _ = self._solve(P.H, P.g, self._A, P.ub, P.lb, self._sense)
         if flag < 1:
