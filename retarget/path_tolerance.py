@@ -670,12 +670,14 @@ def keep_on_path(
         return OnPath(jp, None, None, 0, 0)
     added = rounds = 0
     targets = None
+    checked = None  # (joint path, its curves by rows) of the last check: reused for timing
     if jp.success:
         free = getattr(path, "free_axes", None)
         free = None if free is None or not np.any(free) else np.asarray(free, bool)
         limit = 4 * len(jp.reached_dense()) + 64  # rows at most: bounds the time spent
         for rounds in range(1, tol.max_rounds + 1):  # noqa: B007
-            ratio, geo = _curve_ratio(robot, path, jp, to, tol, io, split_at)
+            ratio, geo, curves = _curve_ratio(robot, path, jp, to, tol, io, split_at)
+            checked = (jp, curves)
             bad = np.flatnonzero(ratio > 1.0)
             if not bad.size:
                 break
@@ -696,15 +698,18 @@ def keep_on_path(
             rounds = tol.max_rounds
     notes: list[str] = []
 
+    curves = checked[1] if checked is not None and checked[0] is jp else {}
+
     def timer(Q) -> object:
+        geo = curves.get(_rows_key(Q))
         try:
-            return time_parameterize(robot, Q, to)
+            return time_parameterize(robot, Q, to, geometric=geo)
         except TrajectoryLimitError as exc:
             if not to.jerk_limit:
                 raise
             # No jerk-bounded timing of this path (a PCHIP path, only C¹): the plan says so.
             notes.append(str(exc))
-            return time_parameterize(robot, Q, replace(to, jerk_limit=False))
+            return time_parameterize(robot, Q, replace(to, jerk_limit=False), geometric=geo)
 
     pieces = None
     if split_at is not None and _splits(jp, split_at):
@@ -797,15 +802,25 @@ class _SplitCurve:
         return out
 
 
+def _rows_key(Q) -> tuple:
+    """What tells apart the row sets timed for one joint path (the whole, or a piece)."""
+    if hasattr(Q, "reached_dense"):
+        return ("path", id(Q))
+    Q = np.asarray(Q)
+    return (Q.shape, Q[0].tobytes(), Q[-1].tobytes())
+
+
 def _curve_ratio(robot, path, jp, to, tol, io, split_at):
     """Per dense interval, the spline's deviation over ``refine`` × the tolerance (1.5 at
-    least where it dips into the joint-limit margin), and the curve densification seeds
-    from: the whole path's spline, or with ``split_at`` the two pieces' own."""
+    least where it dips into the joint-limit margin); the curve densification seeds from
+    (the whole path's spline, or with ``split_at`` the two pieces' own); and the curves by
+    :func:`_rows_key` of the rows they were built on (for the timing to reuse)."""
     from .timing import geometric_path
 
     if split_at is None or not _splits(jp, split_at):
         geo = geometric_path(robot, jp, to)
         parts = [(path, jp, geo)]
+        curves = {_rows_key(jp): geo}
     else:
         Q = np.asarray(jp.reached_dense(), float)
         W = int(jp.reached_count)
@@ -819,6 +834,7 @@ def _curve_ratio(robot, path, jp, to, tol, io, split_at):
             (_Poses(path.poses[split_at:W], free), _Rows(Q[r:], wi[split_at:] - r), gb),
         ]
         geo = _SplitCurve(ga, gb)
+        curves = {_rows_key(Q[: r + 1]): ga, _rows_key(Q[r:]): gb}
     ratios = []
     for sub_path, rows, g in parts:
         dpos, dang = curve_deviation(robot, sub_path, rows, g)
@@ -826,4 +842,4 @@ def _curve_ratio(robot, path, jp, to, tol, io, split_at):
         ratios.append(
             np.where(_margin_dips(robot, g, io, len(dpos)), np.maximum(ratio, 1.5), ratio)
         )
-    return np.concatenate(ratios), geo
+    return np.concatenate(ratios), geo, curves

@@ -897,7 +897,9 @@ def _waypoint_rows(path, n_rows: int) -> np.ndarray:
     return np.arange(n_rows)
 
 
-def time_parameterize(robot, path, options: TimingOptions | None = None) -> Trajectory:
+def time_parameterize(
+    robot, path, options: TimingOptions | None = None, *, geometric: GeometricPath | None = None
+) -> Trajectory:
     """Time ``path`` (a :class:`retarget.ik.JointPath`, whose reached prefix is used, or an
     (N, nq) array of configurations) for ``robot`` with TOPP-RA; see the module doc.
 
@@ -916,7 +918,9 @@ def time_parameterize(robot, path, options: TimingOptions | None = None) -> Traj
         raise InvalidTimingOptionError(f"options must be TimingOptions, got {type(o).__name__}")
     names = tuple(robot.joint_names)
     coords = _Coordinates(_layout(robot.model))
-    geo = geometric_path(robot, path, o)
+    # ``geometric``: the curve :func:`geometric_path` gave for this same path and options
+    # (a caller that checked it already need not build it twice).
+    geo = geometric if geometric is not None else geometric_path(robot, path, o)
     X, s = geo.X, geo.s
     v = np.asarray(robot.v_max, float) * o.velocity_scale
     a = np.asarray(robot.a_max, float) * o.accel_scale
