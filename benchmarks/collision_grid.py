@@ -7,7 +7,11 @@ against the same world (fixture following the hand, support slab). Prints one ro
 plans, successes, failures by reason, successful plans with a contact at 1 kHz (must be 0),
 and the samples checked per plan.
 
-    python benchmarks/collision_grid.py [ARM ...] [--phased]
+    python benchmarks/collision_grid.py [ARM ...] [--phased] [--hulls] [--outcomes FILE]
+
+``--hulls``: the arm's meshes as their coal convex hulls (faster checks, more conservative);
+``--outcomes FILE``: write every plan's outcome (success or failure reason) as JSON lines, to
+compare two runs.
 """
 
 from __future__ import annotations
@@ -27,10 +31,16 @@ def main(argv: list[str]) -> int:
     from robots import builtin_arms, load_robot
 
     phased = "--phased" in argv
-    arms = [a for a in argv if not a.startswith("--")] or sorted(builtin_arms())
+    if "--hulls" in argv:  # the arm's meshes as convex hulls in the world (measurement only)
+        import retarget.world.world as world_module
+
+        world_module._ARM_HULLS = True
+    skip = {argv[argv.index("--outcomes") + 1]} if "--outcomes" in argv else set()
+    arms = [a for a in argv if not a.startswith("--") and a not in skip] or sorted(builtin_arms())
     print(f"{'arm':8s} {'plans':>5s} {'ok':>4s} {'1kHz hits':>9s} {'samples/plan':>12s}"
           f" {'ms/plan':>8s}  failures")  # fmt: skip
     total_hits = 0
+    outcomes: list[dict] = []
     for name in arms:
         robot = load_robot(name)
         reasons: Counter[str] = Counter()
@@ -52,6 +62,9 @@ def main(argv: list[str]) -> int:
                     )
                     if plan.collision is not None:
                         samples.append(plan.collision.samples)
+                    outcome = "ok" if plan.success else plan.failure["reason"]
+                    outcomes.append({"arm": name, "command": text, "distance": d,
+                                     "points": pts, "outcome": outcome})  # fmt: skip
                     if not plan.success:
                         reasons[plan.failure["reason"]] += 1
                         continue
@@ -62,6 +75,12 @@ def main(argv: list[str]) -> int:
         total_hits += hits
         fails = ", ".join(f"{k} {v}" for k, v in sorted(reasons.items()))
         print(f"{name:8s} {n:5d} {ok:4d} {hits:9d} {np.median(samples):12.0f} {ms:8.0f}  {fails}")
+    if "--outcomes" in argv:
+        import json
+
+        out = argv[argv.index("--outcomes") + 1]
+        with open(out, "w") as fh:
+            fh.writelines(json.dumps(o) + "\n" for o in outcomes)
     return 1 if total_hits else 0
 
 

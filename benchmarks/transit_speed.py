@@ -8,7 +8,10 @@ issue: a shelf above the drawer and a box beside the arm. Rows:
   shelf), seeds 0..N-1, including the straight attempt and the 5 mm re-check of the path;
 - whole plan (phased, from home), without and with the obstacles: plan_interaction end to
   end (waypoints, IK, TOPP-RA of every phase, collision checks, transit, retreat);
-- plan without start_q (approach + interaction, collision-checked), for reference.
+- plan without start_q (approach + interaction, collision-checked), for reference;
+- the approach + interaction check alone (``check_path_collisions``: the fixture following
+  the hand) and one 5 mm re-check of a fixed RRT path through the shelf scene, with the
+  postures each checks.
 
 Targets: transit median <= 50 ms, the whole plan <= 30 ms. Times are wall-clock medians on
 this machine (it is shared: the load is printed). After the live table the script prints
@@ -56,6 +59,25 @@ ROUND2_SECOND_PASS = (
     ("whole plan from home (shelf + box)", "83.9 / 89.4", "74.9 / 72.4"),
     ("plan without start_q (checked)", "29.7 / 31.6", "29.8 / 30.2"),
     ("transit: RRT-Connect (shelf + box)", "19.5 / 19.6", "19.7 / 19.2"),
+)
+
+
+#: Round 3 (H2: fewer, cheaper collision checks), medians [ms], two before/after pairs of
+#: ``transit_speed.py 10`` run alternately at load average 0.5-0.6 (calibration row 0.9 ms in
+#: pair 1, 1.2 ms in pair 2); the before runs on a copy of the tree with retarget/world and
+#: retarget/transit.py as committed. What changed: the motion bound from FK with velocity
+#: at a few points plus a certified second-order slack (1.2x the bounding spheres' true
+#: sweep, was 2-2.5x), one vectorised pass over a path's steps, one FK a sample shared by the
+#: fixture follower and the check, OMPL's resolution 0.05 -> 0.1 m. Postures checked: the
+#: straight transit 714 -> 431, approach + interaction 350 -> 127, the whole plan with the
+#: shelf and box 2614 -> 1335 (counted: RRT re-check 1557 -> 790, OMPL 583 -> 318).
+ROUND3_H2 = (
+    ("transit: straight segment (free)", "9.8 / 16.0", "6.9 / 9.4"),
+    ("transit: RRT-Connect (shelf + box)", "20.7 / 31.7", "13.7 / 17.1"),
+    ("whole plan from home (free)", "74.9 / 85.3", "37.3 / 49.3"),
+    ("whole plan from home (shelf + box)", "68.4 / 102.0", "46.3 / 69.7"),
+    ("plan without start_q (checked)", "39.5 / 48.8", "24.0 / 37.9"),
+    ("approach + interaction check", "11.2 / 17.5", "4.2 / 6.7"),
 )
 
 
@@ -108,6 +130,18 @@ def main(argv: list[str]) -> int:
         p = plan_interaction(robot, pred, Placement(0.6), PlanOptions())
         return f"{p.collision.samples} postures checked"
 
+    from retarget.phases import check_path_collisions
+
+    def follow_check(_):
+        rep = check_path_collisions(free, base.joint_path, base.path.labels)
+        return f"{rep.samples} postures checked"
+
+    rrt_path = plan_transit(shelf, robot.q_home, goal, TransitOptions(seed=0)).q
+
+    def recheck(_):
+        shelf.any_collision(rrt_path)
+        return f"{shelf.last_samples} postures checked ({len(rrt_path)} waypoints)"
+
     def one_check(_):
         for _ in range(100):
             shelf.in_collision(robot.q_home)
@@ -119,6 +153,8 @@ def main(argv: list[str]) -> int:
     timed("whole plan from home (free)", whole(()), 30.0)
     timed("whole plan from home (shelf + box)", whole(obs), 30.0)
     timed("plan without start_q (checked)", unphased, None)
+    timed("approach + interaction check", follow_check, None)
+    timed("5 mm re-check of an RRT path", recheck, None)
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     print(f"Panda, pull open drawer at 0.6 m; {n} runs each; load average {load:.2f} on"
           f" {os.cpu_count()} cores")  # fmt: skip
@@ -136,6 +172,11 @@ def main(argv: list[str]) -> int:
     print("round 2, second pass (quiet machine, before / after alternated):")
     for label, before, after in ROUND2_SECOND_PASS:
         print(f"{label:38s} {before:>15s} {after:>15s}")
+    if ROUND3_H2:
+        print()
+        print("round 3, H2 (tighter motion bound, shared-FK follower, OMPL resolution 0.1 m):")
+        for label, before, after in ROUND3_H2:
+            print(f"{label:38s} {before:>15s} {after:>15s}")
     return 0
 
 

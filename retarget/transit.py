@@ -57,13 +57,15 @@ class TransitOptions:
     ``budget`` [s]: wall-clock time for the whole search (OMPL and re-checks). ``seed``:
     OMPL's random seed (the search is repeatable). ``resolution`` [m]: OMPL's motion check
     step, as arm-point motion (converted to a joint-space step with the world's reach
-    weights); the final path is re-checked at the world's ``max_step``. ``simplify``: reduce
-    and shortcut the path found. ``planner``: "rrt_connect".
+    weights); the final path is re-checked at the world's ``max_step``, so this is a speed
+    knob, not a guarantee (0.1 m: 25 % fewer checks than 0.05 m and no more re-searches over
+    24 transits through a shelf, a box and a wall, ``benchmarks/transit_speed.py``).
+    ``simplify``: reduce and shortcut the path found. ``planner``: "rrt_connect".
     """
 
     budget: float = 1.0
     seed: int = 0
-    resolution: float = 0.05
+    resolution: float = 0.1
     simplify: bool = True
     planner: str = "rrt_connect"
 
@@ -82,7 +84,8 @@ class Transit:
 
     ``q`` (N, nq): the joint-space waypoints, start first, goal last (straight segments
     between them); ``method``: "none" (start = goal), "straight" or "rrt_connect";
-    ``success``; ``reason`` None or "transit_not_found" / "goal_in_collision"; ``detail``
+    ``success``; ``reason`` None or "transit_not_found" / "goal_in_collision" / "collision"
+    (the arm's fixed base touches the world); ``detail``
     words; ``straight_hit``: what the straight segment hit (None if it was free);
     ``planning_ms`` [ms]; ``attempts``: OMPL searches run.
     """
@@ -214,6 +217,16 @@ def plan_transit(
     def done(**kw) -> Transit:
         return Transit(planning_ms=1e3 * (time.perf_counter() - t0), **kw)
 
+    fixed = world.fixed_contacts
+    if fixed:  # the base touches the world: every motion collides, no search can help
+        label = ", ".join(f"{a} / {b}" for a, b in fixed[:3])
+        return done(
+            q=np.array([q_start]),
+            method="none",
+            success=False,
+            reason="collision",
+            detail=f"the arm's base is in contact with the world: {label}; move the obstacle",
+        )
     if np.abs(pin.difference(robot.model, q_start, q_goal)).max() < 1e-9:
         return done(q=np.array([q_start]), method="none", success=True)
     goal_pairs = world.contacts(q_goal) if world.in_collision(q_goal, rest) else []

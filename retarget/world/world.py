@@ -18,7 +18,12 @@ handle), :meth:`CollisionWorld.follower` moves the grasped body with the hand.
 
 Motions are checked, not only their ends: between consecutive configurations the check steps
 so that no point of the arm moves more than ``max_step`` [m] (default 5 mm) between checks,
-by the bound of :mod:`retarget.world.motion`.
+by the bound of :mod:`retarget.world.motion`. The arm's fixed geometry (the base link, on no
+joint) is checked against the world once per world (:attr:`CollisionWorld.fixed_contacts`:
+a contact there fails every motion, reported at its first row), and against a body the hand
+moves while it moves. The world's own state functions carry a description (``_Follow``)
+that lets :meth:`CollisionWorld.first_collision` share one FK per sample between the state
+and the check.
 """
 
 from __future__ import annotations
@@ -81,6 +86,19 @@ class CollisionHit:
         return ", ".join(f"{a} / {b}" for a, b in self.pairs[:3]) + " in contact"
 
 
+@dataclass(frozen=True)
+class _Follow:
+    """How a state function of this world (:meth:`CollisionWorld.follower`,
+    :meth:`CollisionWorld.approach_state`) depends on the configuration, for the shared-FK
+    path of :meth:`CollisionWorld.first_collision`: ``body`` the body it moves (None:
+    none), ``pose`` its base-frame pose from the tool's (``pin.SE3`` -> ``pin.SE3``),
+    ``grasping`` a bool or a function of the tool's pose."""
+
+    body: str | None
+    pose: Callable[[pin.SE3], pin.SE3] | None
+    grasping: bool | Callable[[pin.SE3], bool]
+
+
 @dataclass
 class _Entry:
     """One world geometry: its name, the body it belongs to (None: static obstacle), its pose
@@ -121,6 +139,8 @@ class CollisionWorld:
         self.max_step = float(max_step)
         arm = robot.collision_model
         g = arm.copy() if arm is not None else pin.GeometryModel()
+        if _ARM_HULLS and arm is not None:
+            _use_hulls(arm, g)
         self._arm_pairs = non_adjacent_pairs(self.model, arm) if arm is not None else []
         g.removeAllCollisionPairs()
         n_arm = g.ngeoms
@@ -128,6 +148,7 @@ class CollisionWorld:
         self.arm_names = tuple(g.geometryObjects[i].name for i in range(n_arm))
         self._hand = {i for i in range(n_arm) if g.geometryObjects[i].parentJoint == tool_joint}
         self._moving_arm = [i for i in range(n_arm) if g.geometryObjects[i].parentJoint != 0]
+        self._fixed_arm = [i for i in range(n_arm) if g.geometryObjects[i].parentJoint == 0]
         self.entries: list[_Entry] = []
 
         def add(name: str, geom, pose: np.ndarray, body: str | None, local, graspable=False):
@@ -162,10 +183,21 @@ class CollisionWorld:
                 g.addCollisionPair(pin.CollisionPair(i, e.geom_id))
                 if e.graspable and i in self._hand:
                     self._grasp_pairs.append(len(g.collisionPairs) - 1)
+        # The base's geometry against the world: inactive in every per-posture check (it
+        # does not move), checked once (fixed_contacts), and while a body moves (follower).
+        n_moving = len(g.collisionPairs)
+        self._fixed_pairs: list[tuple[int, _Entry]] = []
+        for e in self.entries:
+            for i in self._fixed_arm:
+                g.addCollisionPair(pin.CollisionPair(i, e.geom_id))
+                self._fixed_pairs.append((len(g.collisionPairs) - 1, e))
         self.geometry = g
         self.data = self.model.createData()
         self.geometry_data = pin.GeometryData(g)
-        self.available = len(g.collisionPairs) > 0
+        for k, _ in self._fixed_pairs:
+            self.geometry_data.activeCollisionPairs[k] = False
+        self.available = n_moving > 0 or bool(self._fixed_pairs)
+        self._fixed_contacts: tuple[tuple[str, str], ...] | None = None
         # The naive broad phase (every active pair's AABBs compared): for a world of a few
         # dozen geometries it beats the dynamic AABB tree, whose rebuild per posture costs
         # more than it saves (Panda + drawer + 2 boxes: 15 vs 25 µs a check).
@@ -191,6 +223,10 @@ class CollisionWorld:
         self._grasping = False
         self.last_samples = 0  # configurations checked by the last first_collision
         self.set_state(WorldState())
+        objs = g.geometryObjects  # references held once (the model is not resized again)
+        self._placing_objs = {
+            b: [(objs[gid], local) for gid, local in es] for b, es in self._placing.items()
+        }
 
     # --- state -------------------------------------------------------------------------------
 
@@ -198,6 +234,38 @@ class CollisionWorld:
     def world_names(self) -> tuple[str, ...]:
         """The names of the world geometries (fixture ``body/shape``, support, obstacles)."""
         return tuple(e.name for e in self.entries)
+
+    @property
+    def fixed_contacts(self) -> tuple[tuple[str, str], ...]:
+        """The pairs (arm base geometry, world geometry) in contact with the world at rest:
+        the geometry on no joint (the base link) never moves, so this is checked once per
+        world. Any such pair makes every motion collide (:meth:`first_collision` and
+        :meth:`any_collision` report it at row 0); :meth:`in_collision` and
+        :meth:`contacts` check one posture's moving geometry only."""
+        if self._fixed_contacts is None:
+            self._fixed_contacts = self._fixed_pairs_at_rest()
+        return self._fixed_contacts
+
+    def _fixed_pairs_at_rest(self) -> tuple[tuple[str, str], ...]:
+        """The base pairs in contact with the world at rest, pair by pair."""
+        if not self._fixed_pairs:
+            return ()
+        self.set_state(WorldState())
+        g, gd = self.geometry, self.geometry_data
+        pin.updateGeometryPlacements(self.model, self.data, g, gd, pin.neutral(self.model))
+        names = [o.name for o in g.geometryObjects]
+        out = []
+        for k, _ in self._fixed_pairs:
+            if pin.computeCollision(g, gd, k):
+                cp = g.collisionPairs[k]
+                out.append((names[cp.first], names[cp.second]))
+        return tuple(out)
+
+    def _fixed_hit(self, Q: np.ndarray) -> CollisionHit | None:
+        pairs = self.fixed_contacts
+        if not pairs:
+            return None
+        return CollisionHit(0, 0.0, pairs[0], pairs, np.array(Q[0]))
 
     def set_state(self, state: WorldState | None) -> None:
         """Place the fixture's bodies and switch the grasp pairs for ``state``."""
@@ -275,17 +343,58 @@ class CollisionWorld:
         Q = np.asarray(Q, float)
         if not self.available or len(Q) == 0:
             return None
+        fixed = self._fixed_hit(Q)
+        if fixed is not None:
+            return fixed
         step = self.max_step if max_step is None else float(max_step)
         fn = state if callable(state) else None
         if fn is None:
             self.set_state(state)
         bound = getattr(fn, "bound", None) or self.bound
+        fast: _Follow | None = getattr(fn, "_follow", None)
         model, data, manager = self.model, self.data, self._manager
+        moved: list[int] = []  # base pairs switched on while a body moves
 
-        def hit(q: np.ndarray) -> bool:
-            if fn is not None:
-                self.set_state(fn(q))
-            return bool(pin.computeCollisions(model, data, manager, q, True))
+        if fast is None:
+            if fn is not None:  # a state function of the caller's: any body may move
+                moved = [k for k, e in self._fixed_pairs if e.body is not None]
+                for k in moved:
+                    self.geometry_data.activeCollisionPairs[k] = True
+
+            def hit(q: np.ndarray) -> bool:
+                if fn is not None:
+                    self.set_state(fn(q))
+                return bool(pin.computeCollisions(model, data, manager, q, True))
+
+        else:  # one FK a sample, shared by the state and the check; no WorldState objects
+            g, gd, tool = self.geometry, self.geometry_data, self.robot.tool_frame_id
+            placing = self._placing_objs.get(fast.body, []) if fast.body else []
+            pose, grasp = fast.pose, fast.grasping
+            self.set_state(WorldState(grasping=bool(grasp) if not callable(grasp) else False))
+            if placing:
+                self._state = None  # the body leaves its state's pose: re-placed next time
+                self._displaced = self._displaced | {fast.body}
+                active = gd.activeCollisionPairs
+                moved = [k for k, e in self._fixed_pairs if e.body == fast.body]
+                for k in moved:
+                    active[k] = True
+            update, collide = pin.updateGeometryPlacements, pin.computeCollisions
+            fk, frame = pin.forwardKinematics, pin.updateFramePlacement
+
+            def hit(q: np.ndarray) -> bool:
+                fk(model, data, q)
+                M = frame(model, data, tool)
+                if callable(grasp):
+                    on = grasp(M)
+                    if on != self._grasping:
+                        self._switch_grasp(on)
+                if placing:
+                    B = pose(M)
+                    for obj, local in placing:
+                        obj.placement = B * local
+                update(model, data, g, gd)
+                manager.update(False)
+                return bool(collide(manager, True))
 
         def report(row: int, frac: float, q: np.ndarray) -> CollisionHit:
             pairs = tuple(self.contacts(q))
@@ -293,28 +402,36 @@ class CollisionWorld:
                 pairs = (("?", "?"),)
             return CollisionHit(row, frac, pairs[0], pairs, np.array(q))
 
-        self.last_samples = 1
-        if hit(Q[0]):
-            return report(0, 0.0, Q[0])
-        s1 = bound.speeds(Q[0])
-        for i in range(len(Q) - 1):
-            q0, q1 = Q[i], Q[i + 1]
-            s0, s1 = s1, bound.speeds(q1)
-            fr = bound.fractions(q0, q1, step, s0, s1)
-            last = len(fr) - 1
-            for k, f in enumerate(fr):
-                q = q1 if k == last else pin.interpolate(model, q0, q1, float(f))
-                self.last_samples += 1
-                if hit(q):
-                    return report(i if k < last else i + 1, float(f) if k < last else 0.0, q)
-        return None
+        try:
+            self.last_samples = 1
+            if hit(Q[0]):
+                return report(0, 0.0, Q[0])
+            for i, fr in enumerate(bound.path_fractions(Q, step)):
+                q0, q1 = Q[i], Q[i + 1]
+                last = len(fr) - 1
+                for k, f in enumerate(fr):
+                    q = q1 if k == last else pin.interpolate(model, q0, q1, float(f))
+                    self.last_samples += 1
+                    if hit(q):
+                        return report(i if k < last else i + 1, float(f) if k < last else 0.0, q)
+            return None
+        finally:
+            for k in moved:
+                self.geometry_data.activeCollisionPairs[k] = False
+
+    def _switch_grasp(self, on: bool) -> None:
+        active = self.geometry_data.activeCollisionPairs
+        for k in self._grasp_pairs:
+            active[k] = not on
+        self._grasping = on
+        self._state = None
 
     def samples(self, Q: np.ndarray, *, max_step: float | None = None, state=None) -> int:
         """How many configurations :meth:`first_collision` checks along ``Q`` (N, nq)."""
         Q = np.asarray(Q, float)
         bound = getattr(state, "bound", None) or self.bound
         step = self.max_step if max_step is None else float(max_step)
-        return 1 + sum(len(bound.fractions(Q[i], Q[i + 1], step)) for i in range(len(Q) - 1))
+        return 1 + sum(len(fr) for fr in bound.path_fractions(Q, step))
 
     def any_collision(
         self, Q: np.ndarray, state: WorldState | None = None, *, max_step: float | None = None
@@ -328,6 +445,9 @@ class CollisionWorld:
         Q = np.asarray(Q, float)
         if not self.available or len(Q) == 0:
             return None
+        fixed = self._fixed_hit(Q)
+        if fixed is not None:
+            return fixed
         step = self.max_step if max_step is None else float(max_step)
         self.set_state(state)
         model, data, manager, bound = self.model, self.data, self._manager, self.bound
@@ -349,11 +469,10 @@ class CollisionWorld:
                 if pin.computeCollisions(model, data, manager, q, True):
                     pairs = tuple(self.contacts(q)) or (("?", "?"),)
                     return CollisionHit(i, f, pairs[0], pairs, np.array(q))
-        speeds = [bound.speeds(q) for q in Q]
         # Then every segment's interior, coarse to fine.
         todo: list[tuple[int, float]] = []
-        for i in range(len(Q) - 1):
-            fr = bound.fractions(Q[i], Q[i + 1], step, speeds[i], speeds[i + 1])[:-1]
+        for i, fr in enumerate(bound.path_fractions(Q, step)):
+            fr = fr[:-1]
             todo += [(i, float(fr[k])) for k in _bit_reversed(len(fr))]
         for i, f in todo:
             q = Q[i] if f == 0.0 else pin.interpolate(model, Q[i], Q[i + 1], f)
@@ -394,7 +513,12 @@ class CollisionWorld:
             d = pin.updateFramePlacement(model, data, tool).translation - p_g
             return near if float(d @ d) <= z2 else far
 
+        def within(M: pin.SE3) -> bool:
+            d = M.translation - p_g
+            return float(d @ d) <= z2
+
         approach.bound = self.bound
+        approach._follow = _Follow(None, None, within)
         return approach
 
     def follower(self, q_grasp: np.ndarray) -> Callable[[np.ndarray], WorldState]:
@@ -413,6 +537,7 @@ class CollisionWorld:
         def still(q):
             return grasped
 
+        still._follow = _Follow(None, None, True)
         if fx is None or fx.grasp.kind == "none":
             return still
         body = next((b for b in fx.bodies if b.name == fx.grasp.body), None)
@@ -445,8 +570,7 @@ class CollisionWorld:
             lo, hi = float(j.lower), float(j.upper)
             prismatic = j.kind == "prismatic"
 
-            def follow(q) -> WorldState:
-                M = tool_pose(q)
+            def body_pose(M: pin.SE3) -> tuple[float, pin.SE3]:
                 p = M.translation
                 if prismatic:
                     v = v0 + float((p - p_g) @ axis)
@@ -464,12 +588,15 @@ class CollisionWorld:
                     v = v0 + math.atan2(sin, float(a @ b))
                 v = min(max(v, lo), hi)
                 if prismatic:  # F * (I, v a): the child frame slid along the axis
-                    M = pin.SE3(R_F, t_F + v * axis)
-                else:
-                    M = F * pin.SE3(pin.exp3(v * axis_local), zero)
+                    return v, pin.SE3(R_F, t_F + v * axis)
+                return v, F * pin.SE3(pin.exp3(v * axis_local), zero)
+
+            def follow(q) -> WorldState:
+                v, M = body_pose(tool_pose(q))
                 return WorldState(fixture_q={name: v}, body_poses={bname: M}, grasping=True)
 
             follow.bound = self.bound
+            follow._follow = _Follow(bname, lambda M: body_pose(M)[1], True)
             return follow
         if j.kind == "free":
             rel = M_g.inverse() * pin.SE3(T_b)
@@ -488,8 +615,29 @@ class CollisionWorld:
                     (self._tool_joint, M_shape.act(np.asarray(geom.aabb_center)), geom.aabb_radius)
                 )
             carry.bound = MotionBound(self.model, self._arm_geometry, tuple(extra))
+            carry._follow = _Follow(bname, lambda M: M * rel, True)
             return carry
         return still
+
+
+#: Measurement switch (benchmarks/collision_grid.py --hulls): the arm's meshes as their convex
+#: hulls in the world. Off: a hull covers more than its mesh, so it can change outcomes.
+_ARM_HULLS = False
+_HULLS: dict[tuple[int, int], Any] = {}
+
+
+def _use_hulls(arm: pin.GeometryModel, g: pin.GeometryModel) -> None:
+    """Replace every BVH mesh of ``g`` (a copy of ``arm``) by its convex hull (cached)."""
+    for i, go in enumerate(g.geometryObjects):
+        geom = go.geometry
+        if not type(geom).__name__.startswith("BVHModel"):
+            continue
+        key = (id(arm), i)
+        if key not in _HULLS:
+            mesh = geom.clone()
+            mesh.buildConvexHull(True, "Qt")
+            _HULLS[key] = (arm, mesh.convex)  # arm kept alive: its id stays its own
+        go.geometry = _HULLS[key][1]
 
 
 def _shape_geometry(coal, shape):
