@@ -606,7 +606,10 @@ def _plan_world(
     if q_start is None or joint_path.reached_count < 1:
         return out
     if options.collisions:
-        transit = plan_transit(world, q_start, joint_path.q[0], options.transit)
+        to = options.transit
+        if to.limit_margin_fraction is None:  # the margin the rest of the plan keeps
+            to = replace(to, limit_margin_fraction=options.ik.limit_margin_fraction)
+        transit = plan_transit(world, q_start, joint_path.q[0], to)
     else:  # nothing is checked: the straight segment
         transit = Transit(q=np.array([q_start, joint_path.q[0]]), method="straight", success=True)
     out["transit"] = transit

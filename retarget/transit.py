@@ -45,6 +45,10 @@ __all__ = [
 log = logging.getLogger(__name__)
 
 
+#: The joint-limit margin a transit keeps when none is stated (the IK's default).
+DEFAULT_MARGIN = 0.03
+
+
 class StartPostureError(PlanningError):
     """A start posture (``--start-q`` / ``start_q=``) that cannot be used: wrong length, not
     finite, out of limits or in collision; the message names the joint or the bodies."""
@@ -61,6 +65,10 @@ class TransitOptions:
     knob, not a guarantee (0.1 m: 25 % fewer checks than 0.05 m and no more re-searches over
     24 transits through a shelf, a box and a wall, ``benchmarks/transit_speed.py``).
     ``simplify``: reduce and shortcut the path found. ``planner``: "rrt_connect".
+    ``limit_margin_fraction``: the search space keeps this fraction of each joint's range
+    from its position limits, widened where the start or the goal lies closer (None: the
+    plan's IK margin, ``IkOptions.limit_margin_fraction``, 3 % by default), so that a
+    searched transit brings no joint closer to a limit than the rest of the plan.
     """
 
     budget: float = 1.0
@@ -68,12 +76,18 @@ class TransitOptions:
     resolution: float = 0.1
     simplify: bool = True
     planner: str = "rrt_connect"
+    limit_margin_fraction: float | None = None
 
     def __post_init__(self) -> None:
         if not (isinstance(self.budget, (int, float)) and 0 < self.budget < math.inf):
             raise PlanningError(f"TransitOptions.budget={self.budget!r}: give seconds > 0")
         if not (isinstance(self.resolution, (int, float)) and self.resolution > 0):
             raise PlanningError(f"TransitOptions.resolution={self.resolution!r}: give metres > 0")
+        m = self.limit_margin_fraction
+        if m is not None and not (isinstance(m, (int, float)) and 0 <= m < 0.5):
+            raise PlanningError(
+                f"TransitOptions.limit_margin_fraction={m!r}: give a fraction in [0, 0.5)"
+            )
         if self.planner != "rrt_connect":
             raise PlanningError(f"TransitOptions.planner={self.planner!r}: only 'rrt_connect'")
 
@@ -307,6 +321,12 @@ def _ompl_search(
     lo, hi = robot.angle_limits()
     lo, hi = np.array(lo, float), np.array(hi, float)
     free = ~(np.isfinite(lo) & np.isfinite(hi))
+    keep = ~free & (hi > lo)
+    frac = DEFAULT_MARGIN if o.limit_margin_fraction is None else float(o.limit_margin_fraction)
+    if keep.any() and frac > 0:  # away from the limits, as the IK keeps
+        m = frac * (hi[keep] - lo[keep])
+        lo[keep] = np.minimum(lo[keep] + m, np.minimum(a0[keep], a1[keep]))
+        hi[keep] = np.maximum(hi[keep] - m, np.maximum(a0[keep], a1[keep]))
     if free.any():
         a1 = a1.copy()
         a1[free] = a0[free] + np.angle(np.exp(1j * (a1[free] - a0[free])))

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from predictor.templates import template_prediction
+from retarget.errors import PlanningError
 from retarget.plan import Placement, PlanOptions, plan_interaction
 from retarget.transit import (
     StartPostureError,
@@ -134,3 +135,21 @@ def test_plan_from_start_q_through_the_shelf(panda):
         bad = panda.q_home.copy()
         bad[0] = 3.5
         plan_interaction(panda, pred, Placement(0.6), PlanOptions(), start_q=bad)
+
+
+@pytest.mark.parametrize("frac", [0.03, 0.2])
+def test_searched_transit_keeps_the_joint_margin(panda, drawer, frac):
+    """RRT-Connect searches within the limits less the margin (widened only where the start
+    or the goal lies closer): every joint of every waypoint and of the timed segments
+    between them keeps it."""
+    world = CollisionWorld(panda, drawer.fixture, obstacles_from_json(SHELF_AND_BOX))
+    q0, q1 = panda.q_home, drawer.joint_path.q[0]
+    tr = plan_transit(world, q0, q1, TransitOptions(seed=2, limit_margin_fraction=frac))
+    assert tr.success and tr.method == "rrt_connect"
+    lo, hi = panda.angle_limits()
+    m = frac * (hi - lo)
+    lo_ok = np.minimum(lo + m, np.minimum(q0, q1)) - 1e-9
+    hi_ok = np.maximum(hi - m, np.maximum(q0, q1)) + 1e-9
+    assert np.all(tr.q >= lo_ok) and np.all(tr.q <= hi_ok)  # segments: convex in the box
+    with pytest.raises(PlanningError, match="limit_margin_fraction"):
+        TransitOptions(limit_margin_fraction=0.7)
