@@ -438,6 +438,7 @@ def retreat_path(
         ik.set_free_axes(None)
         ik.reset(q_end)
         rows = [q_end]
+        self_check = checker is not None and checker.available
         for f in fractions:
             target = pin.SE3(T.rotation, T.translation + f * distance * direction)
             if not ik.converge(target, o.tol_position, o.tol_orientation, o.max_iterations):
@@ -445,11 +446,10 @@ def retreat_path(
             q = np.array(ik.q, float)
             if np.abs(pin.difference(model, rows[-1], q)).max() > o.max_joint_jump:
                 break
+            if self_check and checker.in_collision(q):  # no point tracking past it
+                break
             rows.append(q)
         R = np.array(rows)
-        if checker is not None and checker.available and len(R) > 1:
-            k = checker.first_collision(R[1:])
-            R = R if k is None else R[: k + 1]
         if world is not None and len(R) > 1:
             hit = world.first_collision(R, state)
             R = R if hit is None else R[: hit.row + 1]
@@ -492,14 +492,24 @@ def time_pieces(robot, joint_path, labels: Sequence[str], timer) -> tuple[TimedP
     if g_row > 0:
         Qa = Q[: g_row + 1]
         ta = timer(Qa)
-        out.append(TimedPiece("approach", Qa, ta, np.asarray(ta.waypoint_times)[wi[: g + 1]]))
+        out.append(TimedPiece("approach", Qa, ta, _row_times(ta, len(Qa))[wi[: g + 1]]))
     Qb = Q[g_row:]
     tb = timer(Qb)
     first = g + 1 if g_row > 0 else g
-    out.append(
-        TimedPiece("interaction", Qb, tb, np.asarray(tb.waypoint_times)[wi[first:W] - g_row])
-    )
+    out.append(TimedPiece("interaction", Qb, tb, _row_times(tb, len(Qb))[wi[first:W] - g_row]))
     return tuple(out)
+
+
+def _row_times(trajectory: Trajectory, n: int) -> np.ndarray:
+    """(n,) the time [s] at which ``trajectory`` (timed from n rows) passes each row: its
+    ``waypoint_times``, or all 0 when its rows merged into one point (a piece that does not
+    move, e.g. a failed plan's interaction that reached only the grasp and its repeat)."""
+    wt = np.asarray(trajectory.waypoint_times, float)
+    if len(wt) == n:
+        return wt
+    if trajectory.duration == 0.0:
+        return np.zeros(n)
+    raise PlanningError(f"a piece timed from {n} rows has {len(wt)} waypoint times")
 
 
 def build_phases(

@@ -182,3 +182,16 @@ def test_retreat_avoids_the_world_instead_of_being_dropped(panda):
     z = [panda.tool_pose(q).translation[2] for q in s.q[m]]
     assert z[-1] - z[0] == pytest.approx(0.10, abs=1e-4)
     assert resampled_collisions(plan, rate_hz=1000.0) is None
+
+
+def test_failed_plan_whose_interaction_never_moves_is_a_result():
+    """xArm7, mix bowl at 0.8 m, from home: the IK reaches the grasp and its repeat (J[0] = 0)
+    only, so the interaction piece does not move: the plan fails with its reason (it used to
+    raise IndexError timing that piece)."""
+    robot = load_robot("xarm7")
+    plan = plan_interaction(
+        robot, template_prediction("mix bowl"), Placement(0.8), PlanOptions(), start_q="home"
+    )
+    assert not plan.success
+    assert plan.failure["reason"] == "out_of_reach" and plan.failure["waypoint"] == 3
+    assert plan.trajectory is not None and plan.trajectory.duration > 0  # the approach, timed
