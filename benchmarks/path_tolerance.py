@@ -17,6 +17,10 @@ over 2 mm and over 5 mm, the smallest margin, the median plan time and the sub-w
 added. With ``--jerk`` it also plans Panda with ``jerk_limit=True`` and prints the worst
 position / velocity / acceleration / jerk use at 1 kHz.
 
+``--phased`` adds a third planner, ``phased``: the defaults with the collision world, from
+the arm's home posture (``start_q="home"``: transit, approach, grasp, interaction, release,
+retreat), measured on the whole phased trajectory.
+
 ``--drawer`` times only the demo plan (Panda, "pull open drawer", 0.6 m) for each planner.
 
 Run: ``python benchmarks/path_tolerance.py [--robots panda,ur5] [--jerk] [--drawer]``.
@@ -53,10 +57,14 @@ def planners(collisions: bool) -> dict[str, PlanOptions]:
     }
 
 
-def run_arm(name: str, collisions: bool = False) -> dict[str, dict]:
+def run_arm(name: str, collisions: bool = False, phased: bool = False) -> dict[str, dict]:
     robot = robots.load_robot(name)
     out: dict[str, dict] = {}
-    for label, base in planners(collisions).items():
+    configs = planners(collisions)
+    if phased:
+        configs["phased"] = PlanOptions()
+    for label, base in configs.items():
+        start_q = "home" if label == "phased" else None
         dev_mm, dev_deg, margins, times, added, n_fail_tol = [], [], [], [], [], 0
         n = 0
         for cmd in TABLE_VII_COMMANDS:
@@ -65,7 +73,7 @@ def run_arm(name: str, collisions: bool = False) -> dict[str, dict]:
                 for pts in POINTS:
                     opts = replace(base, points=pts)
                     t0 = time.perf_counter()
-                    plan = plan_interaction(robot, pred, Placement(d), opts)
+                    plan = plan_interaction(robot, pred, Placement(d), opts, start_q=start_q)
                     times.append(1e3 * (time.perf_counter() - t0))
                     n += 1
                     f = plan.failure
@@ -159,6 +167,7 @@ def main() -> None:
     ap.add_argument("--robots", default=",".join(ARMS))
     ap.add_argument("--jerk", action="store_true")
     ap.add_argument("--drawer", action="store_true", help="only the demo plan's speed")
+    ap.add_argument("--phased", action="store_true", help="also plan from home, phased")
     ap.add_argument(
         "--collisions",
         action="store_true",
@@ -176,7 +185,7 @@ def main() -> None:
         f" {'added':>9s} {'tol fail':>8s}"
     )
     for name in args.robots.split(","):
-        res = run_arm(name, args.collisions)
+        res = run_arm(name, args.collisions, args.phased)
         for label, r in res.items():
             d = r["dev_mm"]
             if d.size:

@@ -413,7 +413,10 @@ def retreat_path(
     three-quarter and full distance, stopping at the first point it cannot reach, that
     jumps (``max_joint_jump``) or that puts the arm in self-collision; with ``world`` (and the
     world ``state`` the interaction left), a motion touching the world is cut before the
-    contact. The first direction that reaches the full distance is taken, else the one that
+    contact. The motion returned is the straight joint-space segment from ``q_end`` to the
+    last point reached when that segment touches nothing (two rows, timed in closed form;
+    the tool strays a few millimetres from the IK's straight line), else the IK's points.
+    The first direction that reaches the full distance is taken, else the one that
     got farthest (2 cm or more). None when no direction gets that far."""
     import pinocchio as pin
 
@@ -450,10 +453,16 @@ def retreat_path(
                 break
             rows.append(q)
         R = np.array(rows)
-        if world is not None and len(R) > 1:
-            hit = world.first_collision(R, state)
-            R = R if hit is None else R[: hit.row + 1]
-        k = len(R) - 1  # retreat points reached in order
+        if len(R) > 2 and (world is None or world.first_collision(R[[0, -1]], state) is None):
+            # The straight joint-space segment to the last point reached, when it touches
+            # nothing: timed in closed form (the tool within a few mm of the IK's line).
+            k = len(R) - 1
+            R = R[[0, -1]]
+        else:
+            if world is not None and len(R) > 1:
+                hit = world.first_collision(R, state)
+                R = R if hit is None else R[: hit.row + 1]
+            k = len(R) - 1  # retreat points reached in order
         if k < 1 or fractions[k - 1] * distance < 0.02 - 1e-12:
             continue
         found = (R, f"{label}, {fractions[k - 1] * distance:.3f} m")
