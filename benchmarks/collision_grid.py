@@ -7,9 +7,12 @@ against the same world (fixture following the hand, support slab). Prints one ro
 plans, successes, failures by reason, successful plans with a contact at 1 kHz (must be 0),
 and the samples checked per plan.
 
-    python benchmarks/collision_grid.py [ARM ...] [--phased] [--hulls] [--outcomes FILE]
+    python benchmarks/collision_grid.py [ARM ...] [--phased] [--hulls] [--mesh-only]
+        [--outcomes FILE]
 
 ``--hulls``: the arm's meshes as their coal convex hulls (faster checks, more conservative);
+``--mesh-only``: the one-stage mesh check (the two-stage hull screen off: the same answers,
+so the same outcomes, only slower);
 ``--outcomes FILE``: write every plan's outcome (success or failure reason) as JSON lines, to
 compare two runs.
 """
@@ -35,6 +38,10 @@ def main(argv: list[str]) -> int:
         import retarget.world.world as world_module
 
         world_module._ARM_HULLS = True
+    if "--mesh-only" in argv:  # the two-stage check off (measurement and comparison)
+        import retarget.ik.collision as ik_collision
+
+        ik_collision.TWO_STAGE = False
     skip = {argv[argv.index("--outcomes") + 1]} if "--outcomes" in argv else set()
     arms = [a for a in argv if not a.startswith("--") and a not in skip] or sorted(builtin_arms())
     print(f"{'arm':8s} {'plans':>5s} {'ok':>4s} {'1kHz hits':>9s} {'samples/plan':>12s}"

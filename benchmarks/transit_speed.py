@@ -9,6 +9,7 @@ issue: a shelf above the drawer and a box beside the arm. Rows:
 - whole plan (phased, from home), without and with the obstacles: plan_interaction end to
   end (waypoints, IK, TOPP-RA of every phase, collision checks, transit, retreat);
 - plan without start_q (approach + interaction, collision-checked), for reference;
+- 100 checks at home, mesh only (calibration: comparable across rounds) and two-stage;
 - the approach + interaction check alone (``check_path_collisions``: the fixture following
   the hand) and one 5 mm re-check of a fixed RRT path through the shelf scene, with the
   postures each checks.
@@ -81,6 +82,32 @@ ROUND3_H2 = (
 )
 
 
+#: Round 4 (H3: the two-stage check, retarget.ik.collision.HullScreen: the arm's meshes as
+#: qhull convex hulls first, the meshes only where the hulls touch; the same answers, the
+#: same 448 + 448 Table VII plans bit for bit). Instructions counted by callgrind (repeatable
+#: under load), committed tree (a811ce3) / with H3, per check or per plan; whole plans 3 runs
+#: after 2 warm-up runs. Wall clock at load average 1.1-1.5 (the lead and another helper on
+#: the 2 cores) was within the noise for whole plans: median ms of alternated runs below.
+ROUND4_H3_INSTRUCTIONS = (
+    ("transit check (5 mm postures of the RRT path)", "96.3k", "87.6k"),
+    ("approach + interaction, a sample (FK, follower)", "261k", "263k"),
+    ("retreat world check, a sample (hand at drawer)", "813k", "244k"),
+    ("IK self-collision check", "123k", "92k"),
+    ("CollisionWorld() (+ its screen's GeometryData)", "11.5M", "12.7M"),
+    ("whole plan from home (free)", "254.4M", "231.4M"),
+    ("whole plan from home (shelf + box)", "328.1M", "306.6M"),
+)
+ROUND4_H3 = (
+    ("100 collision checks (calibration)", "1.1 / 0.9", "1.2 / 1.3"),
+    ("100 two-stage checks at home", "- / -", "0.8 / 0.8"),
+    ("transit: straight segment (free)", "8.8 / 8.8", "7.5 / 7.0"),
+    ("transit: RRT-Connect (shelf + box)", "19.7 / 17.9", "16.3 / 19.1"),
+    ("whole plan from home (free)", "58.5 / 52.2", "53.8 / 60.8"),
+    ("whole plan from home (shelf + box)", "69.4 / 67.4", "68.6 / 75.4"),
+    ("5 mm re-check of an RRT path", "11.3 / 14.4", "10.8 / 12.2"),
+)
+
+
 def main(argv: list[str]) -> int:
     from predictor.templates import template_prediction
     from retarget.plan import Placement, PlanOptions, plan_interaction
@@ -142,12 +169,28 @@ def main(argv: list[str]) -> int:
         shelf.any_collision(rrt_path)
         return f"{shelf.last_samples} postures checked ({len(rrt_path)} waypoints)"
 
-    def one_check(_):
+    try:  # the one-stage mesh check (a tree before the two-stage check: in_collision is it)
+        from retarget.ik.collision import exact_check
+
+        mesh_check = exact_check(
+            shelf.model, shelf.data, shelf.geometry, shelf.geometry_data, shelf._manager
+        )[0]
+    except ImportError:
+        mesh_check = shelf.in_collision
+
+    def one_check(_):  # the one-stage mesh check: comparable with the earlier rounds' tables
+        shelf.set_state(None)
+        for _ in range(100):
+            mesh_check(robot.q_home)
+        return "100 broad-phase mesh checks at home (machine calibration)"
+
+    def two_stage(_):
         for _ in range(100):
             shelf.in_collision(robot.q_home)
-        return "100 broad-phase checks at home (machine calibration)"
+        return "100 two-stage checks (hulls, then meshes where they touch)"
 
     timed("100 collision checks (calibration)", one_check, None)
+    timed("100 two-stage checks at home", two_stage, None)
     timed("transit: straight segment (free)", straight, 50.0)
     timed("transit: RRT-Connect (shelf + box)", rrt, 50.0)
     timed("whole plan from home (free)", whole(()), 30.0)
@@ -177,6 +220,13 @@ def main(argv: list[str]) -> int:
         print("round 3, H2 (tighter motion bound, shared-FK follower, OMPL resolution 0.1 m):")
         for label, before, after in ROUND3_H2:
             print(f"{label:38s} {before:>15s} {after:>15s}")
+    print()
+    print("round 4, H3 (two-stage hull / mesh check), callgrind instructions, before / after:")
+    for label, before, after in ROUND4_H3_INSTRUCTIONS:
+        print(f"{label:48s} {before:>8s} {after:>8s}")
+    print("round 4, H3, wall-clock medians ms (load 1.1-1.5: whole plans within the noise):")
+    for label, before, after in ROUND4_H3:
+        print(f"{label:38s} {before:>15s} {after:>15s}")
     return 0
 
 

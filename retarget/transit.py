@@ -340,22 +340,19 @@ def _ompl_search(
         bounds.setHigh(i, float(hi[i]))
     space.setBounds(bounds)
     ss = og.SimpleSetup(space)
-    model, data, manager = world.model, world.data, world._manager
     world.set_state(WorldState())
-    compute = pin.computeCollisions
+    check = world._check  # the world's check (two-stage: hulls, then meshes where they touch)
     idx = range(n)
     if robot.model.nq == n:
 
         def valid(state) -> bool:
-            q = np.array([state[i] for i in idx])
-            return not compute(model, data, manager, q, True)
+            return not check(np.array([state[i] for i in idx]))
 
     else:
         configuration = robot.configuration
 
         def valid(state) -> bool:
-            q = configuration(np.array([state[i] for i in idx]))
-            return not compute(model, data, manager, q, True)
+            return not check(configuration(np.array([state[i] for i in idx])))
 
     ss.setStateValidityChecker(valid)
     si = ss.getSpaceInformation()

@@ -6,19 +6,79 @@ same or adjacent joints are dropped again here, on a copy, for models built else
 through coal's naive broad phase (``pinocchio.BroadPhaseManager_NaiveCollisionManager``): about
 9 µs a configuration for the Panda's 75 mesh pairs, against 18 µs with the dynamic AABB tree and
 33 µs pair by pair (the same answers: a broad phase only skips pairs whose boxes are apart).
+
+:class:`HullScreen` makes such a check cheaper with the same answer: the same pairs first on a
+copy of the geometry whose BVH meshes are their convex hulls (GJK on a convex shape is cheaper
+than a BVH traversal), and only where that copy reports a contact the meshes themselves. A hull
+contains its mesh, so hull-free means mesh-free; a contact of the hulls is decided by the
+meshes, so the answer is the mesh answer at every configuration.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
+from typing import Any
+
 import numpy as np
 import pinocchio as pin
 
-__all__ = ["SelfCollisionChecker", "non_adjacent_pairs"]
+__all__ = [
+    "HULL_MARGIN",
+    "HullScreen",
+    "SelfCollisionChecker",
+    "convex_hull",
+    "exact_check",
+    "make_screen",
+    "mesh_only_pairs",
+    "non_adjacent_pairs",
+]
+
+#: Security margin [m] of the hull stage: hulls closer than this count as touching, so that
+#: GJK's tolerance at a grazing hull can never hide a contact of the meshes inside it.
+HULL_MARGIN = 1e-4
+
+#: Switch for the two-stage check (:class:`HullScreen`) in :class:`SelfCollisionChecker` and
+#: :class:`retarget.world.CollisionWorld` (off: the mesh check alone; the same answers).
+TWO_STAGE = True
+
+#: After a hull contact the meshes did not confirm, this many checks go straight to the meshes
+#: (a cost heuristic: false contacts come in runs, e.g. the hand beside the drawer's front; it
+#: changes no answer, both ways give the mesh answer).
+_MESH_RUN = 8
+
+#: A robot gets the two-stage check when its BVH meshes have at most this many vertices in
+#: all: qhull builds their hulls once per process, about 1.2 µs a vertex (Panda's 1.2k: 5 ms;
+#: so101's 199k would cost 0.34 s, more than a one-shot plan saves).
+HULL_VERTEX_BUDGET = 25_000
+
+#: A self pair whose hulls touch while the meshes do not at more than this fraction of
+#: sampled postures (UR arms' base / upper arm, forearm / wrist 2: a fifth to a quarter) is
+#: checked mesh to mesh in the screen too: screening it would send most checks to both stages.
+FALSE_CONTACT_LIMIT = 0.1
+
+#: Hulls kept for this many collision models (a robot's), the oldest dropped first.
+_HULL_MODELS = 16
+_HULLS: dict[int, tuple[Any, dict[Any, Any]]] = {}
 
 
 def non_adjacent_pairs(model: pin.Model, geometry: pin.GeometryModel) -> list:
     """The collision pairs of ``geometry`` whose bodies hang on joints that are neither the
-    same nor parent and child."""
+    same nor parent and child (cached per model and geometry: a world is built per plan)."""
+    key = (id(model), id(geometry), len(geometry.collisionPairs))
+    hit = _PAIRS.get(key)
+    if hit is not None and hit[0] is model and hit[1] is geometry:
+        return list(hit[2])
+    keep = _non_adjacent_pairs(model, geometry)
+    _PAIRS[key] = (model, geometry, tuple(keep))  # both kept alive: their ids stay theirs
+    while len(_PAIRS) > 16:
+        _PAIRS.pop(next(iter(_PAIRS)))
+    return keep
+
+
+_PAIRS: dict[tuple[int, int, int], tuple[Any, Any, tuple]] = {}
+
+
+def _non_adjacent_pairs(model: pin.Model, geometry: pin.GeometryModel) -> list:
     keep = []
     for cp in geometry.collisionPairs:
         ja = geometry.geometryObjects[cp.first].parentJoint
@@ -27,6 +87,273 @@ def non_adjacent_pairs(model: pin.Model, geometry: pin.GeometryModel) -> list:
             continue
         keep.append(cp)
     return keep
+
+
+def _hull_entry(source: pin.GeometryModel) -> tuple[Any, dict]:
+    """The cache entry of ``source``: (the model, {object index or key: value})."""
+    entry = _HULLS.get(id(source))
+    if entry is None or entry[0] is not source:
+        entry = _HULLS[id(source)] = (source, {})  # the model kept alive: its id stays its own
+        while len(_HULLS) > _HULL_MODELS:
+            _HULLS.pop(next(iter(_HULLS)))
+    return entry
+
+
+def convex_hull(source: pin.GeometryModel, index: int):
+    """The convex hull (``coal.ConvexBase``, by qhull) of the BVH mesh of ``source``'s
+    geometry object ``index``, in the mesh's frame, cached per model (the last
+    :data:`_HULL_MODELS`); None when that geometry is not a BVH mesh, qhull finds no hull (a
+    flat mesh) or the hull's local bounding box does not contain the mesh's (the broad phase
+    must never skip a pair for the hull that it would test for the mesh)."""
+    hulls = _hull_entry(source)[1]
+    if index not in hulls:
+        geom = source.geometryObjects[index].geometry
+        hull = None
+        if type(geom).__name__.startswith("BVHModel") and geom.num_vertices >= 4:
+            mesh = geom.clone()
+            mesh.computeLocalAABB()
+            try:  # qhull's hull (buildConvexRepresentation would take the mesh as convex)
+                mesh.buildConvexHull(True, "Qt")
+                hull = mesh.convex
+            except Exception:  # qhull fails on a flat mesh: that object keeps its mesh
+                hull = None
+            if hull is not None:
+                hull.computeLocalAABB()
+                a, b = mesh.aabb_local, hull.aabb_local
+                if not (np.all(b.min_ <= a.min_) and np.all(b.max_ >= a.max_)):
+                    hull = None
+        hulls[index] = hull
+    return hulls[index]
+
+
+def _bvh_vertices(source: pin.GeometryModel) -> int:
+    """The vertices of ``source``'s BVH meshes, all told (cached with its hulls)."""
+    cache = _hull_entry(source)[1]
+    if "vertices" not in cache:
+        cache["vertices"] = sum(
+            int(go.geometry.num_vertices)
+            for go in source.geometryObjects
+            if type(go.geometry).__name__.startswith("BVHModel")
+        )
+    return cache["vertices"]
+
+
+def _sample_postures(model: pin.Model, n: int) -> np.ndarray:
+    """(n, nq) configurations spread over the joint space: each 1-dof joint within its limits
+    (±pi where a limit is infinite, a continuous joint by its angle), other joints neutral.
+    A quasi-random (R_d, golden-ratio) sequence: deterministic, and no numpy.random import on
+    a plan's start-up path."""
+    one, lo, hi, cont = [], [], [], []
+    lower, upper = model.lowerPositionLimit, model.upperPositionLimit
+    for jm in model.joints[1:]:
+        i = jm.idx_q
+        if jm.nq == 1:
+            one.append(i)
+            lo.append(lower[i] if np.isfinite(lower[i]) and lower[i] > -1e10 else -np.pi)
+            hi.append(upper[i] if np.isfinite(upper[i]) and upper[i] < 1e10 else np.pi)
+        elif jm.nq == 2 and jm.nv == 1:  # continuous: (cos, sin)
+            cont.append(i)
+    d = len(one) + len(cont)
+    phi = 2.0
+    for _ in range(30):  # the root of x^(d+1) = x + 1
+        phi = (1.0 + phi) ** (1.0 / (d + 1))
+    alpha = (1.0 / phi) ** np.arange(1, d + 1)
+    U = (0.5 + np.arange(1, n + 1)[:, None] * alpha) % 1.0  # (n, d) in [0, 1)
+    Q = np.tile(pin.neutral(model), (n, 1))
+    if one:
+        Q[:, one] = np.array(lo) + U[:, : len(one)] * (np.array(hi) - np.array(lo))
+    if cont:
+        a = -np.pi + 2 * np.pi * U[:, len(one) :]
+        c = np.array(cont)
+        Q[:, c], Q[:, c + 1] = np.cos(a), np.sin(a)
+    return Q
+
+
+def mesh_only_pairs(model: pin.Model, source: pin.GeometryModel) -> frozenset:
+    """The self pairs (object indices of ``source``, smaller first) whose hulls touch at more
+    than :data:`FALSE_CONTACT_LIMIT` of 32 quasi-random self-collision-free postures (every
+    contact there is a false one): :class:`HullScreen` checks them mesh to mesh. Cached per
+    model, with the hulls."""
+    entry = _hull_entry(source)
+    key = ("mesh_only", id(model))
+    if key not in entry[1]:
+        pairs = non_adjacent_pairs(model, source)
+        found: set[tuple[int, int]] = set()
+        if pairs:
+            mesh = source.copy()
+            mesh.removeAllCollisionPairs()
+            for cp in pairs:
+                mesh.addCollisionPair(cp)
+            hulls = mesh.copy()
+            for i in range(hulls.ngeoms):
+                h = convex_hull(source, i)
+                if h is not None:
+                    hulls.geometryObjects[i].geometry = h
+            md, hd = pin.GeometryData(mesh), pin.GeometryData(hulls)
+            n = hulls.ngeoms
+            hd.setSecurityMargins(hulls, np.full((n, n), HULL_MARGIN), True, False)
+            exact = pin.BroadPhaseManager_NaiveCollisionManager(model, mesh, md)
+            data = model.createData()
+            touch = np.zeros(len(pairs))
+            results = hd.collisionResults
+            free = 0
+            for q in _sample_postures(model, 256):
+                if pin.computeCollisions(model, data, exact, q, True):
+                    continue  # a posture in self-collision: no plan stays there
+                free += 1
+                pin.computeCollisions(model, data, hulls, hd, q, False)
+                touch += [r.isCollision() for r in results]
+                if free == 32:
+                    break
+            for k in np.flatnonzero(touch > FALSE_CONTACT_LIMIT * max(free, 1)):
+                a, b = pairs[int(k)].first, pairs[int(k)].second
+                found.add((min(a, b), max(a, b)))
+        entry[1][key] = frozenset(found)
+    return entry[1][key]
+
+
+def make_screen(model, data, geometry, geometry_data, manager, source, ids):
+    """A :class:`HullScreen` for the exact check given (arguments as its), or None when it
+    would not pay: no arm meshes, or more mesh vertices than :data:`HULL_VERTEX_BUDGET`."""
+    if source is None or not TWO_STAGE or _bvh_vertices(source) > HULL_VERTEX_BUDGET:
+        return None
+    screen = HullScreen(model, data, geometry, geometry_data, manager, source, ids)
+    return screen if screen.hulls else None
+
+
+class HullScreen:
+    """A two-stage collision check with exactly the answer of a mesh check.
+
+    ``geometry`` / ``geometry_data`` / ``manager``: the exact check (a naive broad phase over
+    ``geometry``'s pairs). The screen is a copy of ``geometry`` whose objects ``ids`` (arm
+    meshes of ``source``, the model they were copied from, at the same indices) are their
+    convex hulls, with the same pairs, each with a security margin of :data:`HULL_MARGIN`
+    [m]; the self pairs of :func:`mesh_only_pairs` (their hulls touch at most free postures)
+    are screened between mesh copies of their objects (:attr:`mesh_pairs`). :meth:`check`
+    runs the screen (with the forward kinematics, into ``data``) and, only when it reports a
+    contact, the exact check at the same placements (no second FK). Build it with
+    :func:`make_screen`, which declines robots whose meshes are too big to hull cheaply.
+
+    The answers are the exact check's: a hull contains its mesh and has the same (or a larger)
+    local bounding box, so a pair free in the screen is free for the meshes; a contact in the
+    screen is decided by the meshes. World objects the caller moves must be moved in both
+    models (:attr:`geometry`), and pair activations set through :meth:`set_active`;
+    ``check_placed(before_exact)`` calls ``before_exact()`` (when given) just before the exact
+    stage runs, for a caller that moves the exact model's objects only when they are needed.
+    """
+
+    def __init__(
+        self,
+        model: pin.Model,
+        data: pin.Data,
+        geometry: pin.GeometryModel,
+        geometry_data: pin.GeometryData,
+        manager,
+        source: pin.GeometryModel,
+        ids: Sequence[int],
+    ):
+        hg = geometry.copy()
+        self.hulls = 0
+        for i in ids:
+            hull = convex_hull(source, i)
+            if hull is not None:
+                hg.geometryObjects[i].geometry = hull
+                self.hulls += 1
+        # Chronically touching hull pairs: checked between mesh copies of their two objects
+        # (on the same joints), appended; every pair keeps its index, so activations match.
+        mesh_only = mesh_only_pairs(model, source) if self.hulls else frozenset()
+        pairs = [(cp.first, cp.second) for cp in hg.collisionPairs] if mesh_only else []
+        self.mesh_pairs = [p for p in pairs if (min(p), max(p)) in mesh_only]
+        if self.mesh_pairs:
+            copies: dict[int, int] = {}
+            objs = geometry.geometryObjects
+            for i in sorted({i for p in self.mesh_pairs for i in p}):
+                o = objs[i]
+                copies[i] = hg.addGeometryObject(
+                    pin.GeometryObject(
+                        o.name + "/mesh", o.parentJoint, o.parentFrame, o.placement, o.geometry
+                    )
+                )
+            hg.removeAllCollisionPairs()
+            for a, b in pairs:
+                if (min(a, b), max(a, b)) in mesh_only:
+                    a, b = copies[a], copies[b]
+                hg.addCollisionPair(pin.CollisionPair(a, b))
+        hd = pin.GeometryData(hg)
+        src, dst = geometry_data.activeCollisionPairs, hd.activeCollisionPairs
+        for k in [k for k, on in enumerate(src) if not on]:
+            dst[k] = False
+        n = hg.ngeoms
+        hd.setSecurityMargins(hg, np.full((n, n), HULL_MARGIN), True, False)
+        self.geometry, self.geometry_data = hg, hd
+        self._exact_data = geometry_data
+        self.manager = pin.BroadPhaseManager_NaiveCollisionManager(model, hg, hd)
+        self.hull_hits = 0  # screen contacts (configurations the meshes were asked about)
+        self.false_hits = 0  # of those, the meshes found free
+        col, upd = pin.computeCollisions, pin.updateGeometryPlacements
+        hman = self.manager
+        run = [0]  # checks left to send straight to the meshes
+        screen = self
+
+        def exact_placed(before_exact=None) -> bool:  # the mesh check at data's current FK
+            if before_exact is not None:
+                before_exact()
+            upd(model, data, geometry, geometry_data)
+            manager.update(False)
+            return col(manager, True)
+
+        def check(q: np.ndarray) -> bool:
+            if run[0]:
+                run[0] -= 1
+                return col(model, data, manager, q, True)
+            if not col(model, data, hman, q, True):
+                return False
+            hit = exact_placed()
+            screen.hull_hits += 1
+            if not hit:
+                screen.false_hits += 1
+                run[0] = _MESH_RUN
+            return hit
+
+        def check_placed(before_exact=None) -> bool:  # data holds the configuration's FK
+            if run[0]:
+                run[0] -= 1
+                return exact_placed(before_exact)
+            upd(model, data, hg, hd)
+            hman.update(False)
+            if not col(hman, True):
+                return False
+            hit = exact_placed(before_exact)
+            screen.hull_hits += 1
+            if not hit:
+                screen.false_hits += 1
+                run[0] = _MESH_RUN
+            return hit
+
+        self.check: Callable[[np.ndarray], bool] = check
+        self.check_placed: Callable[..., bool] = check_placed
+
+    def set_active(self, k: int, on: bool) -> None:
+        """Switch pair ``k`` in both models."""
+        self._exact_data.activeCollisionPairs[k] = on
+        self.geometry_data.activeCollisionPairs[k] = on
+
+
+def exact_check(model, data, geometry, geometry_data, manager):
+    """The one-stage (mesh) check as :class:`HullScreen`'s ``check`` / ``check_placed``."""
+    col, upd = pin.computeCollisions, pin.updateGeometryPlacements
+
+    def check(q: np.ndarray) -> bool:
+        return col(model, data, manager, q, True)
+
+    def check_placed(before_exact=None) -> bool:
+        if before_exact is not None:
+            before_exact()
+        upd(model, data, geometry, geometry_data)
+        manager.update(False)
+        return col(manager, True)
+
+    return check, check_placed
 
 
 class SelfCollisionChecker:
@@ -39,7 +366,7 @@ class SelfCollisionChecker:
 
     def __init__(self, robot):
         self.model: pin.Model = robot.model
-        geometry = getattr(robot, "collision_model", None)
+        geometry = source = getattr(robot, "collision_model", None)
         self.available = geometry is not None and len(geometry.collisionPairs) > 0
         if not self.available:
             self.geometry = geometry
@@ -57,6 +384,21 @@ class SelfCollisionChecker:
         self._manager = pin.BroadPhaseManager_NaiveCollisionManager(
             self.model, self.geometry, self.geometry_data
         )
+        # The hulls are cached per the robot's model (a copy keeps its objects' indices).
+        self.screen: HullScreen | None = make_screen(
+            self.model,
+            self.data,
+            geometry,
+            self.geometry_data,
+            self._manager,
+            source,
+            range(geometry.ngeoms),
+        )
+        self._check = (
+            self.screen.check
+            if self.screen is not None
+            else exact_check(self.model, self.data, geometry, self.geometry_data, self._manager)[0]
+        )
         # Pair-by-pair checks (for the names) get their own GeometryData, built once.
         self._pair_data = pin.GeometryData(geometry)
         self._pair_names = [
@@ -68,7 +410,7 @@ class SelfCollisionChecker:
         """True when any pair collides at ``q`` (nq,)."""
         if not self.available:
             return False
-        return bool(pin.computeCollisions(self.model, self.data, self._manager, q, True))
+        return bool(self._check(q))
 
     def colliding_pairs(self, q: np.ndarray) -> list[tuple[str, str]]:
         """The names of the geometry pairs in collision at ``q`` (pair by pair, slower)."""
@@ -83,7 +425,8 @@ class SelfCollisionChecker:
         """Index of the first row of ``qs`` (N, nq) in collision, None if none is."""
         if not self.available:
             return None
+        check = self._check
         for i, q in enumerate(qs):
-            if pin.computeCollisions(self.model, self.data, self._manager, q, True):
+            if check(q):
                 return i
         return None

@@ -24,6 +24,12 @@ a contact there fails every motion, reported at its first row), and against a bo
 moves while it moves. The world's own state functions carry a description (``_Follow``)
 that lets :meth:`CollisionWorld.first_collision` share one FK per sample between the state
 and the check.
+
+Every check of one posture (:meth:`~CollisionWorld.in_collision`, the checks along motions,
+the transit's OMPL validity checks) is two-stage (:class:`retarget.ik.collision.HullScreen`):
+the same pairs with the arm's meshes as their convex hulls first, the meshes only at a posture
+where the hulls touch, with exactly the mesh check's answer (a hull contains its mesh).
+:meth:`~CollisionWorld.contacts` names the pairs from the meshes, pair by pair, as before.
 """
 
 from __future__ import annotations
@@ -37,7 +43,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from ..ik.collision import non_adjacent_pairs
+from ..ik.collision import HullScreen, exact_check, make_screen, non_adjacent_pairs
 from .motion import MotionBound
 from .obstacles import Obstacle
 
@@ -206,6 +212,29 @@ class CollisionWorld:
             if self.available
             else None
         )
+        # The two-stage check (retarget.ik.collision.HullScreen): the arm's meshes as convex
+        # hulls first, the meshes only where the hulls touch; the same answers, cheaper.
+        self.screen: HullScreen | None = None
+        if self.available and not _ARM_HULLS:
+            self.screen = make_screen(
+                self.model, self.data, g, self.geometry_data, self._manager, arm, range(n_arm)
+            )
+        if self.screen is not None:
+            self._check, self._check_placed = self.screen.check, self.screen.check_placed
+            self._actives = (
+                self.geometry_data.activeCollisionPairs,
+                self.screen.geometry_data.activeCollisionPairs,
+            )
+            models = (g, self.screen.geometry)
+        else:
+            self._check, self._check_placed = (
+                exact_check(self.model, self.data, g, self.geometry_data, self._manager)
+                if self.available
+                else (None, None)
+            )
+            self._actives = (self.geometry_data.activeCollisionPairs,)
+            models = (g,)
+        self._models = models
         self._by_body: dict[str, list[_Entry]] = {}
         for e in self.entries:
             if e.body is not None:
@@ -222,11 +251,18 @@ class CollisionWorld:
         self._state: WorldState | None = None
         self._grasping = False
         self.last_samples = 0  # configurations checked by the last first_collision
+        # References held once (the models are not resized again): a moved world object is
+        # moved in the exact model and in the screen's (_placing_objs); first_collision's
+        # shared-FK path moves it in the model checked first (the screen's, when there is
+        # one) at every sample, in the exact one only when the exact stage runs.
+        self._placing_objs, self._placing_first, self._placing_exact = {}, {}, {}
+        objs = [m.geometryObjects for m in models]  # the exact model's first
+        for b, es in self._placing.items():
+            per_model = [[(o[gid], local) for gid, local in es] for o in objs]
+            self._placing_objs[b] = [x for xs in per_model for x in xs]
+            self._placing_first[b] = per_model[-1]
+            self._placing_exact[b] = per_model[0] if len(per_model) > 1 else []
         self.set_state(WorldState())
-        objs = g.geometryObjects  # references held once (the model is not resized again)
-        self._placing_objs = {
-            b: [(objs[gid], local) for gid, local in es] for b, es in self._placing.items()
-        }
 
     # --- state -------------------------------------------------------------------------------
 
@@ -274,9 +310,9 @@ class CollisionWorld:
             return
         self._place(state)
         if state.grasping != self._grasping or self._state is None:
-            active = self.geometry_data.activeCollisionPairs
-            for k in self._grasp_pairs:
-                active[k] = not state.grasping
+            for active in self._actives:
+                for k in self._grasp_pairs:
+                    active[k] = not state.grasping
             self._grasping = state.grasping
         self._state = state
 
@@ -290,16 +326,15 @@ class CollisionWorld:
         if not given and not self._displaced:  # at rest, and already there
             return
         targets = given.keys() | self._displaced if self._displaced else given.keys()
-        objs = self.geometry.geometryObjects
-        placing = self._placing
+        placing = self._placing_objs
         for body in targets:
             entries = placing.get(body)
             if entries is None:
                 continue
             T = given.get(body)
             M = self._rest[body] if T is None else (T if isinstance(T, pin.SE3) else pin.SE3(T))
-            for gid, local in entries:
-                objs[gid].placement = M * local
+            for obj, local in entries:
+                obj.placement = M * local
         self._displaced = {b for b in given if b in placing}
 
     # --- checks ------------------------------------------------------------------------------
@@ -311,7 +346,7 @@ class CollisionWorld:
             self.set_state(state)
         if not self.available:
             return False
-        return bool(pin.computeCollisions(self.model, self.data, self._manager, q, True))
+        return bool(self._check(q))
 
     def contacts(self, q: np.ndarray, state: WorldState | None = None) -> list[tuple[str, str]]:
         """Every pair in contact at ``q`` (names; arm geometry first), pair by pair."""
@@ -352,34 +387,49 @@ class CollisionWorld:
             self.set_state(state)
         bound = getattr(fn, "bound", None) or self.bound
         fast: _Follow | None = getattr(fn, "_follow", None)
-        model, data, manager = self.model, self.data, self._manager
+        model, data = self.model, self.data
         moved: list[int] = []  # base pairs switched on while a body moves
+        lazy: list = []  # the exact model's objects of a body the shared-FK path moves
 
+        actives = self._actives
+        check = self._check
         if fast is None:
             if fn is not None:  # a state function of the caller's: any body may move
                 moved = [k for k, e in self._fixed_pairs if e.body is not None]
-                for k in moved:
-                    self.geometry_data.activeCollisionPairs[k] = True
+                for active in actives:
+                    for k in moved:
+                        active[k] = True
 
             def hit(q: np.ndarray) -> bool:
                 if fn is not None:
                     self.set_state(fn(q))
-                return bool(pin.computeCollisions(model, data, manager, q, True))
+                return bool(check(q))
 
         else:  # one FK a sample, shared by the state and the check; no WorldState objects
-            g, gd, tool = self.geometry, self.geometry_data, self.robot.tool_frame_id
-            placing = self._placing_objs.get(fast.body, []) if fast.body else []
+            tool = self.robot.tool_frame_id
+            placing = self._placing_first.get(fast.body, []) if fast.body else []
+            lazy = self._placing_exact.get(fast.body, []) if fast.body else []
             pose, grasp = fast.pose, fast.grasping
             self.set_state(WorldState(grasping=bool(grasp) if not callable(grasp) else False))
             if placing:
                 self._state = None  # the body leaves its state's pose: re-placed next time
                 self._displaced = self._displaced | {fast.body}
-                active = gd.activeCollisionPairs
                 moved = [k for k, e in self._fixed_pairs if e.body == fast.body]
-                for k in moved:
-                    active[k] = True
-            update, collide = pin.updateGeometryPlacements, pin.computeCollisions
+                for active in actives:
+                    for k in moved:
+                        active[k] = True
+            placed = self._check_placed
             fk, frame = pin.forwardKinematics, pin.updateFramePlacement
+            at: list[pin.SE3 | None] = [None]  # the body's pose at the current sample
+
+            def place_exact() -> None:
+                B = at[0]
+                if B is None:
+                    return
+                for obj, local in lazy:
+                    obj.placement = B * local
+
+            before_exact = place_exact if lazy else None
 
             def hit(q: np.ndarray) -> bool:
                 fk(model, data, q)
@@ -389,12 +439,10 @@ class CollisionWorld:
                     if on != self._grasping:
                         self._switch_grasp(on)
                 if placing:
-                    B = pose(M)
+                    B = at[0] = pose(M)
                     for obj, local in placing:
                         obj.placement = B * local
-                update(model, data, g, gd)
-                manager.update(False)
-                return bool(collide(manager, True))
+                return bool(placed(before_exact))
 
         def report(row: int, frac: float, q: np.ndarray) -> CollisionHit:
             pairs = tuple(self.contacts(q))
@@ -416,13 +464,16 @@ class CollisionWorld:
                         return report(i if k < last else i + 1, float(f) if k < last else 0.0, q)
             return None
         finally:
-            for k in moved:
-                self.geometry_data.activeCollisionPairs[k] = False
+            for active in actives:
+                for k in moved:
+                    active[k] = False
+            if lazy:  # both models leave with the body where the last sample put it
+                place_exact()
 
     def _switch_grasp(self, on: bool) -> None:
-        active = self.geometry_data.activeCollisionPairs
-        for k in self._grasp_pairs:
-            active[k] = not on
+        for active in self._actives:
+            for k in self._grasp_pairs:
+                active[k] = not on
         self._grasping = on
         self._state = None
 
@@ -450,11 +501,11 @@ class CollisionWorld:
             return fixed
         step = self.max_step if max_step is None else float(max_step)
         self.set_state(state)
-        model, data, manager, bound = self.model, self.data, self._manager, self.bound
+        model, bound, check = self.model, self.bound, self._check
         self.last_samples = 0
         for i, q in enumerate(Q):  # the rows first
             self.last_samples += 1
-            if pin.computeCollisions(model, data, manager, q, True):
+            if check(q):
                 pairs = tuple(self.contacts(q)) or (("?", "?"),)
                 return CollisionHit(i, 0.0, pairs[0], pairs, np.array(q))
         # A coarse dyadic pass (1/2, 1/4, 3/4, ... 15/16) over the long segments, before the
@@ -466,7 +517,7 @@ class CollisionWorld:
             for f in _DYADIC:
                 q = pin.interpolate(model, Q[i], Q[i + 1], f)
                 self.last_samples += 1
-                if pin.computeCollisions(model, data, manager, q, True):
+                if check(q):
                     pairs = tuple(self.contacts(q)) or (("?", "?"),)
                     return CollisionHit(i, f, pairs[0], pairs, np.array(q))
         # Then every segment's interior, coarse to fine.
@@ -477,7 +528,7 @@ class CollisionWorld:
         for i, f in todo:
             q = Q[i] if f == 0.0 else pin.interpolate(model, Q[i], Q[i + 1], f)
             self.last_samples += 1
-            if pin.computeCollisions(model, data, manager, q, True):
+            if check(q):
                 pairs = tuple(self.contacts(q)) or (("?", "?"),)
                 return CollisionHit(i, f, pairs[0], pairs, np.array(q))
         return None
