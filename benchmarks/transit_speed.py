@@ -107,6 +107,16 @@ ROUND4_H3 = (
     ("5 mm re-check of an RRT path", "11.3 / 14.4", "10.8 / 12.2"),
 )
 
+#: Session 3 as a whole (the lead): the end of session 2 (5156d81) against this tree, the whole
+#: plan from home, Panda, drawer, 0.6 m. Instructions per plan by callgrind (5 plans after 2
+#: warm-up plans, less a run with none); wall-clock medians of 15, the two trees interleaved in
+#: one sitting (the machine was ~1.9x slower than when session 2 measured 59.6 / 72.5 ms).
+SESSION3 = (
+    ("whole plan, shelf + box: instructions", "561.8M", "304.2M"),
+    ("whole plan, free: wall ms (two sittings)", "121.0 / 105.4", "58.7 / 61.9"),
+    ("whole plan, shelf + box: wall ms (two sittings)", "134.4 / 142.7", "72.4 / 79.9"),
+)
+
 
 def main(argv: list[str]) -> int:
     from predictor.templates import template_prediction
@@ -227,6 +237,10 @@ def main(argv: list[str]) -> int:
     print("round 4, H3, wall-clock medians ms (load 1.1-1.5: whole plans within the noise):")
     for label, before, after in ROUND4_H3:
         print(f"{label:38s} {before:>15s} {after:>15s}")
+    print()
+    print("session 3 in all (end of session 2 / now; interleaved, same sitting):")
+    for label, before, after in SESSION3:
+        print(f"{label:48s} {before:>15s} {after:>15s}")
     return 0
 
 
