@@ -26,8 +26,15 @@ import math
 import numpy as np
 import pinocchio as pin
 
-from .errors import TimingInfeasibleError
-from .timing import TimingOptions, Trajectory, _Coordinates, _layout, _sample_times
+from .timing import (
+    TimingOptions,
+    Trajectory,
+    _at_rest,
+    _Coordinates,
+    _layout,
+    _sample_times,
+    require_limits,
+)
 
 __all__ = ["StraightProfile", "straight_profile", "time_straight"]
 
@@ -79,15 +86,7 @@ def straight_profile(delta: np.ndarray, v: np.ndarray, a: np.ndarray, names) -> 
     acceleration limits ``v``, ``a`` (nv,). Raises :class:`TimingInfeasibleError` (naming the
     joint) when a moving joint has a zero or non-finite limit."""
     moving = np.abs(delta) > 0.0
-    for lim, kind in ((v, "velocity"), (a, "acceleration")):
-        bad = moving & ~(np.isfinite(lim) & (lim > 0))
-        if bad.any():
-            j = int(np.flatnonzero(bad)[0])
-            raise TimingInfeasibleError(
-                f"joint {names[j]!r} moves {abs(float(delta[j])):.3g} along a straight segment"
-                f" but its {kind} limit is {lim[j]!r}: give it a positive {kind} limit",
-                joint=names[j],
-            )
+    require_limits(names, moving, np.abs(delta), v, a, "a straight segment")
     d = np.abs(delta[moving])
     V = float(np.min(v[moving] / d))
     A = float(np.min(a[moving] / d))
@@ -113,26 +112,7 @@ def time_straight(
     x0 = coords.angles(q0[None, :])[0]
     delta = np.asarray(pin.difference(model, q0, q1), float)
     if np.abs(delta).max() <= o.merge_tolerance:  # no motion: at rest, one sample
-        x1 = coords.angles(q1[None, :])
-        zeros = np.zeros_like(x1)
-
-        def still(ts):
-            n = len(np.atleast_1d(ts))
-            z = np.zeros((n, x1.shape[1]))
-            return np.repeat(x1, n, axis=0), z, z.copy()
-
-        return Trajectory(
-            t=np.zeros(1),
-            q=coords.configurations(x1),
-            qd=zeros,
-            qdd=zeros,
-            joint_names=names,
-            q_layout=coords.layout,
-            speed=o.speed,
-            waypoint_times=np.zeros(1),
-            _positions=x1,
-            _spline=still,
-        )
+        return _at_rest(coords.angles(q1[None, :])[0], coords, names, o)
     v = np.asarray(robot.v_max, float) * o.velocity_scale
     a = np.asarray(robot.a_max, float) * o.accel_scale
     prof = straight_profile(delta, v, a, names)

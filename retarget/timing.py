@@ -50,6 +50,7 @@ __all__ = [
     "check_rate",
     "ensure_toppra",
     "geometric_path",
+    "require_limits",
     "time_parameterize",
 ]
 
@@ -897,6 +898,21 @@ def _waypoint_rows(path, n_rows: int) -> np.ndarray:
     return np.arange(n_rows)
 
 
+def require_limits(names, moving, travel, v, a, where: str) -> None:
+    """Raise :class:`TimingInfeasibleError` naming the first joint that ``moving`` (nv,) bool
+    marks as moving (``travel`` (nv,) [rad or m] along ``where``) while its velocity limit
+    ``v`` or acceleration limit ``a`` (nv,) is zero or not finite."""
+    for lim, kind in ((v, "velocity"), (a, "acceleration")):
+        bad = moving & ~(np.isfinite(lim) & (lim > 0))
+        if bad.any():
+            j = int(np.flatnonzero(bad)[0])
+            raise TimingInfeasibleError(
+                f"joint {names[j]!r} moves {float(travel[j]):.3g} along {where} but its"
+                f" {kind} limit is {lim[j]!r}: give it a positive {kind} limit",
+                joint=names[j],
+            )
+
+
 def time_parameterize(
     robot, path, options: TimingOptions | None = None, *, geometric: GeometricPath | None = None
 ) -> Trajectory:
@@ -928,15 +944,7 @@ def time_parameterize(
         return _at_rest(X[0], coords, names, o)
 
     moving = np.abs(X - X[0]).max(axis=0) > o.merge_tolerance
-    for lim, kind in ((v, "velocity"), (a, "acceleration")):
-        bad = moving & ~(np.isfinite(lim) & (lim > 0))
-        if bad.any():
-            j = int(np.flatnonzero(bad)[0])
-            raise TimingInfeasibleError(
-                f"joint {names[j]!r} moves {np.ptp(X[:, j]):.3g} along the path but its"
-                f" {kind} limit is {lim[j]!r}: give it a positive {kind} limit",
-                joint=names[j],
-            )
+    require_limits(names, moving, np.ptp(X, axis=0), v, a, "the path")
     # A joint that does not move needs no limit: a large finite one keeps toppra's maths sane.
     v = np.where(moving, v, 1e6)
     a = np.where(moving, a, 1e6)
