@@ -700,8 +700,8 @@ def keep_on_path(
 
     curves = checked[1] if checked is not None and checked[0] is jp else {}
 
-    def timer(Q) -> object:
-        geo = curves.get(_rows_key(Q))
+    def timer(Q, name: str = "whole") -> object:
+        geo = curves.get(name)
         try:
             return time_parameterize(robot, Q, to, geometric=geo)
         except TrajectoryLimitError as exc:
@@ -715,8 +715,7 @@ def keep_on_path(
     if split_at is not None and _splits(jp, split_at):
         from .phases import PhasePiece, assemble_phases, time_pieces
 
-        labels = ["grasp" if k == split_at else "" for k in range(len(jp.waypoint_index))]
-        pieces = time_pieces(robot, jp, labels, timer)
+        pieces = time_pieces(robot, jp, split_at, timer)
         parts = [PhasePiece(p.name, p.q, 0.0, p.trajectory, p.waypoint_times) for p in pieces]
         trajectory = assemble_phases(robot, parts, to).trajectory
     else:
@@ -802,25 +801,18 @@ class _SplitCurve:
         return out
 
 
-def _rows_key(Q) -> tuple:
-    """What tells apart the row sets timed for one joint path (the whole, or a piece)."""
-    if hasattr(Q, "reached_dense"):
-        return ("path", id(Q))
-    Q = np.asarray(Q)
-    return (Q.shape, Q[0].tobytes(), Q[-1].tobytes())
-
-
 def _curve_ratio(robot, path, jp, to, tol, io, split_at):
     """Per dense interval, the spline's deviation over ``refine`` × the tolerance (1.5 at
     least where it dips into the joint-limit margin); the curve densification seeds from
     (the whole path's spline, or with ``split_at`` the two pieces' own); and the curves by
-    :func:`_rows_key` of the rows they were built on (for the timing to reuse)."""
+    the piece they were built on ("whole", or "approach" and "interaction", as
+    :func:`retarget.phases.time_pieces` names its pieces), for the timing to reuse."""
     from .timing import geometric_path
 
     if split_at is None or not _splits(jp, split_at):
         geo = geometric_path(robot, jp, to)
         parts = [(path, jp, geo)]
-        curves = {_rows_key(jp): geo}
+        curves = {"whole": geo}
     else:
         Q = np.asarray(jp.reached_dense(), float)
         W = int(jp.reached_count)
@@ -834,7 +826,7 @@ def _curve_ratio(robot, path, jp, to, tol, io, split_at):
             (_Poses(path.poses[split_at:W], free), _Rows(Q[r:], wi[split_at:] - r), gb),
         ]
         geo = _SplitCurve(ga, gb)
-        curves = {_rows_key(Q[: r + 1]): ga, _rows_key(Q[r:]): gb}
+        curves = {"approach": ga, "interaction": gb}
     ratios = []
     for sub_path, rows, g in parts:
         dpos, dang = curve_deviation(robot, sub_path, rows, g)

@@ -486,24 +486,25 @@ class TimedPiece:
     waypoint_times: np.ndarray
 
 
-def time_pieces(robot, joint_path, labels: Sequence[str], timer) -> tuple[TimedPiece, ...]:
+def time_pieces(robot, joint_path, grasp: int, timer) -> tuple[TimedPiece, ...]:
     """The approach (pregrasp → grasp rows; none when the grasp is the first row) and the
-    interaction (grasp → last reached row) of ``joint_path``, each timed by ``timer(Q)``
-    (a function of an (N, nq) array giving a :class:`Trajectory` with one waypoint time per
-    row, e.g. :func:`retarget.timing.time_parameterize`), so that the arm stops at the grasp
-    where the gripper closes."""
+    interaction (grasp → last reached row) of ``joint_path``, split at the waypoint of index
+    ``grasp`` and each timed by ``timer(Q, name)`` (a function of an (N, nq) array and the
+    piece's name giving a :class:`Trajectory` with one waypoint time per row, e.g. by
+    :func:`retarget.timing.time_parameterize`), so that the arm stops at the grasp where the
+    gripper closes."""
     Q = np.asarray(joint_path.reached_dense(), float)
     W = int(joint_path.reached_count)
     wi = np.asarray(joint_path.waypoint_index, int)[:W]
-    g = min(grasp_waypoint(labels), W - 1)
+    g = min(int(grasp), W - 1)
     g_row = int(wi[g])
     out: list[TimedPiece] = []
     if g_row > 0:
         Qa = Q[: g_row + 1]
-        ta = timer(Qa)
+        ta = timer(Qa, "approach")
         out.append(TimedPiece("approach", Qa, ta, _row_times(ta, len(Qa))[wi[: g + 1]]))
     Qb = Q[g_row:]
-    tb = timer(Qb)
+    tb = timer(Qb, "interaction")
     first = g + 1 if g_row > 0 else g
     out.append(TimedPiece("interaction", Qb, tb, _row_times(tb, len(Qb))[wi[first:W] - g_row]))
     return tuple(out)
@@ -556,7 +557,7 @@ def build_phases(
             pieces.append(PhasePiece("transit", Tq[i : i + 2]))
     if timed is None:
         timed = time_pieces(
-            robot, joint_path, labels, lambda X: time_parameterize(robot, X, timing)
+            robot, joint_path, g, lambda X, _name: time_parameterize(robot, X, timing)
         )
     by_name = {tp.name: tp for tp in timed}
     for name in ("approach", "interaction"):

@@ -30,6 +30,7 @@ from .timing import (
     TimingOptions,
     Trajectory,
     _at_rest,
+    _clipper,
     _Coordinates,
     _layout,
     _sample_times,
@@ -116,15 +117,11 @@ def time_straight(
     v = np.asarray(robot.v_max, float) * o.velocity_scale
     a = np.asarray(robot.a_max, float) * o.accel_scale
     prof = straight_profile(delta, v, a, names)
-    lo, hi = robot.angle_limits()
-    finite = np.flatnonzero(np.isfinite(lo) & np.isfinite(hi))
-    lo_f, hi_f = lo[finite], hi[finite]
+    clip = _clipper(*robot.angle_limits())  # the ends lie within them; rounding must not leave
 
     def evaluate(ts):
         s, sd, sdd = prof(np.atleast_1d(np.asarray(ts, float)))
-        X = x0[None, :] + s[:, None] * delta[None, :]
-        if finite.size:  # the ends lie within the limits; rounding must not leave them
-            X[:, finite] = np.minimum(np.maximum(X[:, finite], lo_f), hi_f)
+        X = clip(x0[None, :] + s[:, None] * delta[None, :])
         return X, sd[:, None] * delta[None, :], sdd[:, None] * delta[None, :]
 
     T = prof.duration
