@@ -31,6 +31,7 @@ import numpy as np
 import pinocchio as pin
 
 from .errors import PlanningError
+from .ik.options import IkOptions
 from .world import CollisionHit, CollisionWorld, WorldState
 
 __all__ = [
@@ -46,7 +47,7 @@ log = logging.getLogger(__name__)
 
 
 #: The joint-limit margin a transit keeps when none is stated (the IK's default).
-DEFAULT_MARGIN = 0.03
+DEFAULT_MARGIN = IkOptions.limit_margin_fraction
 
 
 class StartPostureError(PlanningError):

@@ -43,7 +43,13 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from ..ik.collision import HullScreen, exact_check, make_screen, non_adjacent_pairs
+from ..ik.collision import (
+    HullScreen,
+    convex_hull,
+    exact_check,
+    make_screen,
+    non_adjacent_pairs,
+)
 from .motion import MotionBound
 from .obstacles import Obstacle
 
@@ -674,21 +680,15 @@ class CollisionWorld:
 #: Measurement switch (benchmarks/collision_grid.py --hulls): the arm's meshes as their convex
 #: hulls in the world. Off: a hull covers more than its mesh, so it can change outcomes.
 _ARM_HULLS = False
-_HULLS: dict[tuple[int, int], Any] = {}
 
 
 def _use_hulls(arm: pin.GeometryModel, g: pin.GeometryModel) -> None:
-    """Replace every BVH mesh of ``g`` (a copy of ``arm``) by its convex hull (cached)."""
+    """Replace every BVH mesh of ``g`` (a copy of ``arm``) by its convex hull (the screen's,
+    :func:`retarget.ik.collision.convex_hull`, cached with it; a mesh without one stays)."""
     for i, go in enumerate(g.geometryObjects):
-        geom = go.geometry
-        if not type(geom).__name__.startswith("BVHModel"):
-            continue
-        key = (id(arm), i)
-        if key not in _HULLS:
-            mesh = geom.clone()
-            mesh.buildConvexHull(True, "Qt")
-            _HULLS[key] = (arm, mesh.convex)  # arm kept alive: its id stays its own
-        go.geometry = _HULLS[key][1]
+        hull = convex_hull(arm, i)
+        if hull is not None:
+            go.geometry = hull
 
 
 def _shape_geometry(coal, shape):
