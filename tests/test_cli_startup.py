@@ -266,9 +266,9 @@ def test_sub_groups_load_and_run(argv, capsys):
     assert "panda" in text
 
 
-def _main_sees(monkeypatch, argv):
+def _main_sees(monkeypatch, argv, ompl=False):
     """The OPENBLAS_NUM_THREADS that ``run`` sees under ``main``, main's exit code, and whether
-    main froze the collector before exiting."""
+    main froze the collector before exiting (``ompl``: OMPL imported, as after a search)."""
     import gc
 
     seen = {}
@@ -279,6 +279,10 @@ def _main_sees(monkeypatch, argv):
 
     monkeypatch.setattr(cli, "run", fake_run)
     monkeypatch.setattr("sys.argv", ["irmt", *argv])
+    if ompl:  # as after a command that ran an OMPL search
+        monkeypatch.setitem(sys.modules, "ompl", sys.modules.get("ompl") or object())
+    else:
+        monkeypatch.delitem(sys.modules, "ompl", raising=False)
     gc.unfreeze()
     try:
         with pytest.raises(SystemExit) as info:
@@ -298,3 +302,9 @@ def test_main_defaults_openblas_to_one_thread_and_freezes_before_exit(monkeypatc
 def test_main_keeps_a_thread_count_the_user_set(monkeypatch):
     monkeypatch.setenv("OPENBLAS_NUM_THREADS", "4")
     assert _main_sees(monkeypatch, ["--help"]) == ("4", 3, True)
+
+
+def test_main_does_not_freeze_after_an_ompl_search(monkeypatch):
+    """nanobind reports OMPL's objects as leaked when the shutdown's collection is skipped."""
+    monkeypatch.setenv("OPENBLAS_NUM_THREADS", "4")
+    assert _main_sees(monkeypatch, ["--help"], ompl=True) == ("4", 3, False)

@@ -153,3 +153,21 @@ def test_searched_transit_keeps_the_joint_margin(panda, drawer, frac):
     assert np.all(tr.q >= lo_ok) and np.all(tr.q <= hi_ok)  # segments: convex in the box
     with pytest.raises(PlanningError, match="limit_margin_fraction"):
         TransitOptions(limit_margin_fraction=0.7)
+
+
+def test_cli_transit_search_exits_quietly(tmp_path):
+    """`irmt plan --start-q home --obstacles` through the shelf searches with OMPL and exits
+    0 with nothing from nanobind on stderr (freezing the collector at exit, as the CLI does
+    otherwise, left OMPL's objects to a "leaked instances" report)."""
+    import subprocess
+    import sys
+
+    obs = tmp_path / "obstacles.json"
+    obs.write_text(json.dumps(SHELF_AND_BOX))
+    out = tmp_path / "out"
+    cmd = [sys.executable, "-m", "retarget.cli", "plan", "--robot", "panda", "--command",
+           "pull open drawer", "--start-q", "home", "--obstacles", str(obs), "--out", str(out)]  # fmt: skip
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert "leaked" not in r.stderr and "nanobind" not in r.stderr
+    assert json.loads((out / "plan.json").read_text())["transit"]["method"] == "rrt_connect"

@@ -349,11 +349,16 @@ def main() -> None:
       (``gc.freeze``): the interpreter's shutdown then skips its collection passes over the
       objects numpy, scipy and pinocchio created, about 0.08 s. Objects are still freed; only
       reference cycles alive at exit are left to the OS (irmt's outputs are closed, and
-      atomically replaced, before this point).
+      atomically replaced, before this point). Not after a command that ran an OMPL search
+      (a transit around obstacles): nanobind would report OMPL's objects as leaked.
     """
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     code = run()
     import gc
 
-    gc.freeze()
+    if "ompl" not in sys.modules:
+        # Not after an OMPL search: its nanobind module objects are freed only by the
+        # shutdown's collection, and nanobind prints a "leaked instances" report to stderr
+        # when that collection is skipped.
+        gc.freeze()
     sys.exit(code)
