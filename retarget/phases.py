@@ -436,12 +436,12 @@ def retreat_path(
     ways = (("back along the approach", back), ("up", up), ("back and up", diag), ("down", -up))
     fractions = (0.25, 0.5, 0.75, 1.0)
     best = None
+    self_check = checker is not None and checker.available
     for label, direction in ways:
         # From q_end only: a retreat on another IK branch would be a new motion, not a retreat.
         ik.set_free_axes(None)
         ik.reset(q_end)
         rows = [q_end]
-        self_check = checker is not None and checker.available
         for f in fractions:
             target = pin.SE3(T.rotation, T.translation + f * distance * direction)
             if not ik.converge(target, o.tol_position, o.tol_orientation, o.max_iterations):
