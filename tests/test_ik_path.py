@@ -88,6 +88,22 @@ def test_same_seed_same_result(panda):
     assert np.array_equal(a.q, b.q) and a.start == b.start
 
 
+def test_a_start_equal_to_home_is_solved_once(panda):
+    """start_q = home (the demo's start): the first pose is solved from it once, not again as
+    the "home" start; the result is the one without a start, iteration for iteration. The
+    drawer's home run self-collides, so the search goes on past the home start."""
+    from predictor.templates import template_prediction
+    from retarget.plan import Placement, plan_interaction
+
+    plan = plan_interaction(panda, template_prediction("pull open drawer"), Placement(0.6))
+    assert plan.joint_path.start not in ("home", "given")  # home's run was not taken
+    given = solve_path(panda, plan.path, q_start=panda.q_home)
+    none = solve_path(panda, plan.path)
+    assert given.success and none.success and given.start == none.start
+    assert np.array_equal(given.q, none.q) and np.array_equal(given.q_dense, none.q_dense)
+    assert given.iterations == none.iterations and given.starts_tried == none.starts_tried
+
+
 def test_least_travel_over_the_starts(panda):
     path = _path(panda, "pull open", start=(0.8, 0.0, 0.5))
     first = solve_path(panda, path)

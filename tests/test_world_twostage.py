@@ -145,6 +145,42 @@ def test_world_check_equals_mesh_check_with_fixture_shelf_and_box(arm):
             assert two.contacts(q, state) == mesh.contacts(q, state)
 
 
+def _pair_by_pair(world, q, state):
+    """Every active pair in contact at ``q``, each pair's narrow phase run (no broad phase)."""
+    world.set_state(state)
+    g = world.geometry
+    gd = pin.GeometryData(g)
+    for k, on in enumerate(world.geometry_data.activeCollisionPairs):
+        gd.activeCollisionPairs[k] = on
+    pin.computeCollisions(world.model, world.model.createData(), g, gd, q, False)
+    names = [o.name for o in g.geometryObjects]
+    return [
+        (names[cp.first], names[cp.second])
+        for k, cp in enumerate(g.collisionPairs)
+        if gd.activeCollisionPairs[k] and gd.collisionResults[k].isCollision()
+    ]
+
+
+def test_contacts_through_the_broad_phase_are_every_pair_in_contact(arm):
+    """contacts() names pairs through the broad phase (results cleared first): the same pairs
+    as each pair's narrow phase, on colliding postures, near contact boundaries, and after a
+    posture with other contacts (no stale result)."""
+    robot, plan = arm
+    world = CollisionWorld(robot, plan.fixture, obstacles_from_json(SHELF_AND_BOX))
+    states = [WorldState(), WorldState(fixture_q={plan.fixture.task_joint: 0.2}, grasping=True)]
+    Q = _postures(robot, 600, seed=21)
+    for state in states:
+        hits = [q for q in Q if world.in_collision(q, state)]
+        assert len(hits) >= 30
+        edges = _boundaries(robot.model, Q[:200], lambda q, s=state: world.in_collision(q, s))
+        counts = []
+        for q in hits[:50] + edges[:20] + [robot.q_home]:
+            ref = _pair_by_pair(world, q, state)
+            assert world.contacts(q, state) == ref
+            counts.append(len(ref))
+        assert max(counts) >= 2 and min(counts) == 0  # several pairs at once; home is free
+
+
 def test_checks_along_motions_are_unchanged(arm):
     """first_collision with the fixture following the hand (the plan's approach and
     interaction), with a fixed state, and any_collision: the same hits, rows and pairs."""
@@ -200,3 +236,46 @@ def test_budget_and_chronically_touching_pairs():
         assert SelfCollisionChecker(load_robot("panda")).screen.mesh_pairs == []
     finally:
         ik_collision.HULL_VERTEX_BUDGET = old
+
+
+def test_screen_hulls_a_joint_or_a_body_as_one_object():
+    """The screen is smaller than the model it screens: Panda's 17 collision objects (the
+    hand and 8 finger boxes on its last joint) are 8 hulls, one a joint; in the drawer world
+    the cabinet's 5 boards are one hull, the drawer's boards one and its handle another (the
+    grasped part apart: the hand may touch it while grasping); each obstacle stays itself.
+    Every point of every member lies inside its group's hull (GJK distance 0)."""
+    import coal
+
+    from retarget.ik.collision import convex_hull, shape_points
+
+    panda = load_robot("panda")
+    checker = SelfCollisionChecker(panda)
+    joints = {o.parentJoint for o in panda.collision_model.geometryObjects}
+    assert panda.collision_model.ngeoms == 17 and len(joints) == 8
+    assert checker.screen.geometry.ngeoms == 8
+    plan = plan_interaction(panda, template_prediction("pull open drawer"), Placement(0.6))
+    world = CollisionWorld(panda, plan.fixture, obstacles_from_json(SHELF_AND_BOX))
+    names = sorted(o.name for o in world.screen.geometry.geometryObjects)
+    world_objects = [n for n in names if not n.startswith("panda")]
+    assert len(world_objects) == 6, world_objects  # cabinet, drawer, handle, slab, 2 obstacles
+    assert {"shelf", "side_box"} <= set(world_objects)
+    # Containment: each member's points, in the group's frame, are inside the group's hull.
+    sm = world.screen._model
+    objs = world.geometry.geometryObjects
+    sphere = coal.Sphere(1e-9)
+    for i, s in sm.obj_of.items():
+        group = world.screen.geometry.geometryObjects[s]
+        if i < panda.collision_model.ngeoms and type(objs[i].geometry).__name__.startswith("BVH"):
+            pts = convex_hull(panda.collision_model, i).points()
+        else:
+            pts = shape_points(objs[i].geometry)
+        if pts is None:
+            continue
+        M = group.placement.inverse() * objs[i].placement
+        for p in np.asarray(pts).reshape(-1, 3)[::7]:
+            req, res = coal.DistanceRequest(), coal.DistanceResult()
+            d = coal.distance(
+                group.geometry, coal.Transform3s(), sphere, coal.Transform3s(np.eye(3), M.act(p)),
+                req, res,
+            )  # fmt: skip
+            assert d <= 1e-7, (objs[i].name, d)

@@ -7,15 +7,17 @@ through coal's naive broad phase (``pinocchio.BroadPhaseManager_NaiveCollisionMa
 9 µs a configuration for the Panda's 75 mesh pairs, against 18 µs with the dynamic AABB tree and
 33 µs pair by pair (the same answers: a broad phase only skips pairs whose boxes are apart).
 
-:class:`HullScreen` makes such a check cheaper with the same answer: the same pairs first on a
-copy of the geometry whose BVH meshes are their convex hulls (GJK on a convex shape is cheaper
-than a BVH traversal), and only where that copy reports a contact the meshes themselves. A hull
-contains its mesh, so hull-free means mesh-free; a contact of the hulls is decided by the
-meshes, so the answer is the mesh answer at every configuration.
+:class:`HullScreen` makes such a check cheaper with the same answer: first a smaller model
+in which the arm's objects on each joint are one convex hull (GJK on a convex shape is cheaper
+than a BVH traversal, and fewer objects make a cheaper broad phase: the Panda's 17 objects are
+10) and a fixture body's shapes one hull, then, only where that model reports a contact, the
+meshes themselves. A hull contains what it screens, so hull-free means mesh-free; a contact of
+the hulls is decided by the meshes, so the answer is the mesh answer at every configuration.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -55,6 +57,11 @@ HULL_VERTEX_BUDGET = 25_000
 #: sampled postures (UR arms' base / upper arm, forearm / wrist 2: a fifth to a quarter) is
 #: checked mesh to mesh in the screen too: screening it would send most checks to both stages.
 FALSE_CONTACT_LIMIT = 0.1
+
+#: The screen hulls the arm's objects on one joint together (one object a joint: fewer
+#: objects for the broad phase, 17 -> 10 on the Panda, whose hand and 8 finger boxes share
+#: its last joint). Off: one hull per mesh (round 4's screen). Either way the same answers.
+GROUP_BY_JOINT = True
 
 #: Hulls kept for this many collision models (a robot's), the oldest dropped first.
 _HULL_MODELS = 16
@@ -169,13 +176,194 @@ def _sample_postures(model: pin.Model, n: int) -> np.ndarray:
     return Q
 
 
+def shape_points(geometry) -> np.ndarray | None:
+    """(P, 3) points in a geometry's own frame whose convex hull contains it: a box's corners,
+    a cylinder's circumscribed 16-gon prism, a sphere's circumscribed cube, a convex's
+    vertices; None for other kinds (a BVH mesh: take its :func:`convex_hull`)."""
+    kind = type(geometry).__name__
+    if kind == "Box":
+        h = np.asarray(geometry.halfSide, float)
+        return _CUBE * h
+    if kind == "Cylinder":
+        r = float(geometry.radius) / math.cos(math.pi / _SIDES)  # the 16-gon holds the circle
+        ring = np.c_[r * np.cos(_ANGLES), r * np.sin(_ANGLES)]
+        h = float(geometry.halfLength)
+        return np.vstack([np.c_[ring, np.full(_SIDES, -h)], np.c_[ring, np.full(_SIDES, h)]])
+    if kind == "Sphere":
+        return _CUBE * float(geometry.radius)
+    if kind.startswith("Convex"):
+        return np.asarray(geometry.points(), float).reshape(-1, 3)
+    return None
+
+
+_CUBE = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], float)
+_SIDES = 16
+_ANGLES = np.arange(_SIDES) * (2 * math.pi / _SIDES)
+
+
+def _hull_of_points(points: np.ndarray):
+    """The convex hull (``coal.ConvexBase``, qhull) of (P, 3) points, local AABB computed."""
+    import coal
+
+    hull = coal.Convex.convexHull(list(np.asarray(points, float)), False, "Qt")
+    hull.computeLocalAABB()
+    return hull
+
+
+class _ScreenModel:
+    """The geometry of a screen: one object per group of ``geometry``'s objects (the convex
+    hull of its members, in its first member's frame and on its joint; a group of one keeps
+    its member's hull or shape) and one screen pair per distinct pair of groups that some
+    collision pair of ``geometry`` joins (``members``: those pairs' indices; ``owner``: each
+    pair's screen pair). Pairs of ``mesh_pairs`` (object indices, smaller first) are screened
+    between mesh copies of their two objects instead, one screen pair each.
+
+    ``points(i)``: hull points of object ``i`` in its own frame, or None (it stays itself);
+    ``hull_of(i)`` a group of one's geometry; ``group_hull(members)`` a larger group's.
+    """
+
+    def __init__(self, geometry, groups, points, hull_of, group_hull, mesh_pairs=frozenset()):
+        objs = geometry.geometryObjects
+        sg = pin.GeometryModel()
+        self.obj_of: dict[int, int] = {}
+        self.leader: list[int] = []  # screen object -> the object whose placement it shares
+        self.hulls = 0
+        grouped = set()
+        for members in groups:
+            members = [i for i in members if points(i) is not None]
+            if not members:
+                continue
+            lead = objs[members[0]]
+            geom = hull_of(members[0]) if len(members) == 1 else group_hull(members)
+            s = sg.addGeometryObject(
+                pin.GeometryObject(
+                    lead.name if len(members) == 1 else lead.name + "/group",
+                    lead.parentJoint,
+                    lead.parentFrame,
+                    lead.placement,
+                    geom,
+                )
+            )
+            self.leader.append(members[0])
+            self.hulls += any(
+                type(objs[i].geometry).__name__.startswith("BVHModel") for i in members
+            )
+            for i in members:
+                self.obj_of[i] = s
+                grouped.add(i)
+        for i in range(geometry.ngeoms):  # the rest as they are
+            if i not in grouped:
+                o = objs[i]
+                same = pin.GeometryObject(
+                    o.name, o.parentJoint, o.parentFrame, o.placement, o.geometry
+                )
+                self.obj_of[i] = sg.addGeometryObject(same)
+                self.leader.append(i)
+        copies: dict[int, int] = {}
+
+        def copy(i: int) -> int:
+            if i not in copies:
+                o = objs[i]
+                copies[i] = sg.addGeometryObject(
+                    pin.GeometryObject(
+                        o.name + "/mesh", o.parentJoint, o.parentFrame, o.placement, o.geometry
+                    )
+                )
+                self.leader.append(i)
+            return copies[i]
+
+        self.members: list[list[int]] = []
+        self.owner: list[int] = []
+        self.mesh_pairs: list[tuple[int, int]] = []
+        keys: dict[tuple, int] = {}
+        for k, cp in enumerate(geometry.collisionPairs):
+            a, b = cp.first, cp.second
+            A, B = self.obj_of[a], self.obj_of[b]
+            if (min(a, b), max(a, b)) in mesh_pairs or A == B:
+                key: tuple = ("mesh", k)
+                A, B = copy(a), copy(b)
+                self.mesh_pairs.append((a, b))
+            else:
+                key = (min(A, B), max(A, B))
+            if key not in keys:
+                keys[key] = len(self.members)
+                self.members.append([])
+                sg.addCollisionPair(pin.CollisionPair(A, B))
+            self.owner.append(keys[key])
+            self.members[keys[key]].append(k)
+        self.mesh_copies = copies
+        self.geometry = sg
+
+
+def _group_hull(geometry: pin.GeometryModel, members: Sequence[int], points):
+    """The hull of objects ``members`` of ``geometry`` (``points(i)``: each one's hull points
+    in its frame), in the first member's frame."""
+    objs = geometry.geometryObjects
+    inv = objs[members[0]].placement.inverse()
+    parts = []
+    for i in members:
+        M = inv * objs[i].placement
+        parts.append(points(i) @ np.asarray(M.rotation).T + np.asarray(M.translation))
+    return _hull_of_points(np.vstack(parts))
+
+
+def _arm_group_hull(source: pin.GeometryModel):
+    """group_hull(members) of :class:`_ScreenModel` for ``source``'s objects, cached with its
+    hulls (a robot's groups are built once per process)."""
+    cache, points = _hull_entry(source)[1], _arm_points(source)
+
+    def group_hull(members: Sequence[int]):
+        key = ("group", tuple(members))
+        if key not in cache:
+            cache[key] = _group_hull(source, members, points)
+        return cache[key]
+
+    return group_hull
+
+
+def _arm_groups(source: pin.GeometryModel, ids) -> list[list[int]]:
+    """``ids`` (objects of ``source``) by joint: one group per joint (:data:`GROUP_BY_JOINT`),
+    else one per object."""
+    if not GROUP_BY_JOINT:
+        return [[i] for i in ids]
+    by_joint: dict[int, list[int]] = {}
+    for i in ids:
+        by_joint.setdefault(int(source.geometryObjects[i].parentJoint), []).append(i)
+    return list(by_joint.values())
+
+
+def _arm_points(source: pin.GeometryModel):
+    """points(i) of :class:`_ScreenModel` for ``source``'s objects: a BVH mesh's hull
+    vertices (:func:`convex_hull`), a shape's :func:`shape_points`, None otherwise."""
+
+    def points(i: int) -> np.ndarray | None:
+        geom = source.geometryObjects[i].geometry
+        if type(geom).__name__.startswith("BVHModel"):
+            hull = convex_hull(source, i)
+            return None if hull is None else np.asarray(hull.points(), float).reshape(-1, 3)
+        return shape_points(geom)
+
+    return points
+
+
+def _arm_hull_of(source: pin.GeometryModel):
+    """hull_of(i) of :class:`_ScreenModel`: a mesh's hull, a shape itself."""
+
+    def hull_of(i: int):
+        geom = source.geometryObjects[i].geometry
+        return convex_hull(source, i) if type(geom).__name__.startswith("BVHModel") else geom
+
+    return hull_of
+
+
 def mesh_only_pairs(model: pin.Model, source: pin.GeometryModel) -> frozenset:
-    """The self pairs (object indices of ``source``, smaller first) whose hulls touch at more
-    than :data:`FALSE_CONTACT_LIMIT` of 32 quasi-random self-collision-free postures (every
+    """The self pairs (object indices of ``source``, smaller first) whose screen objects (the
+    hulls of their joints' objects, :class:`HullScreen`) touch at more than
+    :data:`FALSE_CONTACT_LIMIT` of 32 quasi-random self-collision-free postures (every
     contact there is a false one): :class:`HullScreen` checks them mesh to mesh. Cached per
     model, with the hulls."""
     entry = _hull_entry(source)
-    key = ("mesh_only", id(model))
+    key = ("mesh_only", id(model), GROUP_BY_JOINT)
     if key not in entry[1]:
         pairs = non_adjacent_pairs(model, source)
         found: set[tuple[int, int]] = set()
@@ -184,17 +372,20 @@ def mesh_only_pairs(model: pin.Model, source: pin.GeometryModel) -> frozenset:
             mesh.removeAllCollisionPairs()
             for cp in pairs:
                 mesh.addCollisionPair(cp)
-            hulls = mesh.copy()
-            for i in range(hulls.ngeoms):
-                h = convex_hull(source, i)
-                if h is not None:
-                    hulls.geometryObjects[i].geometry = h
+            sm = _ScreenModel(
+                mesh,
+                _arm_groups(source, range(source.ngeoms)),
+                _arm_points(source),
+                _arm_hull_of(source),
+                _arm_group_hull(source),
+            )
+            hulls = sm.geometry
             md, hd = pin.GeometryData(mesh), pin.GeometryData(hulls)
             n = hulls.ngeoms
             hd.setSecurityMargins(hulls, np.full((n, n), HULL_MARGIN), True, False)
             exact = pin.BroadPhaseManager_NaiveCollisionManager(model, mesh, md)
             data = model.createData()
-            touch = np.zeros(len(pairs))
+            touch = np.zeros(len(sm.members))
             results = hd.collisionResults
             free = 0
             for q in _sample_postures(model, 256):
@@ -205,19 +396,20 @@ def mesh_only_pairs(model: pin.Model, source: pin.GeometryModel) -> frozenset:
                 touch += [r.isCollision() for r in results]
                 if free == 32:
                     break
-            for k in np.flatnonzero(touch > FALSE_CONTACT_LIMIT * max(free, 1)):
-                a, b = pairs[int(k)].first, pairs[int(k)].second
-                found.add((min(a, b), max(a, b)))
+            for s in np.flatnonzero(touch > FALSE_CONTACT_LIMIT * max(free, 1)):
+                for k in sm.members[int(s)]:
+                    a, b = pairs[k].first, pairs[k].second
+                    found.add((min(a, b), max(a, b)))
         entry[1][key] = frozenset(found)
     return entry[1][key]
 
 
-def make_screen(model, data, geometry, geometry_data, manager, source, ids):
+def make_screen(model, data, geometry, geometry_data, manager, source, ids, groups=()):
     """A :class:`HullScreen` for the exact check given (arguments as its), or None when it
     would not pay: no arm meshes, or more mesh vertices than :data:`HULL_VERTEX_BUDGET`."""
     if source is None or not TWO_STAGE or _bvh_vertices(source) > HULL_VERTEX_BUDGET:
         return None
-    screen = HullScreen(model, data, geometry, geometry_data, manager, source, ids)
+    screen = HullScreen(model, data, geometry, geometry_data, manager, source, ids, groups)
     return screen if screen.hulls else None
 
 
@@ -225,19 +417,25 @@ class HullScreen:
     """A two-stage collision check with exactly the answer of a mesh check.
 
     ``geometry`` / ``geometry_data`` / ``manager``: the exact check (a naive broad phase over
-    ``geometry``'s pairs). The screen is a copy of ``geometry`` whose objects ``ids`` (arm
-    meshes of ``source``, the model they were copied from, at the same indices) are their
-    convex hulls, with the same pairs, each with a security margin of :data:`HULL_MARGIN`
-    [m]; the self pairs of :func:`mesh_only_pairs` (their hulls touch at most free postures)
-    are screened between mesh copies of their objects (:attr:`mesh_pairs`). :meth:`check`
-    runs the screen (with the forward kinematics, into ``data``) and, only when it reports a
-    contact, the exact check at the same placements (no second FK). Build it with
-    :func:`make_screen`, which declines robots whose meshes are too big to hull cheaply.
+    ``geometry``'s pairs). The screen is a smaller geometry model: the arm's objects ``ids``
+    (of ``source``, the model they were copied from, at the same indices) as one convex hull
+    per joint (the hull of that joint's mesh hulls and shapes; :data:`GROUP_BY_JOINT`), each
+    of ``groups`` (lists of other objects of ``geometry`` that move together, e.g. one fixture
+    body's shapes) as one hull, every other object as it is. Its pairs: one per pair of screen
+    objects that some pair of ``geometry`` joins, active while any of those is, each with a
+    security margin of :data:`HULL_MARGIN` [m]; the self pairs of :func:`mesh_only_pairs`
+    (their hulls touch at most free postures) are screened between mesh copies of their
+    objects (:attr:`mesh_pairs`). :meth:`check` runs the screen (with the forward kinematics,
+    into ``data``) and, only when it reports a contact, the exact check at the same
+    placements (no second FK). Build it with :func:`make_screen`, which declines robots whose
+    meshes are too big to hull cheaply.
 
-    The answers are the exact check's: a hull contains its mesh and has the same (or a larger)
-    local bounding box, so a pair free in the screen is free for the meshes; a contact in the
-    screen is decided by the meshes. World objects the caller moves must be moved in both
-    models (:attr:`geometry`), and pair activations set through :meth:`set_active`;
+    The answers are the exact check's: a screen object contains its members and has the same
+    (or a larger) local bounding box, so a pair of screen objects apart means every pair of
+    their members apart; a contact in the screen is decided by the meshes. Whoever moves an
+    object of ``geometry`` (a fixture body) moves its screen object too
+    (:meth:`objects_of`: the screen objects of given objects, with the object whose
+    placement each shares), and switches pairs through :meth:`set_active`.
     ``check_placed(before_exact)`` calls ``before_exact()`` (when given) just before the exact
     stage runs, for a caller that moves the exact model's objects only when they are needed.
     """
@@ -251,38 +449,46 @@ class HullScreen:
         manager,
         source: pin.GeometryModel,
         ids: Sequence[int],
+        groups: Sequence[Sequence[int]] = (),
     ):
-        hg = geometry.copy()
-        self.hulls = 0
-        for i in ids:
-            hull = convex_hull(source, i)
-            if hull is not None:
-                hg.geometryObjects[i].geometry = hull
-                self.hulls += 1
-        # Chronically touching hull pairs: checked between mesh copies of their two objects
-        # (on the same joints), appended; every pair keeps its index, so activations match.
-        mesh_only = mesh_only_pairs(model, source) if self.hulls else frozenset()
-        pairs = [(cp.first, cp.second) for cp in hg.collisionPairs] if mesh_only else []
-        self.mesh_pairs = [p for p in pairs if (min(p), max(p)) in mesh_only]
-        if self.mesh_pairs:
-            copies: dict[int, int] = {}
-            objs = geometry.geometryObjects
-            for i in sorted({i for p in self.mesh_pairs for i in p}):
-                o = objs[i]
-                copies[i] = hg.addGeometryObject(
-                    pin.GeometryObject(
-                        o.name + "/mesh", o.parentJoint, o.parentFrame, o.placement, o.geometry
-                    )
-                )
-            hg.removeAllCollisionPairs()
-            for a, b in pairs:
-                if (min(a, b), max(a, b)) in mesh_only:
-                    a, b = copies[a], copies[b]
-                hg.addCollisionPair(pin.CollisionPair(a, b))
+        ids = list(ids)
+        arm_points, arm_hull = _arm_points(source), _arm_hull_of(source)
+        own = set(ids)
+        objs = geometry.geometryObjects
+
+        def points(i: int):
+            if i in own:
+                return arm_points(i)
+            return shape_points(objs[i].geometry)
+
+        def hull_of(i: int):
+            return arm_hull(i) if i in own else objs[i].geometry
+
+        arm_group = _arm_group_hull(source)
+
+        def group_hull(members: Sequence[int]):
+            if all(i in own for i in members):
+                return arm_group(members)
+            return _group_hull(geometry, members, points)
+
+        mesh_only = mesh_only_pairs(model, source)
+        sm = _ScreenModel(
+            geometry,
+            _arm_groups(source, ids) + [list(g) for g in groups],
+            points,
+            hull_of,
+            group_hull,
+            mesh_only,
+        )
+        self.hulls = sm.hulls  # screen objects that hull meshes (0: nothing to gain)
+        self.mesh_pairs = sm.mesh_pairs
+        hg = sm.geometry
         hd = pin.GeometryData(hg)
-        src, dst = geometry_data.activeCollisionPairs, hd.activeCollisionPairs
-        for k in [k for k, on in enumerate(src) if not on]:
-            dst[k] = False
+        self._model = sm
+        self._fine = list(geometry_data.activeCollisionPairs)
+        active = hd.activeCollisionPairs
+        for s, ks in enumerate(sm.members):
+            active[s] = any(self._fine[k] for k in ks)
         n = hg.ngeoms
         hd.setSecurityMargins(hg, np.full((n, n), HULL_MARGIN), True, False)
         self.geometry, self.geometry_data = hg, hd
@@ -334,9 +540,27 @@ class HullScreen:
         self.check_placed: Callable[..., bool] = check_placed
 
     def set_active(self, k: int, on: bool) -> None:
-        """Switch pair ``k`` in both models."""
+        """Switch pair ``k`` of the exact model, and its screen pair: active while any of
+        the pairs it screens is."""
         self._exact_data.activeCollisionPairs[k] = on
-        self.geometry_data.activeCollisionPairs[k] = on
+        fine = self._fine
+        fine[k] = on
+        s = self._model.owner[k]
+        self.geometry_data.activeCollisionPairs[s] = on or any(
+            fine[j] for j in self._model.members[s]
+        )
+
+    def objects_of(self, ids: Sequence[int]) -> list[tuple[Any, int]]:
+        """The screen objects holding the objects ``ids`` of the exact model (each once), with
+        the object (of ``ids``' model) whose placement each takes: (GeometryObject, index)."""
+        sm, objs = self._model, self.geometry.geometryObjects
+        out, seen = [], set()
+        for i in ids:
+            for s in [sm.obj_of[i]] + ([sm.mesh_copies[i]] if i in sm.mesh_copies else []):
+                if s not in seen:
+                    seen.add(s)
+                    out.append((objs[s], sm.leader[s]))
+        return out
 
 
 def exact_check(model, data, geometry, geometry_data, manager):

@@ -440,14 +440,21 @@ class PathSolver:
         solutions: list[np.ndarray] = []
         fallback: tuple[float, str, np.ndarray] | None = None
         misses = 0
+        seen: dict[bytes, bool] = {}  # seed -> converged (the solve is deterministic)
         for name, seed in starts:
             done = [r for r in runs if r.success]
             if len(solutions) >= max_starts or len(done) >= least_of:
                 break
             if misses >= o.first_pose_attempts:
                 break  # that many starts in a row missed the first pose: out of reach
+            key = np.asarray(seed, float).tobytes()
+            if key in seen:  # a seed tried already (home given as the start): its outcome
+                misses = 0 if seen[key] else misses + 1  # again, a duplicate solution
+                continue
             ik.reset(seed)
-            if not ik.converge(T0, o.tol_position, o.tol_orientation, o.first_max_iterations):
+            ok = ik.converge(T0, o.tol_position, o.tol_orientation, o.first_max_iterations)
+            seen[key] = ok
+            if not ok:
                 misses += 1
                 err = ik.problem.position_error + ik.problem.orientation_error
                 if fallback is None or err < fallback[0]:

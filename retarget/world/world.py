@@ -27,8 +27,9 @@ and the check.
 
 Every check of one posture (:meth:`~CollisionWorld.in_collision`, the checks along motions,
 the transit's OMPL validity checks) is two-stage (:class:`retarget.ik.collision.HullScreen`):
-the same pairs with the arm's meshes as their convex hulls first, the meshes only at a posture
-where the hulls touch, with exactly the mesh check's answer (a hull contains its mesh).
+first the arm's objects as one convex hull a joint and each fixture body's shapes (its grasped
+part apart) as one hull, the meshes only at a posture where those touch, with exactly the mesh
+check's answer (a hull contains what it screens).
 :meth:`~CollisionWorld.contacts` names the pairs from the meshes, pair by pair, as before.
 """
 
@@ -219,18 +220,26 @@ class CollisionWorld:
             else None
         )
         # The two-stage check (retarget.ik.collision.HullScreen): the arm's meshes as convex
-        # hulls first, the meshes only where the hulls touch; the same answers, cheaper.
+        # hulls (one a joint) and each fixture body's shapes as one hull first, the meshes
+        # only where those touch; the same answers, cheaper.
         self.screen: HullScreen | None = None
         if self.available and not _ARM_HULLS:
+            bodies: dict[tuple[str, bool], list[int]] = {}
+            for e in self.entries:  # a body's shapes move together; the grasped part apart
+                if e.body is not None:
+                    bodies.setdefault((e.body, e.graspable), []).append(e.geom_id)
             self.screen = make_screen(
-                self.model, self.data, g, self.geometry_data, self._manager, arm, range(n_arm)
+                self.model,
+                self.data,
+                g,
+                self.geometry_data,
+                self._manager,
+                arm,
+                range(n_arm),
+                list(bodies.values()),
             )
         if self.screen is not None:
             self._check, self._check_placed = self.screen.check, self.screen.check_placed
-            self._actives = (
-                self.geometry_data.activeCollisionPairs,
-                self.screen.geometry_data.activeCollisionPairs,
-            )
             models = (g, self.screen.geometry)
         else:
             self._check, self._check_placed = (
@@ -238,7 +247,6 @@ class CollisionWorld:
                 if self.available
                 else (None, None)
             )
-            self._actives = (self.geometry_data.activeCollisionPairs,)
             models = (g,)
         self._models = models
         self._by_body: dict[str, list[_Entry]] = {}
@@ -257,17 +265,23 @@ class CollisionWorld:
         self._state: WorldState | None = None
         self._grasping = False
         self.last_samples = 0  # configurations checked by the last first_collision
+        self._names: list[str] | None = None  # geometry names, for contacts
         # References held once (the models are not resized again): a moved world object is
         # moved in the exact model and in the screen's (_placing_objs); first_collision's
         # shared-FK path moves it in the model checked first (the screen's, when there is
         # one) at every sample, in the exact one only when the exact stage runs.
         self._placing_objs, self._placing_first, self._placing_exact = {}, {}, {}
-        objs = [m.geometryObjects for m in models]  # the exact model's first
+        exact_objs = g.geometryObjects
         for b, es in self._placing.items():
-            per_model = [[(o[gid], local) for gid, local in es] for o in objs]
-            self._placing_objs[b] = [x for xs in per_model for x in xs]
-            self._placing_first[b] = per_model[-1]
-            self._placing_exact[b] = per_model[0] if len(per_model) > 1 else []
+            exact = [(exact_objs[gid], local) for gid, local in es]
+            if self.screen is None:
+                first, rest = exact, []
+            else:  # the screen's objects of the body: each at its leader's placement
+                held = self.screen.objects_of([gid for gid, _ in es])
+                first, rest = [(o, self._local[i]) for o, i in held], exact
+            self._placing_objs[b] = rest + first
+            self._placing_first[b] = first
+            self._placing_exact[b] = rest
         self.set_state(WorldState())
 
     # --- state -------------------------------------------------------------------------------
@@ -316,9 +330,7 @@ class CollisionWorld:
             return
         self._place(state)
         if state.grasping != self._grasping or self._state is None:
-            for active in self._actives:
-                for k in self._grasp_pairs:
-                    active[k] = not state.grasping
+            self._activate(self._grasp_pairs, not state.grasping)
             self._grasping = state.grasping
         self._state = state
 
@@ -361,11 +373,19 @@ class CollisionWorld:
         if not self.available:
             return []
         g, gd = self.geometry, self.geometry_data
-        pin.computeCollisions(self.model, self.data, g, gd, q, False)
+        results = gd.collisionResults
+        # Through the broad phase, every pair: a pair whose boxes are apart is not in contact
+        # (the same pairs as pair by pair, 30x cheaper). The manager leaves the results of
+        # pairs it skips as they were: cleared first.
+        for r in results:
+            r.clear()
+        pin.computeCollisions(self.model, self.data, self._manager, q, False)
+        if self._names is None:
+            self._names = [o.name for o in g.geometryObjects]
+        names, active = self._names, gd.activeCollisionPairs
         out = []
-        names = [o.name for o in g.geometryObjects]
         for k, cp in enumerate(g.collisionPairs):
-            if gd.activeCollisionPairs[k] and gd.collisionResults[k].isCollision():
+            if active[k] and results[k].isCollision():
                 out.append((names[cp.first], names[cp.second]))
         return out
 
@@ -397,14 +417,11 @@ class CollisionWorld:
         moved: list[int] = []  # base pairs switched on while a body moves
         lazy: list = []  # the exact model's objects of a body the shared-FK path moves
 
-        actives = self._actives
         check = self._check
         if fast is None:
             if fn is not None:  # a state function of the caller's: any body may move
                 moved = [k for k, e in self._fixed_pairs if e.body is not None]
-                for active in actives:
-                    for k in moved:
-                        active[k] = True
+                self._activate(moved, True)
 
             def hit(q: np.ndarray) -> bool:
                 if fn is not None:
@@ -421,9 +438,7 @@ class CollisionWorld:
                 self._state = None  # the body leaves its state's pose: re-placed next time
                 self._displaced = self._displaced | {fast.body}
                 moved = [k for k, e in self._fixed_pairs if e.body == fast.body]
-                for active in actives:
-                    for k in moved:
-                        active[k] = True
+                self._activate(moved, True)
             placed = self._check_placed
             fk, frame = pin.forwardKinematics, pin.updateFramePlacement
             at: list[pin.SE3 | None] = [None]  # the body's pose at the current sample
@@ -470,16 +485,23 @@ class CollisionWorld:
                         return report(i if k < last else i + 1, float(f) if k < last else 0.0, q)
             return None
         finally:
-            for active in actives:
-                for k in moved:
-                    active[k] = False
+            self._activate(moved, False)
             if lazy:  # both models leave with the body where the last sample put it
                 place_exact()
 
+    def _activate(self, pairs: Sequence[int], on: bool) -> None:
+        """Switch the collision pairs ``pairs`` (indices of :attr:`geometry`'s) in the exact
+        model and the screen."""
+        if self.screen is not None:
+            for k in pairs:
+                self.screen.set_active(k, on)
+        else:
+            active = self.geometry_data.activeCollisionPairs
+            for k in pairs:
+                active[k] = on
+
     def _switch_grasp(self, on: bool) -> None:
-        for active in self._actives:
-            for k in self._grasp_pairs:
-                active[k] = not on
+        self._activate(self._grasp_pairs, not on)
         self._grasping = on
         self._state = None
 
