@@ -202,12 +202,26 @@ _ANGLES = np.arange(_SIDES) * (2 * math.pi / _SIDES)
 
 
 def _hull_of_points(points: np.ndarray):
-    """The convex hull (``coal.ConvexBase``, qhull) of (P, 3) points, local AABB computed."""
+    """The convex hull (``coal.ConvexBase``, qhull) of (P, 3) points, local AABB computed.
+
+    Cached by the points rounded to 1 nm (a fixture body's shapes, in its first shape's frame,
+    are the same for every plan of that fixture up to rounding): a cached hull may miss a
+    point by 1 nm, far inside the screen's :data:`HULL_MARGIN`, so it still screens."""
     import coal
 
-    hull = coal.Convex.convexHull(list(np.asarray(points, float)), False, "Qt")
-    hull.computeLocalAABB()
+    P = np.asarray(points, float)
+    key = np.round(P, 9).tobytes()
+    hull = _POINT_HULLS.get(key)
+    if hull is None:
+        hull = coal.Convex.convexHull(list(P), False, "Qt")
+        hull.computeLocalAABB()
+        _POINT_HULLS[key] = hull
+        while len(_POINT_HULLS) > 64:
+            _POINT_HULLS.pop(next(iter(_POINT_HULLS)))
     return hull
+
+
+_POINT_HULLS: dict[bytes, Any] = {}
 
 
 class _ScreenModel:
@@ -220,9 +234,12 @@ class _ScreenModel:
 
     ``points(i)``: hull points of object ``i`` in its own frame, or None (it stays itself);
     ``hull_of(i)`` a group of one's geometry; ``group_hull(members)`` a larger group's.
+    ``pairs``: ``geometry``'s collision pairs as (first, second) (default: read from it).
     """
 
-    def __init__(self, geometry, groups, points, hull_of, group_hull, mesh_pairs=frozenset()):
+    def __init__(
+        self, geometry, groups, points, hull_of, group_hull, mesh_pairs=frozenset(), pairs=None
+    ):
         objs = geometry.geometryObjects
         sg = pin.GeometryModel()
         self.obj_of: dict[int, int] = {}
@@ -276,15 +293,17 @@ class _ScreenModel:
         self.owner: list[int] = []
         self.mesh_pairs: list[tuple[int, int]] = []
         keys: dict[tuple, int] = {}
-        for k, cp in enumerate(geometry.collisionPairs):
-            a, b = cp.first, cp.second
-            A, B = self.obj_of[a], self.obj_of[b]
-            if (min(a, b), max(a, b)) in mesh_pairs or A == B:
+        if pairs is None:
+            pairs = [(cp.first, cp.second) for cp in geometry.collisionPairs]
+        obj_of = self.obj_of
+        for k, (a, b) in enumerate(pairs):
+            A, B = obj_of[a], obj_of[b]
+            if A == B or (mesh_pairs and (min(a, b), max(a, b)) in mesh_pairs):
                 key: tuple = ("mesh", k)
                 A, B = copy(a), copy(b)
                 self.mesh_pairs.append((a, b))
             else:
-                key = (min(A, B), max(A, B))
+                key = (A, B) if A < B else (B, A)
             if key not in keys:
                 keys[key] = len(self.members)
                 self.members.append([])
@@ -404,12 +423,12 @@ def mesh_only_pairs(model: pin.Model, source: pin.GeometryModel) -> frozenset:
     return entry[1][key]
 
 
-def make_screen(model, data, geometry, geometry_data, manager, source, ids, groups=()):
+def make_screen(model, data, geometry, geometry_data, manager, source, ids, groups=(), pairs=None):
     """A :class:`HullScreen` for the exact check given (arguments as its), or None when it
     would not pay: no arm meshes, or more mesh vertices than :data:`HULL_VERTEX_BUDGET`."""
     if source is None or not TWO_STAGE or _bvh_vertices(source) > HULL_VERTEX_BUDGET:
         return None
-    screen = HullScreen(model, data, geometry, geometry_data, manager, source, ids, groups)
+    screen = HullScreen(model, data, geometry, geometry_data, manager, source, ids, groups, pairs)
     return screen if screen.hulls else None
 
 
@@ -450,6 +469,7 @@ class HullScreen:
         source: pin.GeometryModel,
         ids: Sequence[int],
         groups: Sequence[Sequence[int]] = (),
+        pairs: Sequence[tuple[int, int]] | None = None,
     ):
         ids = list(ids)
         arm_points, arm_hull = _arm_points(source), _arm_hull_of(source)
@@ -479,6 +499,7 @@ class HullScreen:
             hull_of,
             group_hull,
             mesh_only,
+            pairs,
         )
         self.hulls = sm.hulls  # screen objects that hull meshes (0: nothing to gain)
         self.mesh_pairs = sm.mesh_pairs
@@ -486,9 +507,11 @@ class HullScreen:
         hd = pin.GeometryData(hg)
         self._model = sm
         self._fine = list(geometry_data.activeCollisionPairs)
+        # Per screen pair, how many of the pairs it screens are active (it is while any is).
+        self._on = [sum(self._fine[k] for k in ks) for ks in sm.members]
         active = hd.activeCollisionPairs
-        for s, ks in enumerate(sm.members):
-            active[s] = any(self._fine[k] for k in ks)
+        for s, n_on in enumerate(self._on):
+            active[s] = n_on > 0
         n = hg.ngeoms
         hd.setSecurityMargins(hg, np.full((n, n), HULL_MARGIN), True, False)
         self.geometry, self.geometry_data = hg, hd
@@ -543,12 +566,12 @@ class HullScreen:
         """Switch pair ``k`` of the exact model, and its screen pair: active while any of
         the pairs it screens is."""
         self._exact_data.activeCollisionPairs[k] = on
-        fine = self._fine
-        fine[k] = on
+        if self._fine[k] == on:
+            return
+        self._fine[k] = on
         s = self._model.owner[k]
-        self.geometry_data.activeCollisionPairs[s] = on or any(
-            fine[j] for j in self._model.members[s]
-        )
+        self._on[s] += 1 if on else -1
+        self.geometry_data.activeCollisionPairs[s] = self._on[s] > 0
 
     def objects_of(self, ids: Sequence[int]) -> list[tuple[Any, int]]:
         """The screen objects holding the objects ``ids`` of the exact model (each once), with

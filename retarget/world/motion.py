@@ -209,9 +209,8 @@ class MotionBound:
         V = np.empty((len(points), len(uj), 6))
         for p, q in enumerate(points):
             pin.forwardKinematics(m, d, q, dvs[p])
-            v = d.v
-            for u, k in enumerate(uj):
-                V[p, u] = v[k].np  # a copy: .np is a view into data, overwritten by the next FK
+            v = d.v.tolist()  # one conversion: indexing d.v copies a Motion per access
+            V[p] = [v[k].np for k in uj]
         V = V[:, self._jsel]  # (P, G, 6): local linear, angular
         c = self._centre_arr
         wx, wy, wz = V[..., 3], V[..., 4], V[..., 5]

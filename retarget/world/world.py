@@ -188,22 +188,23 @@ class CollisionWorld:
         for ob in self.obstacles:
             add(ob.name, ob.geometry(), ob.pose, None, ob.pose)
 
-        for cp in self._arm_pairs:
-            g.addCollisionPair(pin.CollisionPair(cp.first, cp.second))
+        pairs: list[tuple[int, int]] = [(cp.first, cp.second) for cp in self._arm_pairs]
         self._grasp_pairs: list[int] = []
         for e in self.entries:
             for i in self._moving_arm:
-                g.addCollisionPair(pin.CollisionPair(i, e.geom_id))
                 if e.graspable and i in self._hand:
-                    self._grasp_pairs.append(len(g.collisionPairs) - 1)
+                    self._grasp_pairs.append(len(pairs))
+                pairs.append((i, e.geom_id))
         # The base's geometry against the world: inactive in every per-posture check (it
         # does not move), checked once (fixed_contacts), and while a body moves (follower).
-        n_moving = len(g.collisionPairs)
+        n_moving = len(pairs)
         self._fixed_pairs: list[tuple[int, _Entry]] = []
         for e in self.entries:
             for i in self._fixed_arm:
-                g.addCollisionPair(pin.CollisionPair(i, e.geom_id))
-                self._fixed_pairs.append((len(g.collisionPairs) - 1, e))
+                self._fixed_pairs.append((len(pairs), e))
+                pairs.append((i, e.geom_id))
+        for a, b in pairs:
+            g.addCollisionPair(pin.CollisionPair(a, b))
         self.geometry = g
         self.data = self.model.createData()
         self.geometry_data = pin.GeometryData(g)
@@ -237,6 +238,7 @@ class CollisionWorld:
                 arm,
                 range(n_arm),
                 list(bodies.values()),
+                pairs,
             )
         if self.screen is not None:
             self._check, self._check_placed = self.screen.check, self.screen.check_placed
