@@ -175,3 +175,25 @@ def test_malformed_json_is_a_fixture_error():
     del d["grasp"]
     with pytest.raises(FixtureError, match="malformed"):
         Fixture.from_json(d)
+
+
+@pytest.mark.parametrize(
+    ("rotation", "ok"),
+    [
+        (np.eye(3), True),
+        (np.diag([1.0, -1.0, -1.0]), True),  # a half turn about x
+        (np.eye(3) + 2e-6, False),  # off orthonormal by more than 1e-6
+        (np.diag([1.0, 1.0, -1.0]), False),  # a reflection: det -1
+        (np.eye(3) * (1 + 4e-7), True),  # within the tolerance
+    ],
+)
+def test_a_shape_origin_must_be_a_rotation(rotation, ok):
+    """Shape origins are checked as rotations: orthonormal to 1e-6 and not a reflection."""
+    from retarget.fixtures.model import Shape, transform
+
+    origin = transform(rotation, (0.1, 0.0, 0.2))
+    if ok:
+        assert np.array_equal(Shape("s", "box", (0.1, 0.1, 0.1), origin).origin, origin)
+    else:
+        with pytest.raises(FixtureError, match="rotation"):
+            Shape("s", "box", (0.1, 0.1, 0.1), origin)
