@@ -268,6 +268,10 @@ class CollisionWorld:
         self._grasping = False
         self.last_samples = 0  # configurations checked by the last first_collision
         self._names: list[str] | None = None  # geometry names, for contacts
+        # Revolute and prismatic joints only: interpolation is q0 + f (q1 - q0).
+        self._vector_space = self.model.nq == self.model.nv and all(
+            jm.nq == jm.nv for jm in self.model.joints[1:]
+        )
         # References held once (the models are not resized again): a moved world object is
         # moved in the exact model and in the screen's (_placing_objs); first_collision's
         # shared-FK path moves it in the model checked first (the screen's, when there is
@@ -478,10 +482,11 @@ class CollisionWorld:
             if hit(Q[0]):
                 return report(0, 0.0, Q[0])
             for i, fr in enumerate(bound.path_fractions(Q, step)):
-                q0, q1 = Q[i], Q[i + 1]
+                q1 = Q[i + 1]
                 last = len(fr) - 1
+                inner = self._between(Q[i], q1, fr[:-1])
                 for k, f in enumerate(fr):
-                    q = q1 if k == last else pin.interpolate(model, q0, q1, float(f))
+                    q = q1 if k == last else inner[k]
                     self.last_samples += 1
                     if hit(q):
                         return report(i if k < last else i + 1, float(f) if k < last else 0.0, q)
@@ -490,6 +495,18 @@ class CollisionWorld:
             self._activate(moved, False)
             if lazy:  # both models leave with the body where the last sample put it
                 place_exact()
+
+    def _between(self, q0: np.ndarray, q1: np.ndarray, fractions) -> np.ndarray:
+        """(len(fractions), nq) configurations at ``fractions`` of the way from ``q0`` to
+        ``q1``: ``pinocchio.interpolate``'s, computed for all at once on a vector-space model
+        (revolute and prismatic joints: q0 + f (q1 - q0), bit for bit its formula)."""
+        f = np.asarray(fractions, float)
+        if self._vector_space:
+            return q0 + f[:, None] * (q1 - q0)
+        model = self.model
+        return np.array([pin.interpolate(model, q0, q1, float(x)) for x in f]).reshape(
+            len(f), model.nq
+        )
 
     def _activate(self, pairs: Sequence[int], on: bool) -> None:
         """Switch the collision pairs ``pairs`` (indices of :attr:`geometry`'s) in the exact
@@ -544,19 +561,18 @@ class CollisionWorld:
             dv = np.abs(pin.difference(model, Q[i], Q[i + 1]))
             if float(dv @ bound.weights) <= _COARSE_LEVELS * step:
                 continue
-            for f in _DYADIC:
-                q = pin.interpolate(model, Q[i], Q[i + 1], f)
+            for f, q in zip(_DYADIC, self._between(Q[i], Q[i + 1], _DYADIC_ARRAY), strict=True):
                 self.last_samples += 1
                 if check(q):
                     pairs = tuple(self.contacts(q)) or (("?", "?"),)
                     return CollisionHit(i, f, pairs[0], pairs, np.array(q))
         # Then every segment's interior, coarse to fine.
-        todo: list[tuple[int, float]] = []
+        todo: list[tuple[int, float, np.ndarray]] = []
         for i, fr in enumerate(bound.path_fractions(Q, step)):
             fr = fr[:-1]
-            todo += [(i, float(fr[k])) for k in _bit_reversed(len(fr))]
-        for i, f in todo:
-            q = Q[i] if f == 0.0 else pin.interpolate(model, Q[i], Q[i + 1], f)
+            inner = self._between(Q[i], Q[i + 1], fr)
+            todo += [(i, float(fr[k]), inner[k]) for k in _bit_reversed(len(fr))]
+        for i, f, q in todo:
             self.last_samples += 1
             if check(q):
                 pairs = tuple(self.contacts(q)) or (("?", "?"),)
@@ -730,6 +746,7 @@ _COARSE_LEVELS = 16
 _DYADIC = tuple(
     (2 * k + 1) / 2**lev for lev in range(1, 5) for k in range(2 ** (lev - 1))
 )  # 1/2, 1/4, 3/4, 1/8, ..., 15/16
+_DYADIC_ARRAY = np.array(_DYADIC)
 
 
 def _bit_reversed(n: int) -> list[int]:
