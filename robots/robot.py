@@ -86,10 +86,17 @@ class Robot:
 
     # -- configurations ----------------------------------------------------------------------
 
-    def _joint_slices(self):
-        m = self.model
-        for j in range(1, m.njoints):
-            yield j, m.idx_qs[j], m.nqs[j], m.idx_vs[j]
+    def _joint_slices(self) -> tuple[tuple[int, int, int, int], ...]:
+        """(joint, idx_q, nq, idx_v) of every joint, read from the model once (a robot's
+        model is not changed after loading; each read crosses the Python binding)."""
+        slices = self.__dict__.get("_slices")
+        if slices is None:
+            m = self.model
+            slices = tuple(
+                (j, int(m.idx_qs[j]), int(m.nqs[j]), int(m.idx_vs[j])) for j in range(1, m.njoints)
+            )
+            self.__dict__["_slices"] = slices
+        return slices
 
     def angles(self, q: np.ndarray) -> np.ndarray:
         """One coordinate per velocity coordinate: the angle of a continuous joint (atan2 of
@@ -114,12 +121,16 @@ class Robot:
         return q
 
     def angle_limits(self) -> tuple[np.ndarray, np.ndarray]:
-        """Position limits per velocity coordinate (nv,), ±inf for continuous joints."""
-        lo, hi = np.full(self.nv, -np.inf), np.full(self.nv, np.inf)
-        for _, iq, nq, iv in self._joint_slices():
-            if nq == 1:
-                lo[iv], hi[iv] = self.q_min[iq], self.q_max[iq]
-        return lo, hi
+        """Position limits per velocity coordinate (nv,), ±inf for continuous joints (new
+        arrays on every call: the caller may change them)."""
+        limits = self.__dict__.get("_angle_limits")
+        if limits is None:
+            lo, hi = np.full(self.nv, -np.inf), np.full(self.nv, np.inf)
+            for _, iq, nq, iv in self._joint_slices():
+                if nq == 1:
+                    lo[iv], hi[iv] = self.q_min[iq], self.q_max[iq]
+            limits = self.__dict__["_angle_limits"] = (lo, hi)
+        return limits[0].copy(), limits[1].copy()
 
     def integrate(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
         """``q ⊕ dq`` on the configuration manifold."""

@@ -83,3 +83,20 @@ def test_continuous_joints_of_kinova():
     q1 = r.integrate(q0, dq)
     np.testing.assert_allclose(r.difference(q0, q1), dq, atol=1e-12)
     np.testing.assert_allclose(r.configuration(r.angles(q1)), q1, atol=1e-12)
+
+
+def test_angle_limits_are_the_model_limits_and_new_arrays_each_call(robot):
+    """angle_limits() is read from the model once and handed out as new arrays: a caller that
+    changes what it got does not change the robot's limits."""
+    lo, hi = robot.angle_limits()
+    m = robot.model
+    for j in range(1, m.njoints):
+        iq, iv = m.idx_qs[j], m.idx_vs[j]
+        if m.nqs[j] == 1:
+            assert (lo[iv], hi[iv]) == (robot.q_min[iq], robot.q_max[iq])
+        else:  # continuous
+            assert lo[iv] == -np.inf and hi[iv] == np.inf
+    lo[:] = 0.0
+    hi[:] = 0.0
+    lo2, hi2 = robot.angle_limits()
+    assert np.all(lo2 < hi2) and lo2 is not lo
