@@ -162,9 +162,9 @@ def _pair_by_pair(world, q, state):
 
 
 def test_contacts_through_the_broad_phase_are_every_pair_in_contact(arm):
-    """contacts() names pairs through the broad phase (results cleared first): the same pairs
-    as each pair's narrow phase, on colliding postures, near contact boundaries, and after a
-    posture with other contacts (no stale result)."""
+    """contacts() names pairs through the broad phase (its overlapping pairs, each then tested
+    on its own): the same pairs as each pair's narrow phase, on colliding postures, near
+    contact boundaries, and after a posture with other contacts (no stale result)."""
     robot, plan = arm
     world = CollisionWorld(robot, plan.fixture, obstacles_from_json(SHELF_AND_BOX))
     states = [WorldState(), WorldState(fixture_q={plan.fixture.task_joint: 0.2}, grasping=True)]

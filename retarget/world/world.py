@@ -268,6 +268,7 @@ class CollisionWorld:
         self._grasping = False
         self.last_samples = 0  # configurations checked by the last first_collision
         self._names: list[str] | None = None  # geometry names, for contacts
+        self._collect = None  # contacts' broad-phase callback, built on first use
         # Revolute and prismatic joints only: interpolation is q0 + f (q1 - q0).
         self._vector_space = self.model.nq == self.model.nv and all(
             jm.nq == jm.nv for jm in self.model.joints[1:]
@@ -373,25 +374,25 @@ class CollisionWorld:
         return bool(self._check(q))
 
     def contacts(self, q: np.ndarray, state: WorldState | None = None) -> list[tuple[str, str]]:
-        """Every pair in contact at ``q`` (names; arm geometry first), pair by pair."""
+        """Every pair in contact at ``q`` (names; arm geometry first), in pair order."""
         if state is not None:
             self.set_state(state)
         if not self.available:
             return []
         g, gd = self.geometry, self.geometry_data
-        results = gd.collisionResults
-        # Through the broad phase, every pair: a pair whose boxes are apart is not in contact
-        # (the same pairs as pair by pair, 30x cheaper). The manager leaves the results of
-        # pairs it skips as they were: cleared first.
-        for r in results:
-            r.clear()
-        pin.computeCollisions(self.model, self.data, self._manager, q, False)
-        if self._names is None:
+        # The broad phase collects the active pairs whose boxes overlap (pinocchio's
+        # CollisionCallBackCollect runs no narrow phase); each of those is then tested on its
+        # own: every pair in contact, as pair by pair over all pairs, in pair order.
+        if self._collect is None:
+            self._collect = pin.CollisionCallBackCollect(g, gd)
             self._names = [o.name for o in g.geometryObjects]
-        names, active = self._names, gd.activeCollisionPairs
+        cb = self._collect
+        pin.computeCollisions(self.model, self.data, self._manager, cb, q)
+        names, active, pairs = self._names, gd.activeCollisionPairs, g.collisionPairs
         out = []
-        for k, cp in enumerate(g.collisionPairs):
-            if active[k] and results[k].isCollision():
+        for k in sorted(cb.pair_indexes):
+            if active[k] and pin.computeCollision(g, gd, k):
+                cp = pairs[k]
                 out.append((names[cp.first], names[cp.second]))
         return out
 
