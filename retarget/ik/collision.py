@@ -28,6 +28,7 @@ __all__ = [
     "HULL_MARGIN",
     "HullScreen",
     "SelfCollisionChecker",
+    "broad_phase",
     "convex_hull",
     "exact_check",
     "make_screen",
@@ -519,8 +520,11 @@ class HullScreen:
         self.manager = pin.BroadPhaseManager_NaiveCollisionManager(model, hg, hd)
         self.hull_hits = 0  # screen contacts (configurations the meshes were asked about)
         self.false_hits = 0  # of those, the meshes found free
-        col, upd = pin.computeCollisions, pin.updateGeometryPlacements
+        upd = pin.updateGeometryPlacements
         hman = self.manager
+        exact_collide = broad_phase(manager, geometry, geometry_data)
+        screen_collide = broad_phase(hman, hg, hd)
+        mesh_check = exact_check(model, data, geometry, geometry_data, manager)[0]
         run = [0]  # checks left to send straight to the meshes
         screen = self
 
@@ -529,13 +533,15 @@ class HullScreen:
                 before_exact()
             upd(model, data, geometry, geometry_data)
             manager.update(False)
-            return col(manager, True)
+            return exact_collide()
 
         def check(q: np.ndarray) -> bool:
             if run[0]:
                 run[0] -= 1
-                return col(model, data, manager, q, True)
-            if not col(model, data, hman, q, True):
+                return mesh_check(q)
+            upd(model, data, hg, hd, q)  # the forward kinematics, and the screen placed
+            hman.update(False)
+            if not screen_collide():
                 return False
             hit = exact_placed()
             screen.hull_hits += 1
@@ -550,7 +556,7 @@ class HullScreen:
                 return exact_placed(before_exact)
             upd(model, data, hg, hd)
             hman.update(False)
-            if not col(hman, True):
+            if not screen_collide():
                 return False
             hit = exact_placed(before_exact)
             screen.hull_hits += 1
@@ -586,19 +592,39 @@ class HullScreen:
         return out
 
 
+def broad_phase(manager, geometry: pin.GeometryModel, geometry_data: pin.GeometryData):
+    """A function running ``manager``'s collision test at the placements it holds (after its
+    ``update``), stopping at the first contact: what ``pinocchio.computeCollisions(manager,
+    True)`` does, called as the manager's own ``collide`` with one reused callback. The module
+    function resolves its argument among some fifty overloads (one per broad-phase type) on
+    every call, about a tenth of a whole check's instructions."""
+    callback = pin.CollisionCallBackDefault(geometry, geometry_data, True)
+    init, collide = callback.init, manager.collide
+
+    def run() -> bool:
+        init()
+        collide(callback)
+        return bool(callback.collision)
+
+    return run
+
+
 def exact_check(model, data, geometry, geometry_data, manager):
     """The one-stage (mesh) check as :class:`HullScreen`'s ``check`` / ``check_placed``."""
-    col, upd = pin.computeCollisions, pin.updateGeometryPlacements
+    upd = pin.updateGeometryPlacements
+    collide = broad_phase(manager, geometry, geometry_data)
 
     def check(q: np.ndarray) -> bool:
-        return col(model, data, manager, q, True)
+        upd(model, data, geometry, geometry_data, q)
+        manager.update(False)
+        return collide()
 
     def check_placed(before_exact=None) -> bool:
         if before_exact is not None:
             before_exact()
         upd(model, data, geometry, geometry_data)
         manager.update(False)
-        return col(manager, True)
+        return collide()
 
     return check, check_placed
 
