@@ -568,12 +568,12 @@ class CollisionWorld:
                     pairs = tuple(self.contacts(q)) or (("?", "?"),)
                     return CollisionHit(i, f, pairs[0], pairs, np.array(q))
         # Then every segment's interior, coarse to fine.
-        todo: list[tuple[int, float, np.ndarray]] = []
+        todo = []  # per segment: its index, fractions and postures, coarse to fine
         for i, fr in enumerate(bound.path_fractions(Q, step)):
-            fr = fr[:-1]
-            inner = self._between(Q[i], Q[i + 1], fr)
-            todo += [(i, float(fr[k]), inner[k]) for k in _bit_reversed(len(fr))]
-        for i, f, q in todo:
+            order = _bit_reversed(len(fr) - 1)
+            fr = fr[:-1][order]
+            todo.append((i, fr.tolist(), self._between(Q[i], Q[i + 1], fr)))
+        for i, f, q in ((i, f, q) for i, fs, qs in todo for f, q in zip(fs, qs, strict=True)):
             self.last_samples += 1
             if check(q):
                 pairs = tuple(self.contacts(q)) or (("?", "?"),)
