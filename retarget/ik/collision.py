@@ -233,14 +233,13 @@ class _ScreenModel:
     pair's screen pair). Pairs of ``mesh_pairs`` (object indices, smaller first) are screened
     between mesh copies of their two objects instead, one screen pair each.
 
-    ``points(i)``: hull points of object ``i`` in its own frame, or None (it stays itself);
-    ``hull_of(i)`` a group of one's geometry; ``group_hull(members)`` a larger group's.
+    ``hull_of(i)``: the geometry screening object ``i`` alone (its hull, or a shape itself),
+    None when it has none (it stays itself); ``group_hull(members)``: (the members that have
+    hull points, their hull or None when fewer than two have).
     ``pairs``: ``geometry``'s collision pairs as (first, second) (default: read from it).
     """
 
-    def __init__(
-        self, geometry, groups, points, hull_of, group_hull, mesh_pairs=frozenset(), pairs=None
-    ):
+    def __init__(self, geometry, groups, hull_of, group_hull, mesh_pairs=frozenset(), pairs=None):
         objs = geometry.geometryObjects
         sg = pin.GeometryModel()
         self.obj_of: dict[int, int] = {}
@@ -248,11 +247,15 @@ class _ScreenModel:
         self.hulls = 0
         grouped = set()
         for members in groups:
-            members = [i for i in members if points(i) is not None]
-            if not members:
-                continue
+            geom = None
+            if len(members) > 1:
+                members, geom = group_hull(list(members))
+            if geom is None:  # one member (or one with hull points): its own hull or shape
+                members = [i for i in members[:1] if hull_of(i) is not None]
+                if not members:
+                    continue
+                geom = hull_of(members[0])
             lead = objs[members[0]]
-            geom = hull_of(members[0]) if len(members) == 1 else group_hull(members)
             s = sg.addGeometryObject(
                 pin.GeometryObject(
                     lead.name if len(members) == 1 else lead.name + "/group",
@@ -316,15 +319,20 @@ class _ScreenModel:
 
 
 def _group_hull(geometry: pin.GeometryModel, members: Sequence[int], points):
-    """The hull of objects ``members`` of ``geometry`` (``points(i)``: each one's hull points
-    in its frame), in the first member's frame."""
+    """(the objects of ``members`` that have hull points, the hull of those in the first's
+    frame; None when fewer than two have): ``points(i)`` gives object ``i``'s hull points in
+    its frame, or None."""
     objs = geometry.geometryObjects
-    inv = objs[members[0]].placement.inverse()
+    found = [(i, P) for i in members if (P := points(i)) is not None]
+    kept = [i for i, _ in found]
+    if len(found) < 2:
+        return kept, None
+    inv = objs[kept[0]].placement.inverse()
     parts = []
-    for i in members:
+    for i, P in found:
         M = inv * objs[i].placement
-        parts.append(points(i) @ np.asarray(M.rotation).T + np.asarray(M.translation))
-    return _hull_of_points(np.vstack(parts))
+        parts.append(P @ np.asarray(M.rotation).T + np.asarray(M.translation))
+    return kept, _hull_of_points(np.vstack(parts))
 
 
 def _arm_group_hull(source: pin.GeometryModel):
@@ -336,7 +344,8 @@ def _arm_group_hull(source: pin.GeometryModel):
         key = ("group", tuple(members))
         if key not in cache:
             cache[key] = _group_hull(source, members, points)
-        return cache[key]
+        kept, hull = cache[key]
+        return list(kept), hull
 
     return group_hull
 
@@ -395,7 +404,6 @@ def mesh_only_pairs(model: pin.Model, source: pin.GeometryModel) -> frozenset:
             sm = _ScreenModel(
                 mesh,
                 _arm_groups(source, range(source.ngeoms)),
-                _arm_points(source),
                 _arm_hull_of(source),
                 _arm_group_hull(source),
             )
@@ -473,30 +481,27 @@ class HullScreen:
         pairs: Sequence[tuple[int, int]] | None = None,
     ):
         ids = list(ids)
-        arm_points, arm_hull = _arm_points(source), _arm_hull_of(source)
+        arm_hull = _arm_hull_of(source)
         own = set(ids)
         objs = geometry.geometryObjects
-
-        def points(i: int):
-            if i in own:
-                return arm_points(i)
-            return shape_points(objs[i].geometry)
 
         def hull_of(i: int):
             return arm_hull(i) if i in own else objs[i].geometry
 
         arm_group = _arm_group_hull(source)
 
-        def group_hull(members: Sequence[int]):
+        def world_points(i: int):
+            return shape_points(objs[i].geometry)
+
+        def group_hull(members: list[int]):
             if all(i in own for i in members):
                 return arm_group(members)
-            return _group_hull(geometry, members, points)
+            return _group_hull(geometry, members, world_points)
 
         mesh_only = mesh_only_pairs(model, source)
         sm = _ScreenModel(
             geometry,
             _arm_groups(source, ids) + [list(g) for g in groups],
-            points,
             hull_of,
             group_hull,
             mesh_only,
@@ -507,9 +512,11 @@ class HullScreen:
         hg = sm.geometry
         hd = pin.GeometryData(hg)
         self._model = sm
-        self._fine = list(geometry_data.activeCollisionPairs)
+        self._fine = fine = list(geometry_data.activeCollisionPairs)
         # Per screen pair, how many of the pairs it screens are active (it is while any is).
-        self._on = [sum(self._fine[k] for k in ks) for ks in sm.members]
+        self._on = on = [0] * len(sm.members)
+        for k, s in enumerate(sm.owner):
+            on[s] += fine[k]
         active = hd.activeCollisionPairs
         for s, n_on in enumerate(self._on):
             active[s] = n_on > 0
