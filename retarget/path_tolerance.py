@@ -28,7 +28,9 @@ from __future__ import annotations
 
 import logging
 import math
-from dataclasses import dataclass
+import threading
+from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -276,25 +278,46 @@ def segment_deviation(
 def _tool_poses(robot, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Tool positions (K, 3) and rotations (K, 3, 3) at configurations Q (K, nq)."""
     model, fid = robot.model, robot.tool_frame_id
-    data = model.createData()
-    p = np.empty((len(Q), 3))
-    R = np.empty((len(Q), 3, 3))
+    data = _fk_data(model)
     fk, update = pin.forwardKinematics, pin.updateFramePlacement
     Q = np.asarray(Q, float)
+    if not len(Q):
+        return np.empty((0, 3)), np.empty((0, 3, 3))
     # A row equal to the one before (a dwell: the arm still while the gripper acts) repeats
     # its pose: forward kinematics once per distinct run.
     new = np.ones(len(Q), bool)
     new[1:] = np.any(Q[1:] != Q[:-1], axis=1)
-    rows = np.flatnonzero(new)
-    for i in rows:
-        fk(model, data, Q[i])
-        M = update(model, data, fid)
-        p[i] = M.translation
-        R[i] = M.rotation
-    if len(rows) < len(Q):
-        src = np.maximum.accumulate(np.where(new, np.arange(len(Q)), 0))
-        p, R = p[src], R[src]
-    return p, R
+    distinct = Q[new] if not new.all() else Q
+    # One pinocchio call for FK and one for the tool frame a row, the pose read back as one
+    # 4x4 array (``homogeneous``: the same doubles as ``translation`` and ``rotation``); the
+    # rows' Python-side cost is most of this function's.
+    out = []
+    keep = out.append
+    for q in distinct:
+        fk(model, data, q)
+        keep(update(model, data, fid).homogeneous)
+    H = np.array(out)
+    if len(distinct) < len(Q):
+        H = H[np.cumsum(new) - 1]
+    return np.ascontiguousarray(H[:, :3, 3]), np.ascontiguousarray(H[:, :3, :3])
+
+
+def _fk_data(model) -> pin.Data:
+    """This thread's pinocchio Data for ``model``, made once (``_tool_poses`` overwrites every
+    quantity it reads, the joint placements and the tool frame's, on each row)."""
+    cache = getattr(_FK_DATA, "by_model", None)
+    if cache is None:
+        cache = _FK_DATA.by_model = {}
+    hit = cache.get(id(model))
+    if hit is None or hit[0] is not model:
+        if len(cache) >= 8:
+            cache.clear()  # a handful of robots at a time; no unbounded growth
+        hit = cache[id(model)] = (model, model.createData())  # the model held: its id stays
+    return hit[1]
+
+
+#: Per thread, id(model) -> (model, its Data).
+_FK_DATA = threading.local()
 
 
 def _waypoint_arrays(path, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
@@ -331,7 +354,7 @@ def _measure(robot, path, trajectory, rate_hz: float):
     t = s.t[inside]
     p, R = _tool_poses(robot, s.q[inside])
     P, Rw, free = _waypoint_arrays(path, W)
-    seg = np.clip(np.searchsorted(wt, t, side="right") - 1, 0, W - 2)
+    seg = np.minimum(np.maximum(np.searchsorted(wt, t, side="right") - 1, 0), W - 2)
     dpos, dang = segment_deviation(p, R, seg, P, Rw, free)
     ip, ia = int(np.argmax(dpos)), int(np.argmax(dang))
     dev = PathDeviation(
@@ -479,7 +502,7 @@ def curve_deviation(robot, path, joint_path, geo) -> tuple[np.ndarray, np.ndarra
     W = joint_path.reached_count
     wi = np.asarray(joint_path.waypoint_index, int)[:W]
     interval = np.repeat(np.arange(n), len(_CHECKS))
-    seg = np.clip(np.searchsorted(wi, interval, side="right") - 1, 0, W - 2)
+    seg = np.minimum(np.maximum(np.searchsorted(wi, interval, side="right") - 1, 0), W - 2)
     P, Rw, free = _waypoint_arrays(path, W)
     dpos, dang = segment_deviation(p, R, seg, P, Rw, free, refine=False)
     return dpos.reshape(n, -1).max(axis=1), dang.reshape(n, -1).max(axis=1)
@@ -608,15 +631,27 @@ class OnPath:
     :class:`PathQuality` (both None when fewer than two waypoints were reached), the rows
     added and the rounds spent; ``pieces``: with ``split_at``, the
     :class:`retarget.phases.TimedPiece` s (approach, interaction); ``jerk_note``: why no
-    jerk-bounded timing was found, when one was asked for and not found."""
+    jerk-bounded timing was found, when one was asked for and not found.
+
+    With ``pieces``, ``trajectory`` (the two joined at rest) is built on first use: a phased
+    plan joins them with the rest of its phases instead, and reads it only when it has none."""
 
     joint_path: object
-    trajectory: object
+    _trajectory: object
     quality: PathQuality | None
     rows_added: int
     rounds: int
     pieces: tuple | None = None
     jerk_note: str = ""
+    _join: Any = field(default=None, repr=False)
+
+    @property
+    def trajectory(self):
+        """The timed trajectory (None when fewer than two waypoints were reached)."""
+        if self._trajectory is None and self._join is not None:
+            object.__setattr__(self, "_trajectory", self._join())
+            object.__setattr__(self, "_join", None)
+        return self._trajectory
 
     @property
     def deviation(self) -> PathDeviation:
@@ -717,14 +752,19 @@ def keep_on_path(
 
         pieces = time_pieces(robot, jp, split_at, timer)
         parts = [PhasePiece(p.name, p.q, 0.0, p.trajectory, p.waypoint_times) for p in pieces]
-        trajectory = assemble_phases(robot, parts, to).trajectory
+
+        def join():
+            return assemble_phases(robot, parts, to).trajectory
+
+        trajectory = join() if measure else None  # not measured: joined on first use
     else:
+        join = None
         trajectory = timer(jp)
     jerk_note = notes[0] if notes else ""
     quality = (
         path_quality(robot, path, trajectory, tol, to, io, added, jerk_note) if measure else None
     )
-    return OnPath(jp, trajectory, quality, added, rounds, pieces, jerk_note)
+    return OnPath(jp, trajectory, quality, added, rounds, pieces, jerk_note, join)
 
 
 def path_quality(

@@ -280,10 +280,25 @@ def _join(
 
     def evaluate(tq):
         tq = np.atleast_1d(np.asarray(tq, float))
-        idx = np.clip(np.searchsorted(starts, tq, side="right") - 1, 0, len(trajs) - 1)
+        idx = np.searchsorted(starts, tq, side="right") - 1
+        idx = np.minimum(np.maximum(idx, 0), len(trajs) - 1)
         out_x = np.empty((len(tq), X.shape[1]))
         out_d = np.empty_like(out_x)
         out_dd = np.empty_like(out_x)
+        if len(tq) > 1 and (np.diff(idx) >= 0).all():
+            # Sorted times (a resampling): each piece's samples are one run, a slice (the
+            # same values as the masks below, elementwise, without a mask per piece).
+            bounds = np.flatnonzero(np.diff(idx)) + 1
+            lo_hi = zip(np.r_[0, bounds].tolist(), np.r_[bounds, len(tq)].tolist(), strict=True)
+            for a, b in lo_hi:
+                k = int(idx[a])
+                tr = trajs[k]
+                local = np.clip(tq[a:b] - starts[k], 0.0, tr.duration)
+                x, xd, xdd = tr._spline(local)
+                out_x[a:b] = np.asarray(x) + shifts[k]
+                out_d[a:b] = xd
+                out_dd[a:b] = xdd
+            return out_x, out_d, out_dd
         for k in _sorted_unique(idx):
             m = idx == k
             tr = trajs[k]

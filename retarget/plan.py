@@ -494,7 +494,9 @@ def plan_interaction(
             split_at=grasp_waypoint(path.labels) if phased else None,
             measure=not phased,
         )
-        joint_path, trajectory, quality = on_path.joint_path, on_path.trajectory, on_path.quality
+        joint_path, quality = on_path.joint_path, on_path.quality
+        # Phased: the phases replace the approach + interaction join (built only without them).
+        trajectory = None if phased else on_path.trajectory
     elif joint_path.reached_count >= 2:
         trajectory = time_parameterize(robot, joint_path, options.timing_options())
     t3 = time.perf_counter()
@@ -513,6 +515,8 @@ def plan_interaction(
     )
     if world_out.get("trajectory") is not None:
         trajectory = world_out["trajectory"]
+    elif trajectory is None and on_path is not None:
+        trajectory = on_path.trajectory
     if on_path is not None and quality is None and trajectory is not None:
         quality = path_quality(
             robot,

@@ -57,12 +57,25 @@ class PiecewisePolynomial:
         k_max = c.shape[0] - 1
         if nu > k_max:
             return np.zeros(t.shape + c.shape[2:])
+        i, tau = self._locate(t)
+        return self._at(i, tau, nu)
+
+    def _locate(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The piece of each point of ``t`` (an array) and the offset in it (shaped to
+        broadcast against a coefficient row)."""
+        c = self.c
+        i = np.searchsorted(self.x, t, side="right") - 1
+        i = np.minimum(np.maximum(i, 0), c.shape[1] - 1)  # np.clip's, cheaper for ints
+        return i, (t - self.x[i]).reshape(t.shape + (1,) * (c.ndim - 2))
+
+    def _at(self, i: np.ndarray, tau: np.ndarray, nu: int) -> np.ndarray:
+        """The ``nu``-th derivative at the points located by :meth:`_locate` (``nu`` at most
+        the degree)."""
+        c = self.c
+        k_max = c.shape[0] - 1
         if self._by_power is None:
             self._by_power = [np.ascontiguousarray(ck) for ck in c]
         by_power = self._by_power
-        i = np.searchsorted(self.x, t, side="right") - 1
-        i = np.clip(i, 0, c.shape[1] - 1)
-        tau = (t - self.x[i]).reshape(t.shape + (1,) * (c.ndim - 2))
         # Ascending powers, accumulated as scipy's evaluate: c[K-p] * tau**(p-nu) * p!/(p-nu)!
         # (one contiguous gather per power and in-place products: faster than scipy's PPoly
         # on a thousand points).
@@ -231,6 +244,16 @@ class CubicSplinePath:
         self.cspl = PiecewisePolynomial(c, s)
         self.cspld = self.cspl.derivative()
         self.cspldd = self.cspld.derivative()
+
+    def orders(self, path_positions) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Positions and their first and second derivatives in s at ``path_positions`` (an
+        array): ``(self(s, 0), self(s, 1), self(s, 2))``, the same values, with the pieces
+        looked up once for the three (the three polynomials share their breakpoints)."""
+        s = np.asarray(path_positions, float)
+        if self.cspl is None:
+            return self(s, 0), self(s, 1), self(s, 2)
+        i, tau = self.cspl._locate(s)
+        return self.cspl._at(i, tau, 0), self.cspld._at(i, tau, 0), self.cspldd._at(i, tau, 0)
 
     def __call__(self, path_positions, order: int = 0) -> np.ndarray:
         """Positions (``order`` 0) or their first / second derivatives in s at

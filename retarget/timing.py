@@ -162,7 +162,23 @@ def check_rate(rate_hz: object, name: str = "rate_hz") -> float:
 
 def _layout(model: pin.Model) -> tuple[int, ...]:
     """Per velocity coordinate, how many configuration coordinates hold it: 1 (revolute,
-    prismatic) or 2 (continuous: cos, sin)."""
+    prismatic) or 2 (continuous: cos, sin). Read from the model once (each read of
+    ``model.nqs`` crosses the binding; a plan asks dozens of times)."""
+    hit = _LAYOUTS.get(id(model))
+    if hit is not None and hit[0] is model:
+        return hit[1]
+    out = _read_layout(model)
+    if len(_LAYOUTS) >= 16:
+        _LAYOUTS.clear()
+    _LAYOUTS[id(model)] = (model, out)  # the model held: its id is not reused while cached
+    return out
+
+
+#: id(model) -> (model, its layout).
+_LAYOUTS: dict[int, tuple] = {}
+
+
+def _read_layout(model: pin.Model) -> tuple[int, ...]:
     out: list[int] = []
     for j in range(1, model.njoints):
         nqj, nvj = model.nqs[j], model.nvs[j]
@@ -178,7 +194,20 @@ def _layout(model: pin.Model) -> tuple[int, ...]:
     return tuple(out)
 
 
-class _Coordinates:
+def _Coordinates(layout: tuple[int, ...]) -> _CoordinateMap:
+    """The :class:`_CoordinateMap` of ``layout``, made once per layout (it holds read-only
+    index arrays and no state)."""
+    key = tuple(layout)
+    hit = _COORDINATE_MAPS.get(key)
+    if hit is None:
+        hit = _CoordinateMap(key)
+        if len(_COORDINATE_MAPS) >= 64:
+            _COORDINATE_MAPS.clear()
+        _COORDINATE_MAPS[key] = hit
+    return hit
+
+
+class _CoordinateMap:
     """Conversion between configurations (nq) and one coordinate per velocity (nv)."""
 
     def __init__(self, layout: tuple[int, ...]):
@@ -193,6 +222,8 @@ class _Coordinates:
         self.cont_v = np.flatnonzero(lay == 2)
         self.cont_q = iq[self.cont_v]
         self.vector_space = self.cont_v.size == 0
+        for a in (self.lin_v, self.lin_q, self.cont_v, self.cont_q):
+            a.setflags(write=False)  # shared by every user of this layout
 
     def angles(self, Q: np.ndarray) -> np.ndarray:
         """(N, nq) -> (N, nv), continuous angles unwrapped along the rows."""
@@ -214,6 +245,10 @@ class _Coordinates:
         Q[:, self.cont_q] = np.cos(a)
         Q[:, self.cont_q + 1] = np.sin(a)
         return Q
+
+
+#: layout -> its :class:`_CoordinateMap`.
+_COORDINATE_MAPS: dict[tuple[int, ...], _CoordinateMap] = {}
 
 
 @dataclass(frozen=True, eq=False)
@@ -400,7 +435,7 @@ def _sample_times(duration: float, rate_hz: float, keep=None) -> np.ndarray:
         return ts
     kept = np.clip(np.asarray(keep, float), 0.0, duration)
     kept = _sorted_unique(np.concatenate([[0.0], kept, [duration]]))
-    i = np.clip(np.searchsorted(kept, ts), 1, len(kept) - 1)
+    i = np.minimum(np.maximum(np.searchsorted(kept, ts), 1), len(kept) - 1)
     near = np.minimum(np.abs(ts - kept[i - 1]), np.abs(ts - kept[i])) < 1e-6
     return _sorted_unique(np.concatenate([ts[~near], kept]))
 
@@ -603,7 +638,31 @@ def _cache_available_solvers(toppra) -> None:
 
 def _constraints(v: np.ndarray, a: np.ndarray):
     """toppra's joint velocity and acceleration constraints, built without the eager string
-    formatting of their constructors (about 1.5 ms each)."""
+    formatting of their constructors (about 1.5 ms each); the pair for the same limits is
+    built once (toppra reads a constraint's limits and never changes the object: every
+    solve computes its parameters on its own path and grid)."""
+    v = np.asarray(v, float)
+    a = np.asarray(a, float)
+    key = (v.tobytes(), a.tobytes())
+    hit = _CONSTRAINTS.get(key)
+    if hit is None:
+        velocity, acceleration = _constraint_classes()
+        hit = (velocity(np.stack([-v, v], axis=1)), acceleration(np.stack([-a, a], axis=1)))
+        if len(_CONSTRAINTS) >= 64:
+            _CONSTRAINTS.clear()
+        _CONSTRAINTS[key] = hit
+    return hit
+
+
+#: (v bytes, a bytes) -> the constraint pair of :func:`_constraints`.
+_CONSTRAINTS: dict[tuple[bytes, bytes], tuple] = {}
+
+
+def _constraint_classes():
+    """The two constraint classes of :func:`_constraints` (made once, toppra imported)."""
+    made = getattr(_constraint_classes, "made", None)
+    if made is not None:
+        return made
     _, _, constraint = _toppra()
 
     class _Velocity(constraint.JointVelocityConstraint):
@@ -619,7 +678,8 @@ def _constraints(v: np.ndarray, a: np.ndarray):
             self._format_string = ""
             self.identical = True
 
-    return _Velocity(np.stack([-v, v], axis=1)), _Acceleration(np.stack([-a, a], axis=1))
+    _constraint_classes.made = (_Velocity, _Acceleration)
+    return _constraint_classes.made
 
 
 class _PchipPath:
@@ -712,7 +772,8 @@ class _Profile:
         self.sd = sd
         self.pp = pp
         # Spline piece of every grid interval, and the interval in that piece's variable.
-        j = np.clip(np.searchsorted(pp.x, grid[:-1], side="right") - 1, 0, len(pp.x) - 2)
+        j = np.searchsorted(pp.x, grid[:-1], side="right") - 1
+        j = np.minimum(np.maximum(j, 0), len(pp.x) - 2)  # an int clip, without np.clip's checks
         self.piece = j
         self.sig0 = grid[:-1] - pp.x[j]
         self.sig1 = grid[1:] - pp.x[j]
@@ -720,17 +781,21 @@ class _Profile:
     def __call__(self, ts: np.ndarray):
         """Positions, velocities, accelerations (K, n) at times ``ts`` (K,) [s]."""
         ts = np.clip(ts, 0.0, self.duration)
-        k = np.clip(np.searchsorted(self.t, ts, side="right") - 1, 0, len(self.g) - 2)
+        k = np.minimum(
+            np.maximum(np.searchsorted(self.t, ts, side="right") - 1, 0), len(self.g) - 2
+        )
         tau = ts - self.t[k]
         u = self.u[k]
         sdk = self.sd[k]
         s = np.minimum(self.g[k] + sdk * tau + 0.5 * u * tau * tau, self.g[k + 1])
         sdot = np.maximum(sdk + u * tau, 0.0)
         p = self.path
-        d1 = p(s, 1)
-        X = p(s, 0)
+        if isinstance(p, CubicSplinePath):
+            X, d1, d2 = p.orders(s)  # the pieces looked up once for the three
+        else:
+            d1, X, d2 = p(s, 1), p(s, 0), p(s, 2)
         Xd = d1 * sdot[:, None]
-        Xdd = p(s, 2) * (sdot * sdot)[:, None] + d1 * u[:, None]
+        Xdd = d2 * (sdot * sdot)[:, None] + d1 * u[:, None]
         return X, Xd, Xdd
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
