@@ -35,6 +35,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
+from .. import lie as _lie
 from ..errors import IkInputError
 from .collision import SelfCollisionChecker
 from .options import IkOptions
@@ -231,7 +232,7 @@ class _Tracker:
         ik, o = self.ik, self.o
         P = ik.problem
         model = ik.model
-        difference, integrate = pin.difference, pin.integrate
+        difference, integrate = _lie.difference, _lie.integrate
         run = _Run(start, q0, self.W, self.D, model.nq)
         ik.reset(q0)
         prev = before = ik.q

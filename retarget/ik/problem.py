@@ -49,6 +49,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import pinocchio as pin
 
+from .. import lie as _lie
 from ..errors import IkInputError
 from .options import IkOptions
 
@@ -224,7 +225,7 @@ class IkProblem:
         g = jwt.dot(e)
         if self._w_p > 0.0:
             w_p = self._w_p * min(1.0, ee * self._fade2)
-            g -= w_p * pin.difference(self.model, q, self.q_posture)
+            g -= w_p * _lie.difference(self.model, q, self.q_posture)
         else:
             w_p = 0.0
         H.ravel()[:: self.nv + 1] += self._mu0 + self._lm * ee + w_p

@@ -29,6 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from .. import lie as _lie
 from ..errors import IkInputError, QpSolverError
 from .options import IkOptions
 from .problem import IkProblem
@@ -237,7 +238,7 @@ class DifferentialIk:
         model = self.model
         solve = self.backend
         avoid = P.avoid_zone is not None
-        integrate = pin.integrate
+        integrate = _lie.integrate
         best = P.position_error + P.orientation_error
         stall = 0
         it = 0

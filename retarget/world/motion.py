@@ -51,6 +51,8 @@ import math
 import numpy as np
 import pinocchio as pin
 
+from ..lie import difference, row_differences
+
 __all__ = ["MotionBound", "joint_reach_weights", "substeps"]
 
 
@@ -114,7 +116,7 @@ def joint_reach_weights(
 def substeps(model: pin.Model, weights: np.ndarray, q0, q1, max_step: float) -> int:
     """How many equal steps between ``q0`` and ``q1`` keep every point's motion per step
     within ``max_step`` [m] (at least 1)."""
-    dv = pin.difference(model, q0, q1)
+    dv = difference(model, q0, q1)
     bound = float(np.abs(dv) @ weights)
     return max(1, math.ceil(bound / max_step - 1e-12))
 
@@ -242,7 +244,7 @@ class MotionBound:
         N = len(Q)
         if N < 2:
             return []
-        DV = np.array([pin.difference(model, Q[i], Q[i + 1]) for i in range(N - 1)])
+        DV = row_differences(model, Q)
         free = np.abs(DV) @ self.weights
         n_free = np.maximum(1, np.ceil(free / max_step - 1e-12)).astype(int)
         out: list[np.ndarray | None] = [None] * (N - 1)
@@ -273,7 +275,7 @@ class MotionBound:
         """(cuts (m + 1,), checks per piece (m,), peak speed bound per piece (m,) [m]) of
         the step; cuts None (and the configuration-free count and bound) when FK would cost
         more than it can save, or the joints are not all 1-dof."""
-        dv = pin.difference(self.model, q0, q1)
+        dv = difference(self.model, q0, q1)
         free = float(np.abs(dv) @ self.weights)
         n_free = max(1, math.ceil(free / max_step - 1e-12))
         if not self._joints or not self.exact or n_free <= 1 + 2 * _FK_COST:

@@ -51,6 +51,7 @@ from ..ik.collision import (
     make_screen,
     non_adjacent_pairs,
 )
+from ..lie import difference, is_vector_space
 from .motion import MotionBound
 from .obstacles import Obstacle
 
@@ -270,9 +271,7 @@ class CollisionWorld:
         self._names: list[str] | None = None  # geometry names, for contacts
         self._collect = None  # contacts' broad-phase callback, built on first use
         # Revolute and prismatic joints only: interpolation is q0 + f (q1 - q0).
-        self._vector_space = self.model.nq == self.model.nv and all(
-            jm.nq == jm.nv for jm in self.model.joints[1:]
-        )
+        self._vector_space = is_vector_space(self.model)
         # References held once (the models are not resized again): a moved world object is
         # moved in the exact model and in the screen's (_placing_objs); first_collision's
         # shared-FK path moves it in the model checked first (the screen's, when there is
@@ -559,7 +558,7 @@ class CollisionWorld:
         # A coarse dyadic pass (1/2, 1/4, 3/4, ... 15/16) over the long segments, before the
         # motion bound's grid is built: a motion that collides over a stretch is found here.
         for i in range(len(Q) - 1):
-            dv = np.abs(pin.difference(model, Q[i], Q[i + 1]))
+            dv = np.abs(difference(model, Q[i], Q[i + 1]))
             if float(dv @ bound.weights) <= _COARSE_LEVELS * step:
                 continue
             for f, q in zip(_DYADIC, self._between(Q[i], Q[i + 1], _DYADIC_ARRAY), strict=True):

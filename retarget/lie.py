@@ -1,0 +1,57 @@
+"""Configuration arithmetic without a binding call where the arm allows it.
+
+On an arm of revolute and prismatic joints only (every joint with as many position as
+velocity coordinates: no continuous, spherical or free joint), Pinocchio's configuration
+space is a vector space: ``pinocchio.difference(model, q0, q1)`` is ``q1 - q0``,
+``pinocchio.integrate(model, q, v)`` is ``q + v`` and ``pinocchio.interpolate(model, q0, q1,
+u)`` is ``q0 + u (q1 - q0)``, bit for bit (the same floating-point operations). A call into
+the bindings costs 4-6 thousand instructions; the numpy expression a fraction of that, and
+the hot loops (IK iterations, collision sampling) make thousands of them a plan. Other arms
+go through Pinocchio.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+__all__ = ["difference", "integrate", "is_vector_space", "row_differences"]
+
+_KNOWN: dict[int, tuple[pin.Model, bool]] = {}
+
+
+def is_vector_space(model: pin.Model) -> bool:
+    """True when every joint of ``model`` has as many position as velocity coordinates
+    (cached per model, which is kept alive with its answer)."""
+    hit = _KNOWN.get(id(model))
+    if hit is not None and hit[0] is model:
+        return hit[1]
+    answer = model.nq == model.nv and all(jm.nq == jm.nv for jm in model.joints[1:])
+    _KNOWN[id(model)] = (model, answer)
+    while len(_KNOWN) > 32:
+        _KNOWN.pop(next(iter(_KNOWN)))
+    return answer
+
+
+def difference(model: pin.Model, q0: np.ndarray, q1: np.ndarray) -> np.ndarray:
+    """``pinocchio.difference(model, q0, q1)``: the (nv,) velocity from q0 to q1 in unit time."""
+    if is_vector_space(model):
+        return np.asarray(q1, float) - np.asarray(q0, float)
+    return pin.difference(model, q0, q1)
+
+
+def integrate(model: pin.Model, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """``pinocchio.integrate(model, q, v)``: q moved by the (nv,) velocity v in unit time."""
+    if is_vector_space(model):
+        return np.asarray(q, float) + np.asarray(v, float)
+    return pin.integrate(model, q, v)
+
+
+def row_differences(model: pin.Model, Q: np.ndarray) -> np.ndarray:
+    """(N - 1, nv) ``difference`` between consecutive rows of ``Q`` (N, nq)."""
+    Q = np.asarray(Q, float)
+    if is_vector_space(model):
+        return np.diff(Q, axis=0)
+    return np.array([pin.difference(model, Q[i], Q[i + 1]) for i in range(len(Q) - 1)]).reshape(
+        -1, model.nv
+    )

@@ -1,0 +1,31 @@
+"""retarget.lie: the configuration arithmetic of the hot loops is pinocchio's, bit for bit,
+on arms of revolute / prismatic joints (numpy), and pinocchio's own on the others."""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from retarget import lie
+from robots import load_robot
+
+
+@pytest.mark.parametrize(("arm", "vector"), [("panda", True), ("ur5", True), ("kinova", False)])
+def test_difference_and_integrate_are_pinocchio_bit_for_bit(arm, vector):
+    robot = load_robot(arm, geometry="none")
+    m = robot.model
+    assert lie.is_vector_space(m) is vector
+    rng = np.random.default_rng(11)
+    Q = np.array([pin.randomConfiguration(m) for _ in range(40)])
+    for q0, q1 in itertools.pairwise(Q):
+        assert np.array_equal(lie.difference(m, q0, q1), pin.difference(m, q0, q1))
+        v = rng.normal(size=m.nv) * rng.choice([1e-4, 1.0, 5.0])
+        assert np.array_equal(lie.integrate(m, q0, v), pin.integrate(m, q0, v))
+    D = lie.row_differences(m, Q)
+    assert D.shape == (39, m.nv)
+    ref = np.array([pin.difference(m, a, b) for a, b in itertools.pairwise(Q)])
+    assert np.array_equal(D, ref)
+    assert lie.row_differences(m, Q[:1]).shape == (0, m.nv)
