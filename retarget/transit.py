@@ -63,8 +63,10 @@ class TransitOptions:
     OMPL's random seed (the search is repeatable). ``resolution`` [m]: OMPL's motion check
     step, as arm-point motion (converted to a joint-space step with the world's reach
     weights); the final path is re-checked at the world's ``max_step``, so this is a speed
-    knob, not a guarantee (0.1 m: 25 % fewer checks than 0.05 m and no more re-searches over
-    24 transits through a shelf, a box and a wall, ``benchmarks/transit_speed.py``).
+    knob, not a guarantee. 0.2 m: over 210 plans from home (5 arms, the 7 Table VII commands,
+    0.6 / 0.8 m, with no obstacle, a shelf and a box, or a wall; 84 searched transits) one
+    success more than 0.1 m and 2 more re-searches, in a third less time (median 28 against
+    41 ms); 0.1 m had 25 % fewer checks than 0.05 m and no more re-searches over 24 transits.
     ``simplify``: reduce and shortcut the path found. ``planner``: "rrt_connect".
     ``limit_margin_fraction``: the search space keeps this fraction of each joint's range
     from its position limits, widened where the start or the goal lies closer (None: the
@@ -74,7 +76,7 @@ class TransitOptions:
 
     budget: float = 1.0
     seed: int = 0
-    resolution: float = 0.1
+    resolution: float = 0.2
     simplify: bool = True
     planner: str = "rrt_connect"
     limit_margin_fraction: float | None = None
