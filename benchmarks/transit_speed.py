@@ -118,6 +118,28 @@ SESSION3 = (
 )
 
 
+#: Session 4 (the lead, and a helper on the timing stages): the end of session 3 (e5c5682)
+#: against this tree, the whole plan from home, Panda, drawer, 0.6 m. Instructions per plan by
+#: callgrind (5 plans after 2 warm-up plans, less a run with none); wall-clock medians of
+#: ``transit_speed.py 15``, the two trees alternated three times in one sitting at load 0.9-1.1
+#: (the calibration row read 1.2-1.6 ms against 0.8-0.9 on a quiet machine: ~1.6x slower).
+#: What changed: the screen hulls an arm joint's objects and a fixture body's shapes as one
+#: (17 -> 8 arm objects on Panda; a check 10 -> 6 us); contacts() from the broad phase's
+#: overlapping pairs; checks through the manager's own collide (no 50-way overload
+#: resolution); postures between rows interpolated at once; numpy configuration arithmetic on
+#: revolute arms (retarget.lie); OMPL's resolution 0.2 m; cheaper screen and fixture builds;
+#: the timing and 1 kHz measure stages (benchmarks/stage_cost.py); no duplicate home start.
+SESSION4 = (
+    ("whole plan, shelf + box: instructions", "303.8M", "215.8M"),
+    ("whole plan, free: instructions", "229.6M", "~183M"),
+    ("whole plan, shelf + box: wall ms", "76.2 / 75.6 / 78.8", "67.1 / 57.2 / 62.5"),
+    ("whole plan, free: wall ms", "68.6 / 55.6 / 46.5", "52.5 / 56.0 / 49.5"),
+    ("transit, RRT-Connect: wall ms", "22.3 / 12.7 / 18.2", "13.2 / 12.7 / 12.6"),
+    ("5 mm re-check of an RRT path: wall ms", "14.3 / 15.1 / 14.5", "8.9 / 5.3 / 7.1"),
+    ("approach + interaction check: instructions", "33.1M", "23.6M"),
+)
+
+
 def main(argv: list[str]) -> int:
     from predictor.templates import template_prediction
     from retarget.plan import Placement, PlanOptions, plan_interaction
@@ -241,6 +263,10 @@ def main(argv: list[str]) -> int:
     print("session 3 in all (end of session 2 / now; interleaved, same sitting):")
     for label, before, after in SESSION3:
         print(f"{label:48s} {before:>15s} {after:>15s}")
+    print()
+    print("session 4 in all (end of session 3 / now; callgrind, and three interleaved sittings):")
+    for label, before, after in SESSION4:
+        print(f"{label:48s} {before:>20s} {after:>20s}")
     return 0
 
 
