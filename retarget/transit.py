@@ -60,7 +60,10 @@ class TransitOptions:
     """How :func:`plan_transit` searches.
 
     ``budget`` [s]: wall-clock time for the whole search (OMPL and re-checks). ``seed``:
-    OMPL's random seed (the search is repeatable). ``resolution`` [m]: OMPL's motion check
+    OMPL's random seed. It makes a process's first search repeatable (the same path in every
+    fresh process: an ``irmt plan`` run); OMPL seeds its random generators once per process
+    and ignores a new seed once one exists, so a later search in the same process (a second
+    plan through the API) may find another path. ``resolution`` [m]: OMPL's motion check
     step, as arm-point motion (converted to a joint-space step with the world's reach
     weights); the final path is re-checked at the world's ``max_step``, so this is a speed
     knob, not a guarantee. 0.2 m: over 210 plans from home (5 arms, the 7 Table VII commands,
