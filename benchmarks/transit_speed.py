@@ -137,6 +137,10 @@ SESSION4 = (
     ("transit, RRT-Connect: wall ms", "22.3 / 12.7 / 18.2", "13.2 / 12.7 / 12.6"),
     ("5 mm re-check of an RRT path: wall ms", "14.3 / 15.1 / 14.5", "8.9 / 5.3 / 7.1"),
     ("approach + interaction check: instructions", "33.1M", "23.6M"),
+    # A quiet sitting (load 0.35, calibration row 0.8 ms), the trees one after the other.
+    ("quiet: whole plan, free: wall ms", "34.8", "29.8 / 29.6"),
+    ("quiet: whole plan, shelf + box: wall ms", "43.8", "33.7 / 33.8"),
+    ("quiet: transit, RRT-Connect: wall ms", "11.6", "6.4 / 6.2"),
 )
 
 
