@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-__all__ = ["difference", "integrate", "is_vector_space", "row_differences"]
+__all__ = ["difference", "integrate", "interpolate", "is_vector_space", "row_differences"]
 
 _KNOWN: dict[int, tuple[pin.Model, bool]] = {}
 
@@ -55,3 +55,12 @@ def row_differences(model: pin.Model, Q: np.ndarray) -> np.ndarray:
     return np.array([pin.difference(model, Q[i], Q[i + 1]) for i in range(len(Q) - 1)]).reshape(
         -1, model.nv
     )
+
+
+def interpolate(model: pin.Model, q0: np.ndarray, q1: np.ndarray, fractions) -> np.ndarray:
+    """(len(fractions), nq) ``pinocchio.interpolate(model, q0, q1, f)`` for each of
+    ``fractions``, all at once on a vector-space model."""
+    f = np.asarray(fractions, float)
+    if is_vector_space(model):
+        return q0 + f[:, None] * (q1 - q0)
+    return np.array([pin.interpolate(model, q0, q1, float(x)) for x in f]).reshape(len(f), model.nq)

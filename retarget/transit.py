@@ -324,8 +324,7 @@ def _ompl_search(
     ou.RNG.setSeed(int(o.seed) + attempt - 1)
     a0, a1 = robot.angles(q_start), robot.angles(q_goal)
     # Continuous joints: the goal angle nearest the start's, and two turns of room.
-    lo, hi = robot.angle_limits()
-    lo, hi = np.array(lo, float), np.array(hi, float)
+    lo, hi = robot.angle_limits()  # new arrays: changed below
     free = ~(np.isfinite(lo) & np.isfinite(hi))
     keep = ~free & (hi > lo)
     frac = DEFAULT_MARGIN if o.limit_margin_fraction is None else float(o.limit_margin_fraction)

@@ -29,3 +29,21 @@ def test_difference_and_integrate_are_pinocchio_bit_for_bit(arm, vector):
     ref = np.array([pin.difference(m, a, b) for a, b in itertools.pairwise(Q)])
     assert np.array_equal(D, ref)
     assert lie.row_differences(m, Q[:1]).shape == (0, m.nv)
+
+
+@pytest.mark.parametrize("arm", ["panda", "kinova"])
+def test_postures_between_rows_are_pinocchio_interpolate_bit_for_bit(arm):
+    """The checks along a segment place their postures at once: on a revolute arm by
+    q0 + f (q1 - q0), on an arm with continuous joints (Kinova) through pinocchio; either way
+    exactly pinocchio.interpolate's configurations."""
+    robot = load_robot(arm, geometry="none")
+    m = robot.model
+    assert lie.is_vector_space(m) == (arm == "panda")
+    rng = np.random.default_rng(5)
+    for _ in range(20):
+        q0, q1 = pin.randomConfiguration(m), pin.randomConfiguration(m)
+        f = np.sort(rng.uniform(size=9))
+        Q = lie.interpolate(m, q0, q1, f)
+        ref = np.array([pin.interpolate(m, q0, q1, float(x)) for x in f])
+        assert np.array_equal(Q, ref)
+    assert lie.interpolate(m, q0, q1, []).shape == (0, m.nq)

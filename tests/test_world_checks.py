@@ -89,20 +89,3 @@ def test_any_collision_agrees_with_first_collision(scene):
     assert hit is not None and "shelf" in hit.bodies  # the straight transit of the issue
     assert world.last_samples <= 1 + 2 + 15  # found by the coarse pass
     assert any(outcomes) and not all(outcomes)
-
-
-@pytest.mark.parametrize("arm", ["panda", "kinova"])
-def test_postures_between_rows_are_pinocchio_interpolate_bit_for_bit(arm):
-    """The checks along a segment place their postures at once: on a revolute arm by
-    q0 + f (q1 - q0), on an arm with continuous joints (Kinova) through pinocchio; either way
-    exactly pinocchio.interpolate's configurations."""
-    robot = load_robot(arm, geometry="none") if arm == "kinova" else load_robot(arm)
-    world = CollisionWorld(robot)
-    assert world._vector_space == (arm == "panda")
-    rng = np.random.default_rng(5)
-    for _ in range(20):
-        q0, q1 = pin.randomConfiguration(robot.model), pin.randomConfiguration(robot.model)
-        f = np.sort(rng.uniform(size=9))
-        Q = world._between(q0, q1, f)
-        ref = np.array([pin.interpolate(robot.model, q0, q1, float(x)) for x in f])
-        assert np.array_equal(Q, ref)

@@ -10,7 +10,7 @@ through coal's naive broad phase (``pinocchio.BroadPhaseManager_NaiveCollisionMa
 :class:`HullScreen` makes such a check cheaper with the same answer: first a smaller model
 in which the arm's objects on each joint are one convex hull (GJK on a convex shape is cheaper
 than a BVH traversal, and fewer objects make a cheaper broad phase: the Panda's 17 objects are
-10) and a fixture body's shapes one hull, then, only where that model reports a contact, the
+8) and a fixture body's shapes one hull, then, only where that model reports a contact, the
 meshes themselves. A hull contains what it screens, so hull-free means mesh-free; a contact of
 the hulls is decided by the meshes, so the answer is the mesh answer at every configuration.
 """
@@ -60,7 +60,7 @@ HULL_VERTEX_BUDGET = 25_000
 FALSE_CONTACT_LIMIT = 0.1
 
 #: The screen hulls the arm's objects on one joint together (one object a joint: fewer
-#: objects for the broad phase, 17 -> 10 on the Panda, whose hand and 8 finger boxes share
+#: objects for the broad phase, 17 -> 8 on the Panda, whose hand and 8 finger boxes share
 #: its last joint). Off: one hull per mesh (round 4's screen). Either way the same answers.
 GROUP_BY_JOINT = True
 
@@ -529,39 +529,13 @@ class HullScreen:
         self.false_hits = 0  # of those, the meshes found free
         upd = pin.updateGeometryPlacements
         hman = self.manager
-        exact_collide = broad_phase(manager, geometry, geometry_data)
         screen_collide = broad_phase(hman, hg, hd)
-        mesh_check = exact_check(model, data, geometry, geometry_data, manager)[0]
+        # The mesh stage: exact_check's own (``exact_placed`` at data's current FK).
+        mesh_check, exact_placed = exact_check(model, data, geometry, geometry_data, manager)
         run = [0]  # checks left to send straight to the meshes
         screen = self
 
-        def exact_placed(before_exact=None) -> bool:  # the mesh check at data's current FK
-            if before_exact is not None:
-                before_exact()
-            upd(model, data, geometry, geometry_data)
-            manager.update(False)
-            return exact_collide()
-
-        def check(q: np.ndarray) -> bool:
-            if run[0]:
-                run[0] -= 1
-                return mesh_check(q)
-            upd(model, data, hg, hd, q)  # the forward kinematics, and the screen placed
-            hman.update(False)
-            if not screen_collide():
-                return False
-            hit = exact_placed()
-            screen.hull_hits += 1
-            if not hit:
-                screen.false_hits += 1
-                run[0] = _MESH_RUN
-            return hit
-
-        def check_placed(before_exact=None) -> bool:  # data holds the configuration's FK
-            if run[0]:
-                run[0] -= 1
-                return exact_placed(before_exact)
-            upd(model, data, hg, hd)
+        def screened(before_exact=None) -> bool:  # the screen placed: its test, then meshes
             hman.update(False)
             if not screen_collide():
                 return False
@@ -571,6 +545,20 @@ class HullScreen:
                 screen.false_hits += 1
                 run[0] = _MESH_RUN
             return hit
+
+        def check(q: np.ndarray) -> bool:
+            if run[0]:
+                run[0] -= 1
+                return mesh_check(q)
+            upd(model, data, hg, hd, q)  # the forward kinematics, and the screen placed
+            return screened()
+
+        def check_placed(before_exact=None) -> bool:  # data holds the configuration's FK
+            if run[0]:
+                run[0] -= 1
+                return exact_placed(before_exact)
+            upd(model, data, hg, hd)
+            return screened(before_exact)
 
         self.check: Callable[[np.ndarray], bool] = check
         self.check_placed: Callable[..., bool] = check_placed

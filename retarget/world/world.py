@@ -30,7 +30,8 @@ the transit's OMPL validity checks) is two-stage (:class:`retarget.ik.collision.
 first the arm's objects as one convex hull a joint and each fixture body's shapes (its grasped
 part apart) as one hull, the meshes only at a posture where those touch, with exactly the mesh
 check's answer (a hull contains what it screens).
-:meth:`~CollisionWorld.contacts` names the pairs from the meshes, pair by pair, as before.
+:meth:`~CollisionWorld.contacts` names the mesh pairs in contact: the broad phase's overlapping
+pairs, each tested on its own.
 """
 
 from __future__ import annotations
@@ -51,7 +52,7 @@ from ..ik.collision import (
     make_screen,
     non_adjacent_pairs,
 )
-from ..lie import difference, is_vector_space
+from ..lie import difference, interpolate
 from .motion import MotionBound
 from .obstacles import Obstacle
 
@@ -243,15 +244,12 @@ class CollisionWorld:
             )
         if self.screen is not None:
             self._check, self._check_placed = self.screen.check, self.screen.check_placed
-            models = (g, self.screen.geometry)
         else:
             self._check, self._check_placed = (
                 exact_check(self.model, self.data, g, self.geometry_data, self._manager)
                 if self.available
                 else (None, None)
             )
-            models = (g,)
-        self._models = models
         self._by_body: dict[str, list[_Entry]] = {}
         for e in self.entries:
             if e.body is not None:
@@ -270,8 +268,6 @@ class CollisionWorld:
         self.last_samples = 0  # configurations checked by the last first_collision
         self._names: list[str] | None = None  # geometry names, for contacts
         self._collect = None  # contacts' broad-phase callback, built on first use
-        # Revolute and prismatic joints only: interpolation is q0 + f (q1 - q0).
-        self._vector_space = is_vector_space(self.model)
         # References held once (the models are not resized again): a moved world object is
         # moved in the exact model and in the screen's (_placing_objs); first_collision's
         # shared-FK path moves it in the model checked first (the screen's, when there is
@@ -484,7 +480,7 @@ class CollisionWorld:
             for i, fr in enumerate(bound.path_fractions(Q, step)):
                 q1 = Q[i + 1]
                 last = len(fr) - 1
-                inner = self._between(Q[i], q1, fr[:-1])
+                inner = interpolate(model, Q[i], q1, fr[:-1])
                 for k, f in enumerate(fr):
                     q = q1 if k == last else inner[k]
                     self.last_samples += 1
@@ -495,18 +491,6 @@ class CollisionWorld:
             self._activate(moved, False)
             if lazy:  # both models leave with the body where the last sample put it
                 place_exact()
-
-    def _between(self, q0: np.ndarray, q1: np.ndarray, fractions) -> np.ndarray:
-        """(len(fractions), nq) configurations at ``fractions`` of the way from ``q0`` to
-        ``q1``: ``pinocchio.interpolate``'s, computed for all at once on a vector-space model
-        (revolute and prismatic joints: q0 + f (q1 - q0), bit for bit its formula)."""
-        f = np.asarray(fractions, float)
-        if self._vector_space:
-            return q0 + f[:, None] * (q1 - q0)
-        model = self.model
-        return np.array([pin.interpolate(model, q0, q1, float(x)) for x in f]).reshape(
-            len(f), model.nq
-        )
 
     def _activate(self, pairs: Sequence[int], on: bool) -> None:
         """Switch the collision pairs ``pairs`` (indices of :attr:`geometry`'s) in the exact
@@ -561,7 +545,8 @@ class CollisionWorld:
             dv = np.abs(difference(model, Q[i], Q[i + 1]))
             if float(dv @ bound.weights) <= _COARSE_LEVELS * step:
                 continue
-            for f, q in zip(_DYADIC, self._between(Q[i], Q[i + 1], _DYADIC_ARRAY), strict=True):
+            dyadic = interpolate(model, Q[i], Q[i + 1], _DYADIC_ARRAY)
+            for f, q in zip(_DYADIC, dyadic, strict=True):
                 self.last_samples += 1
                 if check(q):
                     pairs = tuple(self.contacts(q)) or (("?", "?"),)
@@ -571,7 +556,7 @@ class CollisionWorld:
         for i, fr in enumerate(bound.path_fractions(Q, step)):
             order = _bit_reversed(len(fr) - 1)
             fr = fr[:-1][order]
-            todo.append((i, fr.tolist(), self._between(Q[i], Q[i + 1], fr)))
+            todo.append((i, fr.tolist(), interpolate(model, Q[i], Q[i + 1], fr)))
         for i, f, q in ((i, f, q) for i, fs, qs in todo for f, q in zip(fs, qs, strict=True)):
             self.last_samples += 1
             if check(q):
