@@ -15,22 +15,20 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
+from .identity_cache import IdentityCache
+
 __all__ = ["difference", "integrate", "interpolate", "is_vector_space", "row_differences"]
 
-_KNOWN: dict[int, tuple[pin.Model, bool]] = {}
+_KNOWN = IdentityCache(32)
 
 
 def is_vector_space(model: pin.Model) -> bool:
     """True when every joint of ``model`` has as many position as velocity coordinates
-    (cached per model, which is kept alive with its answer)."""
-    hit = _KNOWN.get(id(model))
-    if hit is not None and hit[0] is model:
-        return hit[1]
-    answer = model.nq == model.nv and all(jm.nq == jm.nv for jm in model.joints[1:])
-    _KNOWN[id(model)] = (model, answer)
-    while len(_KNOWN) > 32:
-        _KNOWN.pop(next(iter(_KNOWN)))
-    return answer
+    (cached per model)."""
+    return _KNOWN.fetch(
+        (model,),
+        lambda: model.nq == model.nv and all(jm.nq == jm.nv for jm in model.joints[1:]),
+    )
 
 
 def difference(model: pin.Model, q0: np.ndarray, q1: np.ndarray) -> np.ndarray:

@@ -36,6 +36,7 @@ import numpy as np
 import pinocchio as pin
 
 from .errors import PlanningError
+from .identity_cache import IdentityCache
 
 __all__ = [
     "OnPath",
@@ -305,18 +306,13 @@ def _tool_poses(robot, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def _fk_data(model) -> pin.Data:
     """This thread's pinocchio Data for ``model``, made once (``_tool_poses`` overwrites every
     quantity it reads, the joint placements and the tool frame's, on each row)."""
-    cache = getattr(_FK_DATA, "by_model", None)
+    cache = getattr(_FK_DATA, "cache", None)
     if cache is None:
-        cache = _FK_DATA.by_model = {}
-    hit = cache.get(id(model))
-    if hit is None or hit[0] is not model:
-        if len(cache) >= 8:
-            cache.clear()  # a handful of robots at a time; no unbounded growth
-        hit = cache[id(model)] = (model, model.createData())  # the model held: its id stays
-    return hit[1]
+        cache = _FK_DATA.cache = IdentityCache(8)  # a handful of robots at a time
+    return cache.fetch((model,), model.createData)
 
 
-#: Per thread, id(model) -> (model, its Data).
+#: Per thread, an IdentityCache of each model's Data.
 _FK_DATA = threading.local()
 
 

@@ -38,6 +38,7 @@ import numpy as np
 import pinocchio as pin
 
 from .errors import InvalidTimingOptionError, TimingInfeasibleError, TrajectoryLimitError
+from .identity_cache import IdentityCache
 from .spline import CubicSplinePath
 
 __all__ = [
@@ -164,18 +165,10 @@ def _layout(model: pin.Model) -> tuple[int, ...]:
     """Per velocity coordinate, how many configuration coordinates hold it: 1 (revolute,
     prismatic) or 2 (continuous: cos, sin). Read from the model once (each read of
     ``model.nqs`` crosses the binding; a plan asks dozens of times)."""
-    hit = _LAYOUTS.get(id(model))
-    if hit is not None and hit[0] is model:
-        return hit[1]
-    out = _read_layout(model)
-    if len(_LAYOUTS) >= 16:
-        _LAYOUTS.clear()
-    _LAYOUTS[id(model)] = (model, out)  # the model held: its id is not reused while cached
-    return out
+    return _LAYOUTS.fetch((model,), lambda: _read_layout(model))
 
 
-#: id(model) -> (model, its layout).
-_LAYOUTS: dict[int, tuple] = {}
+_LAYOUTS = IdentityCache(16)
 
 
 def _read_layout(model: pin.Model) -> tuple[int, ...]:

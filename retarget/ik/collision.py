@@ -24,6 +24,8 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from ..identity_cache import IdentityCache
+
 __all__ = [
     "HULL_MARGIN",
     "HullScreen",
@@ -66,24 +68,21 @@ GROUP_BY_JOINT = True
 
 #: Hulls kept for this many collision models (a robot's), the oldest dropped first.
 _HULL_MODELS = 16
-_HULLS: dict[int, tuple[Any, dict[Any, Any]]] = {}
+_HULLS = IdentityCache(_HULL_MODELS)
 
 
 def non_adjacent_pairs(model: pin.Model, geometry: pin.GeometryModel) -> list:
     """The collision pairs of ``geometry`` whose bodies hang on joints that are neither the
     same nor parent and child (cached per model and geometry: a world is built per plan)."""
-    key = (id(model), id(geometry), len(geometry.collisionPairs))
-    hit = _PAIRS.get(key)
-    if hit is not None and hit[0] is model and hit[1] is geometry:
-        return list(hit[2])
-    keep = _non_adjacent_pairs(model, geometry)
-    _PAIRS[key] = (model, geometry, tuple(keep))  # both kept alive: their ids stay theirs
-    while len(_PAIRS) > 16:
-        _PAIRS.pop(next(iter(_PAIRS)))
-    return keep
+    pairs = _PAIRS.fetch(
+        (model, geometry),
+        lambda: tuple(_non_adjacent_pairs(model, geometry)),
+        (len(geometry.collisionPairs),),
+    )
+    return list(pairs)
 
 
-_PAIRS: dict[tuple[int, int, int], tuple[Any, Any, tuple]] = {}
+_PAIRS = IdentityCache(16)
 
 
 def _non_adjacent_pairs(model: pin.Model, geometry: pin.GeometryModel) -> list:
@@ -99,12 +98,7 @@ def _non_adjacent_pairs(model: pin.Model, geometry: pin.GeometryModel) -> list:
 
 def _hull_entry(source: pin.GeometryModel) -> tuple[Any, dict]:
     """The cache entry of ``source``: (the model, {object index or key: value})."""
-    entry = _HULLS.get(id(source))
-    if entry is None or entry[0] is not source:
-        entry = _HULLS[id(source)] = (source, {})  # the model kept alive: its id stays its own
-        while len(_HULLS) > _HULL_MODELS:
-            _HULLS.pop(next(iter(_HULLS)))
-    return entry
+    return _HULLS.fetch((source,), lambda: (source, {}))
 
 
 def convex_hull(source: pin.GeometryModel, index: int):
@@ -390,46 +384,52 @@ def mesh_only_pairs(model: pin.Model, source: pin.GeometryModel) -> frozenset:
     hulls of their joints' objects, :class:`HullScreen`) touch at more than
     :data:`FALSE_CONTACT_LIMIT` of 32 quasi-random self-collision-free postures (every
     contact there is a false one): :class:`HullScreen` checks them mesh to mesh. Cached per
-    model, with the hulls."""
-    entry = _hull_entry(source)
-    key = ("mesh_only", id(model), GROUP_BY_JOINT)
-    if key not in entry[1]:
-        pairs = non_adjacent_pairs(model, source)
-        found: set[tuple[int, int]] = set()
-        if pairs:
-            mesh = source.copy()
-            mesh.removeAllCollisionPairs()
-            for cp in pairs:
-                mesh.addCollisionPair(cp)
-            sm = _ScreenModel(
-                mesh,
-                _arm_groups(source, range(source.ngeoms)),
-                _arm_hull_of(source),
-                _arm_group_hull(source),
-            )
-            hulls = sm.geometry
-            md, hd = pin.GeometryData(mesh), pin.GeometryData(hulls)
-            n = hulls.ngeoms
-            hd.setSecurityMargins(hulls, np.full((n, n), HULL_MARGIN), True, False)
-            exact = pin.BroadPhaseManager_NaiveCollisionManager(model, mesh, md)
-            data = model.createData()
-            touch = np.zeros(len(sm.members))
-            results = hd.collisionResults
-            free = 0
-            for q in _sample_postures(model, 256):
-                if pin.computeCollisions(model, data, exact, q, True):
-                    continue  # a posture in self-collision: no plan stays there
-                free += 1
-                pin.computeCollisions(model, data, hulls, hd, q, False)
-                touch += [r.isCollision() for r in results]
-                if free == 32:
-                    break
-            for s in np.flatnonzero(touch > FALSE_CONTACT_LIMIT * max(free, 1)):
-                for k in sm.members[int(s)]:
-                    a, b = pairs[k].first, pairs[k].second
-                    found.add((min(a, b), max(a, b)))
-        entry[1][key] = frozenset(found)
-    return entry[1][key]
+    model and collision model."""
+    return _MESH_ONLY.fetch(
+        (model, source), lambda: _mesh_only_pairs(model, source), (GROUP_BY_JOINT,)
+    )
+
+
+_MESH_ONLY = IdentityCache(_HULL_MODELS)
+
+
+def _mesh_only_pairs(model: pin.Model, source: pin.GeometryModel) -> frozenset:
+    pairs = non_adjacent_pairs(model, source)
+    if not pairs:
+        return frozenset()
+    mesh = source.copy()
+    mesh.removeAllCollisionPairs()
+    for cp in pairs:
+        mesh.addCollisionPair(cp)
+    sm = _ScreenModel(
+        mesh,
+        _arm_groups(source, range(source.ngeoms)),
+        _arm_hull_of(source),
+        _arm_group_hull(source),
+    )
+    hulls = sm.geometry
+    md, hd = pin.GeometryData(mesh), pin.GeometryData(hulls)
+    n = hulls.ngeoms
+    hd.setSecurityMargins(hulls, np.full((n, n), HULL_MARGIN), True, False)
+    exact = pin.BroadPhaseManager_NaiveCollisionManager(model, mesh, md)
+    data = model.createData()
+    touch = np.zeros(len(sm.members))
+    results = hd.collisionResults
+    free = 0
+    for q in _sample_postures(model, 256):
+        if pin.computeCollisions(model, data, exact, q, True):
+            continue  # a posture in self-collision: no plan stays there
+        free += 1
+        pin.computeCollisions(model, data, hulls, hd, q, False)
+        touch += [r.isCollision() for r in results]
+        if free == 32:
+            break
+    found: set[tuple[int, int]] = set()
+    for s in np.flatnonzero(touch > FALSE_CONTACT_LIMIT * max(free, 1)):
+        for k in sm.members[int(s)]:
+            a, b = pairs[k].first, pairs[k].second
+            found.add((min(a, b), max(a, b)))
+    return frozenset(found)
 
 
 def make_screen(model, data, geometry, geometry_data, manager, source, ids, groups=(), pairs=None):
