@@ -188,7 +188,7 @@ def parse_start_q(robot, value: Any) -> np.ndarray:
     bad = np.flatnonzero(~np.isfinite(angles))
     if bad.size:
         raise StartPostureError(
-            f"start posture: joint {names[int(bad[0])]!r} is {angles[int(bad[0])]!r}; give a"
+            f"start posture: joint {names[int(bad[0])]!r} is {float(angles[int(bad[0])])}; give a"
             " finite value [rad or m]"
         )
     return robot.configuration(angles)
