@@ -11,6 +11,7 @@ import json
 import os
 import re
 import shutil
+import signal
 import subprocess
 import tempfile
 import time
@@ -66,7 +67,7 @@ class Browser:
         from tornado.ioloop import IOLoop
         from tornado.websocket import websocket_connect
 
-        self.profile = tempfile.TemporaryDirectory()
+        self.profile = tempfile.TemporaryDirectory(ignore_cleanup_errors=True)
         self.proc = subprocess.Popen(
             [
                 exe,
@@ -86,6 +87,9 @@ class Browser:
             ],
             stdout=subprocess.DEVNULL,
             stderr=subprocess.PIPE,
+            # Its own process group, so close() can stop the renderer and crashpad children
+            # too: they outlive the main process and keep writing to the profile.
+            start_new_session=True,
         )
         url = None
         deadline = time.monotonic() + 30
@@ -153,11 +157,44 @@ class Browser:
         if getattr(self, "ws", None) is not None:
             self.ws.close()
             self.loop.close()
-        if self.proc.poll() is None:
-            self.proc.terminate()
-            self.proc.wait(timeout=10)
+        for sig in (signal.SIGTERM, signal.SIGKILL):
+            try:
+                os.killpg(self.proc.pid, sig)
+            except ProcessLookupError:
+                break
+            try:
+                self.proc.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                continue
+            # The group's other members may still be exiting: wait until none is left.
+            deadline = time.monotonic() + 10
+            while time.monotonic() < deadline and _group_alive(self.proc.pid):
+                time.sleep(0.05)
+            if not _group_alive(self.proc.pid):
+                break
         self.proc.stderr.close()
+        # A straggler writing into the profile must not fail the test that used the browser.
         self.profile.cleanup()
+
+
+def _group_alive(pgid: int) -> bool:
+    """Whether a live (not zombie) process is left in group ``pgid``: a container's init may
+    never reap the orphans, so signal 0 alone would see them for ever."""
+    proc = Path("/proc")
+    if not proc.is_dir():
+        try:
+            os.killpg(pgid, 0)
+        except ProcessLookupError:
+            return False
+        return True
+    for stat in proc.glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except (OSError, IndexError):
+            continue
+        if fields[0] != "Z" and int(fields[2]) == pgid:
+            return True
+    return False
 
 
 @pytest.fixture(scope="module")
