@@ -189,6 +189,14 @@ def main(argv: list[str]) -> int:
 
         return run
 
+    def new_scene(_):  # the scene's layout (geometry, pairs, fixture hulls) built again
+        from retarget.ik import collision as ik_collision
+        from retarget.world import world as world_module
+
+        world_module._LAYOUTS._entries.clear()
+        ik_collision._POINT_HULLS.clear()
+        return whole(obs)(_)
+
     def unphased(_):
         p = plan_interaction(robot, pred, Placement(0.6), PlanOptions())
         return f"{p.collision.samples} postures checked"
@@ -231,6 +239,7 @@ def main(argv: list[str]) -> int:
     timed("transit: RRT-Connect (shelf + box)", rrt, 50.0)
     timed("whole plan from home (free)", whole(()), 30.0)
     timed("whole plan from home (shelf + box)", whole(obs), 30.0)
+    timed("  the same, the scene new each time", new_scene, None)
     timed("plan without start_q (checked)", unphased, None)
     timed("approach + interaction check", follow_check, None)
     timed("5 mm re-check of an RRT path", recheck, None)

@@ -28,8 +28,12 @@ class IdentityCache:
         by ``make()`` when there is none."""
         key = (*map(id, objects), *extra)
         hit = self._entries.get(key)
-        if hit is not None and all(a is b for a, b in zip(hit[0], objects, strict=True)):
-            return hit[1]
+        if hit is not None:  # the same ids: the same objects? (a loop: no generator to build)
+            for a, b in zip(hit[0], objects):  # noqa: B905 - equal lengths, as the key has
+                if a is not b:
+                    break
+            else:
+                return hit[1]
         value = make()
         self._entries[key] = (tuple(objects), value)
         while len(self._entries) > self.size:

@@ -25,10 +25,11 @@ _KNOWN = IdentityCache(32)
 def is_vector_space(model: pin.Model) -> bool:
     """True when every joint of ``model`` has as many position as velocity coordinates
     (cached per model)."""
-    return _KNOWN.fetch(
-        (model,),
-        lambda: model.nq == model.nv and all(jm.nq == jm.nv for jm in model.joints[1:]),
-    )
+    return _KNOWN.fetch((model,), lambda: _vector_space(model))
+
+
+def _vector_space(model: pin.Model) -> bool:
+    return model.nq == model.nv and all(jm.nq == jm.nv for jm in model.joints[1:])
 
 
 def difference(model: pin.Model, q0: np.ndarray, q1: np.ndarray) -> np.ndarray:

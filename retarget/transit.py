@@ -21,6 +21,7 @@ from __future__ import annotations
 import json
 import logging
 import math
+import operator
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -347,17 +348,19 @@ def _ompl_search(
     ss = og.SimpleSetup(space)
     world.set_state(WorldState())
     check = world._check  # the world's check (two-stage: hulls, then meshes where they touch)
-    idx = range(n)
+    # The state's coordinates in one C-level call (7 Python-level indexings cost 0.4 µs more a
+    # check, at a few hundred checks a search); a 1-joint arm's getter gives a bare float.
+    values = operator.itemgetter(*range(n)) if n > 1 else (lambda st: (st[0],))
     if robot.model.nq == n:
 
         def valid(state) -> bool:
-            return not check(np.array([state[i] for i in idx]))
+            return not check(np.array(values(state)))
 
     else:
         configuration = robot.configuration
 
         def valid(state) -> bool:
-            return not check(configuration(np.array([state[i] for i in idx])))
+            return not check(configuration(np.array(values(state))))
 
     ss.setStateValidityChecker(valid)
     si = ss.getSpaceInformation()
@@ -385,5 +388,5 @@ def _ompl_search(
             ps.shortcutPath(path) if hasattr(ps, "shortcutPath") else ps.partialShortcutPath(path)
         ps.reduceVertices(path)
     states = path.getStates()
-    A = np.array([[s[i] for i in range(n)] for s in states], float)
+    A = np.array([values(s) for s in states], float)
     return np.array([robot.configuration(a) for a in A]) if robot.model.nq != n else A

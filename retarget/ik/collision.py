@@ -31,11 +31,13 @@ __all__ = [
     "HullScreen",
     "SelfCollisionChecker",
     "broad_phase",
+    "build_screen_model",
     "convex_hull",
     "exact_check",
     "make_screen",
     "mesh_only_pairs",
     "non_adjacent_pairs",
+    "screen_pays",
 ]
 
 #: Security margin [m] of the hull stage: hulls closer than this count as touching, so that
@@ -432,13 +434,70 @@ def _mesh_only_pairs(model: pin.Model, source: pin.GeometryModel) -> frozenset:
     return frozenset(found)
 
 
-def make_screen(model, data, geometry, geometry_data, manager, source, ids, groups=(), pairs=None):
+def screen_pays(source: pin.GeometryModel | None) -> bool:
+    """Whether a :class:`HullScreen` pays for arm geometry ``source``: it has meshes, at most
+    :data:`HULL_VERTEX_BUDGET` vertices of them, and :data:`TWO_STAGE` is on."""
+    return source is not None and TWO_STAGE and _bvh_vertices(source) <= HULL_VERTEX_BUDGET
+
+
+def make_screen(
+    model,
+    data,
+    geometry,
+    geometry_data,
+    manager,
+    source,
+    ids,
+    groups=(),
+    pairs=None,
+    screen_model: _ScreenModel | None = None,
+):
     """A :class:`HullScreen` for the exact check given (arguments as its), or None when it
-    would not pay: no arm meshes, or more mesh vertices than :data:`HULL_VERTEX_BUDGET`."""
-    if source is None or not TWO_STAGE or _bvh_vertices(source) > HULL_VERTEX_BUDGET:
+    would not pay (:func:`screen_pays`, or no hull in it)."""
+    if not screen_pays(source):
         return None
-    screen = HullScreen(model, data, geometry, geometry_data, manager, source, ids, groups, pairs)
+    screen = HullScreen(
+        model, data, geometry, geometry_data, manager, source, ids, groups, pairs, screen_model
+    )
     return screen if screen.hulls else None
+
+
+def build_screen_model(
+    model: pin.Model,
+    geometry: pin.GeometryModel,
+    source: pin.GeometryModel,
+    ids: Sequence[int],
+    groups: Sequence[Sequence[int]] = (),
+    pairs: Sequence[tuple[int, int]] | None = None,
+) -> _ScreenModel:
+    """The screen geometry of :class:`HullScreen` for ``geometry`` (its arguments): read-only
+    once built, so one can serve every screen of the same geometry (each copies its objects)."""
+    ids = list(ids)
+    arm_hull = _arm_hull_of(source)
+    own = set(ids)
+    objs = geometry.geometryObjects
+
+    def hull_of(i: int):
+        return arm_hull(i) if i in own else objs[i].geometry
+
+    arm_group = _arm_group_hull(source)
+
+    def world_points(i: int):
+        return shape_points(objs[i].geometry)
+
+    def group_hull(members: list[int]):
+        if all(i in own for i in members):
+            return arm_group(members)
+        return _group_hull(geometry, members, world_points)
+
+    return _ScreenModel(
+        geometry,
+        _arm_groups(source, ids) + [list(g) for g in groups],
+        hull_of,
+        group_hull,
+        mesh_only_pairs(model, source),
+        pairs,
+    )
 
 
 class HullScreen:
@@ -479,37 +538,16 @@ class HullScreen:
         ids: Sequence[int],
         groups: Sequence[Sequence[int]] = (),
         pairs: Sequence[tuple[int, int]] | None = None,
+        screen_model: _ScreenModel | None = None,
     ):
-        ids = list(ids)
-        arm_hull = _arm_hull_of(source)
-        own = set(ids)
-        objs = geometry.geometryObjects
-
-        def hull_of(i: int):
-            return arm_hull(i) if i in own else objs[i].geometry
-
-        arm_group = _arm_group_hull(source)
-
-        def world_points(i: int):
-            return shape_points(objs[i].geometry)
-
-        def group_hull(members: list[int]):
-            if all(i in own for i in members):
-                return arm_group(members)
-            return _group_hull(geometry, members, world_points)
-
-        mesh_only = mesh_only_pairs(model, source)
-        sm = _ScreenModel(
-            geometry,
-            _arm_groups(source, ids) + [list(g) for g in groups],
-            hull_of,
-            group_hull,
-            mesh_only,
-            pairs,
-        )
+        if screen_model is None:
+            sm = build_screen_model(model, geometry, source, ids, groups, pairs)
+            hg = sm.geometry
+        else:  # built before for this same geometry: its objects copied, the rest shared
+            sm = screen_model
+            hg = sm.geometry.copy()
         self.hulls = sm.hulls  # screen objects that hull meshes (0: nothing to gain)
         self.mesh_pairs = sm.mesh_pairs
-        hg = sm.geometry
         hd = pin.GeometryData(hg)
         self._model = sm
         self._fine = fine = list(geometry_data.activeCollisionPairs)

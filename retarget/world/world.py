@@ -32,12 +32,22 @@ part apart) as one hull, the meshes only at a posture where those touch, with ex
 check's answer (a hull contains what it screens).
 :meth:`~CollisionWorld.contacts` names the mesh pairs in contact: the broad phase's overlapping
 pairs, each tested on its own.
+
+What does not change between worlds of one scene (the robot's models, the fixture's shapes and
+poses, the obstacles) is built once per process and shared (:class:`_Layout`: the geometry
+model at rest with its collision pairs and the screen's hulls; about 3 of the 4 ms a world costs
+on the Panda's drawer scene): a study over start postures, or a re-plan, reuses it. Each world
+copies the geometry models it moves and holds its own data and state, so worlds never see each
+other's fixture placements or grasp pairs; a changed scene (an obstacle moved, a mesh file
+rewritten, another fixture) builds its own layout.
 """
 
 from __future__ import annotations
 
+import hashlib
 import logging
 import math
+import os
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -45,12 +55,15 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from ..identity_cache import IdentityCache
 from ..ik.collision import (
     HullScreen,
+    build_screen_model,
     convex_hull,
     exact_check,
     make_screen,
     non_adjacent_pairs,
+    screen_pays,
 )
 from ..lie import difference, interpolate
 from .motion import MotionBound
@@ -145,74 +158,32 @@ class CollisionWorld:
         support: bool = True,
         max_step: float = MAX_STEP,
     ):
-        import coal
-
         self.robot = robot
         self.model: pin.Model = robot.model
         self.fixture = fixture
         self.obstacles = tuple(obstacles)
         self.max_step = float(max_step)
         arm = robot.collision_model
-        g = arm.copy() if arm is not None else pin.GeometryModel()
-        if _ARM_HULLS and arm is not None:
-            _use_hulls(arm, g)
-        self._arm_pairs = non_adjacent_pairs(self.model, arm) if arm is not None else []
-        g.removeAllCollisionPairs()
-        n_arm = g.ngeoms
+        lay = _layout(robot, fixture, self.obstacles, support)
+        self._layout = lay
+        g = lay.geometry.copy()  # this world's: it moves the fixture's objects
+        n_arm = lay.n_arm
         tool_joint = self.model.frames[robot.tool_frame_id].parentJoint
-        self.arm_names = tuple(g.geometryObjects[i].name for i in range(n_arm))
-        self._hand = {i for i in range(n_arm) if g.geometryObjects[i].parentJoint == tool_joint}
-        self._moving_arm = [i for i in range(n_arm) if g.geometryObjects[i].parentJoint != 0]
-        self._fixed_arm = [i for i in range(n_arm) if g.geometryObjects[i].parentJoint == 0]
-        self.entries: list[_Entry] = []
-
-        def add(name: str, geom, pose: np.ndarray, body: str | None, local, graspable=False):
-            geom.computeLocalAABB()
-            go = pin.GeometryObject(name, 0, 0, pin.SE3(np.asarray(pose, float)), geom)
-            gid = g.addGeometryObject(go)
-            self.entries.append(_Entry(name, body, np.asarray(local, float), gid, graspable))
-
-        self._body_pose0: dict[str, np.ndarray] = {}
-        if fixture is not None:
-            grasp = getattr(fixture, "grasp", None)
-            g_body = getattr(grasp, "body", None)
-            g_kind = getattr(grasp, "kind", "none")
-            poses = {k: np.asarray(v, float) for k, v in fixture.body_poses(None).items()}
-            self._body_pose0 = poses
-            sup_name = fixture.support.name
-            for body, shape, T in fixture.shapes(None):
-                if body.name == sup_name and not support:
-                    continue
-                name = f"{body.name}/{shape.name}"
-                local = np.linalg.inv(poses[body.name]) @ np.asarray(T, float)
-                graspable = body.name == g_body and (shape.role == "handle" or g_kind == "body")
-                add(name, _shape_geometry(coal, shape), T, body.name, local, graspable)
-        for ob in self.obstacles:
-            add(ob.name, ob.geometry(), ob.pose, None, ob.pose)
-
-        pairs: list[tuple[int, int]] = [(cp.first, cp.second) for cp in self._arm_pairs]
-        self._grasp_pairs: list[int] = []
-        for e in self.entries:
-            for i in self._moving_arm:
-                if e.graspable and i in self._hand:
-                    self._grasp_pairs.append(len(pairs))
-                pairs.append((i, e.geom_id))
-        # The base's geometry against the world: inactive in every per-posture check (it
-        # does not move), checked once (fixed_contacts), and while a body moves (follower).
-        n_moving = len(pairs)
-        self._fixed_pairs: list[tuple[int, _Entry]] = []
-        for e in self.entries:
-            for i in self._fixed_arm:
-                self._fixed_pairs.append((len(pairs), e))
-                pairs.append((i, e.geom_id))
-        for a, b in pairs:
-            g.addCollisionPair(pin.CollisionPair(a, b))
+        self.arm_names = lay.arm_names
+        self._hand = lay.hand
+        self._moving_arm = lay.moving_arm
+        self._fixed_arm = lay.fixed_arm
+        self.entries = list(lay.entries)
+        self._body_pose0 = lay.body_pose0
+        self._grasp_pairs = list(lay.grasp_pairs)
+        self._fixed_pairs = list(lay.fixed_pairs)
+        pairs = lay.pairs
         self.geometry = g
         self.data = self.model.createData()
         self.geometry_data = pin.GeometryData(g)
         for k, _ in self._fixed_pairs:
             self.geometry_data.activeCollisionPairs[k] = False
-        self.available = n_moving > 0 or bool(self._fixed_pairs)
+        self.available = lay.n_moving > 0 or bool(self._fixed_pairs)
         self._fixed_contacts: tuple[tuple[str, str], ...] | None = None
         # The naive broad phase (every active pair's AABBs compared): for a world of a few
         # dozen geometries it beats the dynamic AABB tree, whose rebuild per posture costs
@@ -224,13 +195,10 @@ class CollisionWorld:
         )
         # The two-stage check (retarget.ik.collision.HullScreen): the arm's meshes as convex
         # hulls (one a joint) and each fixture body's shapes as one hull first, the meshes
-        # only where those touch; the same answers, cheaper.
+        # only where those touch; the same answers, cheaper. Its geometry comes with the
+        # layout, built once per scene.
         self.screen: HullScreen | None = None
-        if self.available and not _ARM_HULLS:
-            bodies: dict[tuple[str, bool], list[int]] = {}
-            for e in self.entries:  # a body's shapes move together; the grasped part apart
-                if e.body is not None:
-                    bodies.setdefault((e.body, e.graspable), []).append(e.geom_id)
+        if self.available and lay.screen_model is not None:
             self.screen = make_screen(
                 self.model,
                 self.data,
@@ -239,8 +207,9 @@ class CollisionWorld:
                 self._manager,
                 arm,
                 range(n_arm),
-                list(bodies.values()),
+                lay.body_groups,
                 pairs,
+                screen_model=lay.screen_model,
             )
         if self.screen is not None:
             self._check, self._check_placed = self.screen.check, self.screen.check_placed
@@ -250,18 +219,13 @@ class CollisionWorld:
                 if self.available
                 else (None, None)
             )
-        self._by_body: dict[str, list[_Entry]] = {}
-        for e in self.entries:
-            if e.body is not None:
-                self._by_body.setdefault(e.body, []).append(e)
+        self._by_body = lay.by_body
         self._arm_geometry = arm
         self._tool_joint = tool_joint
         self.bound = MotionBound(self.model, arm)
-        self._rest = {b: pin.SE3(T) for b, T in self._body_pose0.items()}
-        self._local = {e.geom_id: pin.SE3(e.local) for e in self.entries if e.body is not None}
-        self._placing = {
-            b: [(e.geom_id, self._local[e.geom_id]) for e in es] for b, es in self._by_body.items()
-        }
+        self._rest = lay.rest
+        self._local = lay.local
+        self._placing = lay.placing
         self._displaced: set[str] = set()
         self._state: WorldState | None = None
         self._grasping = False
@@ -651,26 +615,33 @@ class CollisionWorld:
             R_F, t_F, zero = np.array(F.rotation), np.array(F.translation), np.zeros(3)
             lo, hi = float(j.lower), float(j.upper)
             prismatic = j.kind == "prismatic"
+            # Plain floats: a sample of the interaction's check computes this once, and numpy
+            # on 3-vectors costs more than the arithmetic (about 3 µs of 6 a call).
+            ux, uy, uz = axis.tolist()
+            gx, gy, gz = p_g.tolist()
+            cx, cy, cz = centre.tolist()
+            ax_, ay_, az_ = a.tolist()
+            tx, ty, tz = t_F.tolist()
 
             def body_pose(M: pin.SE3) -> tuple[float, pin.SE3]:
-                p = M.translation
+                x, y, z = M.translation.tolist()
                 if prismatic:
-                    v = v0 + float((p - p_g) @ axis)
+                    v = v0 + ((x - gx) * ux + (y - gy) * uy + (z - gz) * uz)
                 elif by_turn:  # a knob grasped on its axis: the tool's own turn about it
                     v = v0 + float(pin.log3(M.rotation @ R_g.T) @ axis)
-                else:
-                    b = p - centre
-                    b = b - (b @ axis) * axis
-                    cross = (
-                        a[1] * b[2] - a[2] * b[1],
-                        a[2] * b[0] - a[0] * b[2],
-                        a[0] * b[1] - a[1] * b[0],
+                else:  # the angle from a to b (p - centre) about the axis, both projected
+                    bx, by, bz = x - cx, y - cy, z - cz
+                    d = bx * ux + by * uy + bz * uz
+                    bx, by, bz = bx - d * ux, by - d * uy, bz - d * uz
+                    sin = (
+                        (ay_ * bz - az_ * by) * ux
+                        + (az_ * bx - ax_ * bz) * uy
+                        + (ax_ * by - ay_ * bx) * uz
                     )
-                    sin = cross[0] * axis[0] + cross[1] * axis[1] + cross[2] * axis[2]
-                    v = v0 + math.atan2(sin, float(a @ b))
+                    v = v0 + math.atan2(sin, ax_ * bx + ay_ * by + az_ * bz)
                 v = min(max(v, lo), hi)
                 if prismatic:  # F * (I, v a): the child frame slid along the axis
-                    return v, pin.SE3(R_F, t_F + v * axis)
+                    return v, pin.SE3(R_F, np.array((tx + v * ux, ty + v * uy, tz + v * uz)))
                 return v, F * pin.SE3(pin.exp3(v * axis_local), zero)
 
             def follow(q) -> WorldState:
@@ -700,6 +671,181 @@ class CollisionWorld:
             carry._follow = _Follow(bname, lambda M: M * rel, True)
             return carry
         return still
+
+
+@dataclass(frozen=True, eq=False)
+class _Layout:
+    """The static part of a world, the same for every world of one robot, fixture geometry
+    and obstacle list: the geometry model at rest (the arm's objects, then the world's) with
+    its collision pairs, what each world object is, and the screen's geometry. Read-only: a
+    world copies ``geometry`` (and the screen its own), because it moves the fixture's
+    objects. ``pairs``: every collision pair as (first, second); ``grasp_pairs`` the indices
+    of the hand / grasped-part pairs; ``fixed_pairs`` (index, entry) of the base's pairs;
+    ``n_moving`` the pairs before those; ``body_groups`` each fixture body's shapes (its
+    grasped part apart) for the screen; ``rest`` / ``local`` / ``placing``: each body's pose
+    at rest, each body shape's pose in its body, each body's (geometry id, local pose)."""
+
+    geometry: pin.GeometryModel
+    n_arm: int
+    arm_names: tuple[str, ...]
+    hand: frozenset[int]
+    moving_arm: tuple[int, ...]
+    fixed_arm: tuple[int, ...]
+    entries: tuple[_Entry, ...]
+    body_pose0: Mapping[str, np.ndarray]
+    pairs: tuple[tuple[int, int], ...]
+    grasp_pairs: tuple[int, ...]
+    fixed_pairs: tuple[tuple[int, _Entry], ...]
+    n_moving: int
+    body_groups: tuple[tuple[int, ...], ...]
+    screen_model: Any
+    by_body: Mapping[str, list[_Entry]]
+    rest: Mapping[str, pin.SE3]
+    local: Mapping[int, pin.SE3]
+    placing: Mapping[str, list[tuple[int, pin.SE3]]]
+
+
+#: Layouts by (robot model, collision model) and scene key: a plan builds a world, and every
+#: plan of the same scene (a study over start postures, a re-plan) the same one.
+_LAYOUTS = IdentityCache(8)
+
+
+def _layout(robot, fixture, obstacles: tuple[Obstacle, ...], support: bool) -> _Layout:
+    """This scene's :class:`_Layout`, built once per process (cached by the robot's models'
+    identity and a digest of the fixture's shapes, poses and grasp, the obstacles and the
+    switches that shape the screen). A scene with a mesh obstacle whose file cannot be read
+    is not cached (building it raises the obstacle's error)."""
+    key = _scene_key(fixture, obstacles, support)
+    if key is None:
+        return _build_layout(robot, fixture, obstacles, support)
+    return _LAYOUTS.fetch(
+        (robot.model, robot.collision_model),
+        lambda: _build_layout(robot, fixture, obstacles, support),
+        (key,),
+    )
+
+
+def _scene_key(fixture, obstacles: tuple[Obstacle, ...], support: bool) -> bytes | None:
+    """A digest of everything :func:`_build_layout` reads besides the robot, or None when a
+    mesh obstacle's file cannot be read."""
+    from ..ik import collision as ik_collision
+
+    h = hashlib.blake2b(digest_size=20)
+    flags = (support, _ARM_HULLS, ik_collision.TWO_STAGE, ik_collision.GROUP_BY_JOINT)
+    flags += (ik_collision.HULL_VERTEX_BUDGET, getattr(ik_collision, "SCREEN_HULL_POINTS", None))
+    h.update(repr(flags).encode())
+    if fixture is not None:
+        grasp = getattr(fixture, "grasp", None)
+        h.update(repr((getattr(grasp, "body", None), getattr(grasp, "kind", "none"))).encode())
+        h.update(repr(fixture.support.name).encode())
+        for body, shape, T in fixture.shapes(None):  # T and the origin give the body's pose
+            h.update(repr((body.name, shape.name, shape.kind, shape.size, shape.role)).encode())
+            h.update(np.ascontiguousarray(T, float).tobytes())
+            h.update(np.ascontiguousarray(shape.origin, float).tobytes())
+    for ob in obstacles:
+        h.update(repr((ob.name, ob.kind, ob.size, ob.mesh, ob.scale)).encode())
+        h.update(np.ascontiguousarray(ob.pose, float).tobytes())
+        if ob.kind == "mesh":
+            try:
+                st = os.stat(ob.mesh)
+            except (OSError, TypeError, ValueError):
+                return None
+            h.update(repr((os.path.abspath(ob.mesh), st.st_mtime_ns, st.st_size)).encode())
+    return h.digest()
+
+
+def _build_layout(robot, fixture, obstacles: tuple[Obstacle, ...], support: bool) -> _Layout:
+    import coal
+
+    model = robot.model
+    arm = robot.collision_model
+    g = arm.copy() if arm is not None else pin.GeometryModel()
+    if _ARM_HULLS and arm is not None:
+        _use_hulls(arm, g)
+    arm_pairs = non_adjacent_pairs(model, arm) if arm is not None else []
+    g.removeAllCollisionPairs()
+    n_arm = g.ngeoms
+    tool_joint = model.frames[robot.tool_frame_id].parentJoint
+    objs = g.geometryObjects
+    hand = frozenset(i for i in range(n_arm) if objs[i].parentJoint == tool_joint)
+    moving_arm = tuple(i for i in range(n_arm) if objs[i].parentJoint != 0)
+    fixed_arm = tuple(i for i in range(n_arm) if objs[i].parentJoint == 0)
+    entries: list[_Entry] = []
+
+    def add(name: str, geom, pose: np.ndarray, body: str | None, local, graspable=False):
+        geom.computeLocalAABB()
+        go = pin.GeometryObject(name, 0, 0, pin.SE3(np.asarray(pose, float)), geom)
+        gid = g.addGeometryObject(go)
+        entries.append(_Entry(name, body, np.asarray(local, float), gid, graspable))
+
+    body_pose0: dict[str, np.ndarray] = {}
+    if fixture is not None:
+        grasp = getattr(fixture, "grasp", None)
+        g_body = getattr(grasp, "body", None)
+        g_kind = getattr(grasp, "kind", "none")
+        body_pose0 = {k: np.asarray(v, float) for k, v in fixture.body_poses(None).items()}
+        inverse = {k: np.linalg.inv(v) for k, v in body_pose0.items()}
+        sup_name = fixture.support.name
+        for body, shape, T in fixture.shapes(None):
+            if body.name == sup_name and not support:
+                continue
+            name = f"{body.name}/{shape.name}"
+            local = inverse[body.name] @ np.asarray(T, float)
+            graspable = body.name == g_body and (shape.role == "handle" or g_kind == "body")
+            add(name, _shape_geometry(coal, shape), T, body.name, local, graspable)
+    for ob in obstacles:
+        add(ob.name, ob.geometry(), ob.pose, None, ob.pose)
+
+    pairs: list[tuple[int, int]] = [(cp.first, cp.second) for cp in arm_pairs]
+    grasp_pairs: list[int] = []
+    for e in entries:
+        for i in moving_arm:
+            if e.graspable and i in hand:
+                grasp_pairs.append(len(pairs))
+            pairs.append((i, e.geom_id))
+    # The base's geometry against the world: inactive in every per-posture check (it
+    # does not move), checked once (fixed_contacts), and while a body moves (follower).
+    n_moving = len(pairs)
+    fixed_pairs: list[tuple[int, _Entry]] = []
+    for e in entries:
+        for i in fixed_arm:
+            fixed_pairs.append((len(pairs), e))
+            pairs.append((i, e.geom_id))
+    for a, b in pairs:
+        g.addCollisionPair(pin.CollisionPair(a, b))
+    groups: dict[tuple[str, bool], list[int]] = {}
+    for e in entries:  # a body's shapes move together; the grasped part apart
+        if e.body is not None:
+            groups.setdefault((e.body, e.graspable), []).append(e.geom_id)
+    body_groups = tuple(tuple(v) for v in groups.values())
+    screen_model = None
+    if pairs and not _ARM_HULLS and screen_pays(arm):
+        screen_model = build_screen_model(model, g, arm, range(n_arm), body_groups, pairs)
+    by_body: dict[str, list[_Entry]] = {}
+    for e in entries:
+        if e.body is not None:
+            by_body.setdefault(e.body, []).append(e)
+    local = {e.geom_id: pin.SE3(e.local) for e in entries if e.body is not None}
+    return _Layout(
+        geometry=g,
+        n_arm=n_arm,
+        arm_names=tuple(objs[i].name for i in range(n_arm)),
+        hand=hand,
+        moving_arm=moving_arm,
+        fixed_arm=fixed_arm,
+        entries=tuple(entries),
+        body_pose0=body_pose0,
+        pairs=tuple(pairs),
+        grasp_pairs=tuple(grasp_pairs),
+        fixed_pairs=tuple(fixed_pairs),
+        n_moving=n_moving,
+        body_groups=body_groups,
+        screen_model=screen_model,
+        by_body=by_body,
+        rest={b: pin.SE3(T) for b, T in body_pose0.items()},
+        local=local,
+        placing={b: [(e.geom_id, local[e.geom_id]) for e in es] for b, es in by_body.items()},
+    )
 
 
 #: Measurement switch (benchmarks/collision_grid.py --hulls): the arm's meshes as their convex
