@@ -171,7 +171,7 @@ def main(argv: list[str]) -> int:
 
     def straight(_):
         tr = plan_transit(free, robot.q_home, goal)
-        return f"{tr.method}, {free.last_samples} postures checked"
+        return f"{tr.method}, {free.last_samples} postures, {free.last_checked} checked"
 
     def rrt(k):
         tr = plan_transit(shelf, robot.q_home, goal, TransitOptions(seed=k))
@@ -211,7 +211,10 @@ def main(argv: list[str]) -> int:
 
     def recheck(_):
         shelf.any_collision(rrt_path)
-        return f"{shelf.last_samples} postures checked ({len(rrt_path)} waypoints)"
+        return (
+            f"{shelf.last_samples} postures, {shelf.last_checked} checked"
+            f" ({len(rrt_path)} waypoints)"
+        )
 
     try:  # the one-stage mesh check (a tree before the two-stage check: in_collision is it)
         from retarget.ik.collision import exact_check

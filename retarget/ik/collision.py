@@ -612,6 +612,10 @@ class HullScreen:
         self._on[s] += 1 if on else -1
         self.geometry_data.activeCollisionPairs[s] = self._on[s] > 0
 
+    def active_pairs(self) -> list[int]:
+        """The screen pairs active now (indices of :attr:`geometry`'s)."""
+        return [s for s, n_on in enumerate(self._on) if n_on > 0]
+
     def objects_of(self, ids: Sequence[int]) -> list[tuple[Any, int]]:
         """The screen objects holding the objects ``ids`` of the exact model (each once), with
         the object (of ``ids``' model) whose placement each takes: (GeometryObject, index)."""

@@ -57,6 +57,7 @@ import pinocchio as pin
 
 from ..identity_cache import IdentityCache
 from ..ik.collision import (
+    HULL_MARGIN,
     HullScreen,
     build_screen_model,
     convex_hull,
@@ -65,7 +66,8 @@ from ..ik.collision import (
     non_adjacent_pairs,
     screen_pays,
 )
-from ..lie import difference, interpolate
+from ..lie import difference, interpolate, row_differences
+from .clearance import ClearanceWalk
 from .motion import MotionBound
 from .obstacles import Obstacle
 
@@ -229,9 +231,11 @@ class CollisionWorld:
         self._displaced: set[str] = set()
         self._state: WorldState | None = None
         self._grasping = False
-        self.last_samples = 0  # configurations checked by the last first_collision
+        self.last_samples = 0  # configurations covered by the last check along a motion
+        self._proven = 0  # of those, proven free by pair clearances (not checked)
         self._names: list[str] | None = None  # geometry names, for contacts
         self._collect = None  # contacts' broad-phase callback, built on first use
+        self._walk: ClearanceWalk | bool | None = None  # any_collision's, built on first use
         # References held once (the models are not resized again): a moved world object is
         # moved in the exact model and in the screen's (_placing_objs); first_collision's
         # shared-FK path moves it in the model checked first (the screen's, when there is
@@ -438,7 +442,7 @@ class CollisionWorld:
             return CollisionHit(row, frac, pairs[0], pairs, np.array(q))
 
         try:
-            self.last_samples = 1
+            self.last_samples, self._proven = 1, 0
             if hit(Q[0]):
                 return report(0, 0.0, Q[0])
             for i, fr in enumerate(bound.path_fractions(Q, step)):
@@ -472,6 +476,13 @@ class CollisionWorld:
         self._grasping = on
         self._state = None
 
+    @property
+    def last_checked(self) -> int:
+        """Of the :attr:`last_samples` configurations the last check along a motion covered,
+        those at which a check or a distance ran; the rest were proven free by pair
+        clearances (:mod:`retarget.world.clearance`)."""
+        return self.last_samples - self._proven
+
     def samples(self, Q: np.ndarray, *, max_step: float | None = None, state=None) -> int:
         """How many configurations :meth:`first_collision` checks along ``Q`` (N, nq)."""
         Q = np.asarray(Q, float)
@@ -482,12 +493,16 @@ class CollisionWorld:
     def any_collision(
         self, Q: np.ndarray, state: WorldState | None = None, *, max_step: float | None = None
     ) -> CollisionHit | None:
-        """A contact anywhere along the motion through the rows of ``Q`` (N, nq), or None: the
-        same postures as :meth:`first_collision` (``state`` fixed), visited coarse to fine
-        (the rows; then, on a long segment, 15 dyadic postures 1/2, 1/4, 3/4, ... 15/16
-        before the motion bound's grid is even built; then each segment's grid in
-        bit-reversed order), so that a motion that collides over a stretch is found after a
-        few checks. The hit is *a* contact, not the first."""
+        """A contact anywhere along the motion through the rows of ``Q`` (N, nq), or None,
+        ``state`` fixed. Coarse to fine, so that a motion that collides over a stretch is
+        found after a few checks: the rows; then, on a long segment, 15 dyadic postures 1/2,
+        1/4, 3/4, ... 15/16; then each segment's interior on a grid where no arm point moves
+        more than ``max_step`` between neighbours. With the two-stage check on an arm of
+        1-dof joints, that grid is the configuration-free one (:func:`.motion.substeps`),
+        walked in order by pair clearances (:class:`~retarget.world.clearance.ClearanceWalk`:
+        a posture that distances prove free is not checked; :attr:`last_checked` counts
+        those that were); otherwise it is :meth:`first_collision`'s, checked in bit-reversed
+        order. The hit is *a* contact, not the first."""
         Q = np.asarray(Q, float)
         if not self.available or len(Q) == 0:
             return None
@@ -497,7 +512,7 @@ class CollisionWorld:
         step = self.max_step if max_step is None else float(max_step)
         self.set_state(state)
         model, bound, check = self.model, self.bound, self._check
-        self.last_samples = 0
+        self.last_samples, self._proven = 0, 0
         for i, q in enumerate(Q):  # the rows first
             self.last_samples += 1
             if check(q):
@@ -515,7 +530,29 @@ class CollisionWorld:
                 if check(q):
                     pairs = tuple(self.contacts(q)) or (("?", "?"),)
                     return CollisionHit(i, f, pairs[0], pairs, np.array(q))
-        # Then every segment's interior, coarse to fine.
+        # Then every segment's interior. Walked by pair clearances where the arm allows it, on
+        # the configuration-free grid (each interval within max_step for every point): the
+        # walk visits few of its postures, so the motion bound's tighter grid (a few FK
+        # evaluations a piece) would cost more than it saves.
+        walk = self._clearance()
+        if walk is not None:
+            active = self.screen.active_pairs()
+            free = np.abs(row_differences(model, Q)) @ bound.weights
+            for i in range(len(Q) - 1):
+                n = max(1, math.ceil(float(free[i]) / step - 1e-12))
+                if n < 2:
+                    continue
+                inner = np.arange(1, n) / n
+                qs = interpolate(model, Q[i], Q[i + 1], inner)
+                visits = walk.visits
+                k = walk.walk(Q[i], Q[i + 1], inner, qs, step, active, check)
+                seen = n - 1 if k is None else k + 1
+                self.last_samples += seen
+                self._proven += seen - (walk.visits - visits)
+                if k is not None:
+                    pairs = tuple(self.contacts(qs[k])) or (("?", "?"),)
+                    return CollisionHit(i, float(inner[k]), pairs[0], pairs, np.array(qs[k]))
+            return None
         todo = []  # per segment: its index, fractions and postures, coarse to fine
         for i, fr in enumerate(bound.path_fractions(Q, step)):
             order = _bit_reversed(len(fr) - 1)
@@ -527,6 +564,21 @@ class CollisionWorld:
                 pairs = tuple(self.contacts(q)) or (("?", "?"),)
                 return CollisionHit(i, f, pairs[0], pairs, np.array(q))
         return None
+
+    def _clearance(self) -> ClearanceWalk | None:
+        """The screen's :class:`~retarget.world.clearance.ClearanceWalk` (built on first use),
+        or None: no screen, joints other than 1-dof revolute / prismatic, or
+        :data:`CLEARANCE` off."""
+        if self._walk is None:
+            ok = CLEARANCE and self.screen is not None and self.bound.exact
+            self._walk = (
+                ClearanceWalk(
+                    self.model, self.screen.geometry, self.screen.geometry_data, HULL_MARGIN
+                )
+                if ok
+                else False
+            )
+        return self._walk or None
 
     def motion_free(self, q0, q1, state: WorldState | None = None) -> bool:
         """True when the straight joint-space motion ``q0`` → ``q1`` touches nothing."""
@@ -871,6 +923,10 @@ def _shape_geometry(coal, shape):
         return coal.Cylinder(size[0], size[1])
     return coal.Sphere(size[0])
 
+
+#: Switch for :meth:`CollisionWorld.any_collision`'s walk by pair clearances
+#: (:mod:`retarget.world.clearance`; off: every grid posture checked, the same answers).
+CLEARANCE = True
 
 #: Levels of the coarse pass of :meth:`CollisionWorld.any_collision` (1/2 ... 1/16).
 _COARSE_LEVELS = 16

@@ -1,0 +1,187 @@
+"""Postures of a motion proven free by pair clearances, so that only the rest are checked.
+
+A check along a motion visits the postures of a grid on which no arm point moves more than
+``max_step`` [m] between neighbours (:meth:`CollisionWorld.any_collision` walks the
+configuration-free grid of :func:`.motion.substeps`). Most of them are far from any contact,
+and one distance can vouch for many: a pair of objects (A, B) at distance d at one
+posture cannot come within ``margin`` of each other at a later posture of the same straight
+joint-space segment while their relative displacement stays below d - margin. Two bounds on
+that displacement between grid postures a < b:
+
+- the grid's: (b - a) max_step when B is fixed in the world (the world is at rest during the
+  walk), 2 (b - a) max_step when both move (each moves at most max_step a grid interval);
+- the chain's (configuration-free, :func:`.motion.joint_reach_weights` restricted to the
+  joints between A and B): in the frame of their deepest common ancestor joint C only the
+  joints below C on the way to A or to B move them, a revolute joint j by at most
+  (reach of the object from j) |Δq_j| and a prismatic one by |Δq_j|, so over fraction
+  (f_b - f_a) of the segment q0 -> q1 the displacement is at most (f_b - f_a) Σ_j V_j |Δq_j|
+  (a point of the Panda's hand seen from its forearm moves with the wrist joints only).
+
+The displacement is at most the smaller, so the pair is due again at the first grid posture
+where both reach d - margin; at the postures before it the pair is free. :class:`ClearanceWalk`
+walks a segment's grid from posture to posture where some pair is due, computes the due
+pairs' distances (coal, through ``pinocchio.computeDistance``; pairs due within
+:data:`REFRESH` postures are refreshed with them, so fewer postures are visited), and runs the
+full check at a posture only when a due pair is within ``margin``. Every grid posture is
+either visited or proven free, and the walk goes in order: its answer is the first grid
+posture in contact, as the dense check's, at a fraction of the work (the Panda's RRT-Connect
+transit round the shelf of ``benchmarks/transit_speed.py``: about 1400 grid postures, some
+180 visited, 600 pair distances).
+
+Only on arms of 1-dof revolute and prismatic joints (the chain bound's premise); others, and
+a world without a screen (meshes checked directly: a mesh distance costs more than it saves),
+keep the dense walk.
+"""
+
+from __future__ import annotations
+
+import math
+from bisect import bisect_left
+from collections.abc import Callable, Sequence
+
+import numpy as np
+import pinocchio as pin
+
+from ..lie import difference
+from .motion import _is_prismatic, _joint_offsets
+
+__all__ = ["REFRESH", "ClearanceWalk"]
+
+#: Pairs due within this many grid postures of a visit are refreshed with it.
+REFRESH = 4
+
+#: [m] Taken off every distance before it vouches for anything: coal's GJK distance is exact
+#: to about 1e-6 m; this is ten times that.
+DISTANCE_SLACK = 1e-5
+
+
+class ClearanceWalk:
+    """The walk of the module doc over ``geometry``'s pairs (objects on ``model``'s joints or
+    fixed in the world, joint 0), whose collision test is distance < ``margin`` [m] (the
+    screen's security margin). Holds its own ``pinocchio.Data``."""
+
+    def __init__(
+        self,
+        model: pin.Model,
+        geometry: pin.GeometryModel,
+        geometry_data: pin.GeometryData,
+        margin: float,
+    ):
+        self.model, self.geometry, self.geometry_data = model, geometry, geometry_data
+        self.data = model.createData()
+        self.margin = float(margin) + DISTANCE_SLACK
+        objs = geometry.geometryObjects
+        chains = [_chain_weights(model, go) for go in objs]
+        ancestors = [_ancestors(model, int(go.parentJoint)) for go in objs]
+        pairs = [(cp.first, cp.second) for cp in geometry.collisionPairs]
+        nv = model.nv
+        V = np.zeros((len(pairs), nv))
+        movers = np.empty(len(pairs))
+        col_of = np.array([model.joints[j].idx_v for j in range(1, model.njoints)], int)
+        for k, (a, b) in enumerate(pairs):
+            common = max(set(ancestors[a]) & set(ancestors[b]))
+            below = (set(ancestors[a]) | set(ancestors[b])) - set(_ancestors(model, common))
+            for j in below:
+                V[k, col_of[j - 1]] = chains[a][j] + chains[b][j]
+            movers[k] = 2.0 if objs[a].parentJoint != 0 and objs[b].parentJoint != 0 else 1.0
+        self._V = V  # (pairs, nv): the chain bound's weights per pair
+        self._movers = movers  # (pairs,): how many of the pair's objects move (grid bound)
+        self.visits = 0  # grid postures visited, over all walks
+
+    def walk(
+        self,
+        q0: np.ndarray,
+        q1: np.ndarray,
+        fractions: np.ndarray,
+        postures: np.ndarray,
+        max_step: float,
+        active: Sequence[int],
+        check: Callable[[np.ndarray], bool],
+    ) -> int | None:
+        """The index into ``fractions`` (the grid of the segment q0 -> q1, in (0, 1), without
+        its end; no arm point moves more than ``max_step`` [m] between neighbours) of a grid
+        posture in contact, or None when none is: ``postures`` (the grid's configurations,
+        (n, nq)), ``active`` the pairs to watch (indices of ``geometry``'s: those active with
+        the world at rest for the walk), ``check(q)`` the full check of one posture (True:
+        contact), run where a due pair is within the margin. Adds the grid postures visited
+        to :attr:`visits`."""
+        n = len(fractions)
+        if n == 0 or not len(active):
+            return None
+        act = list(active)
+        rate = (self._V[act] @ np.abs(difference(self.model, q0, q1))).tolist()
+        grid = (self._movers[act] * float(max_step)).tolist()
+        fr: list[float] = fractions.tolist()
+        # due[b]: the pairs (positions in act) next due at grid posture b (n: not in the
+        # segment); a only grows, so finding the next due posture scans each b once.
+        due: list[list[int]] = [[] for _ in range(n + 1)]
+        distance, place = pin.computeDistance, pin.updateGeometryPlacements
+        model, data, g, gd, margin = (
+            self.model,
+            self.data,
+            self.geometry,
+            self.geometry_data,
+            self.margin,
+        )
+        a, f_a, q = -1, 0.0, q0  # the segment's start: its row, checked by the caller
+        now = list(range(len(act)))
+        while True:
+            place(model, data, g, gd, q)
+            self.visits += a >= 0  # the row at the start is the caller's
+            for b in range(a + 1, min(a + REFRESH, n - 1) + 1):  # due soon: refreshed now
+                if due[b]:
+                    now += due[b]
+                    due[b] = []
+            contact = False
+            for p in now:
+                d = distance(g, gd, act[p]).min_distance - margin
+                if d <= 0.0:
+                    contact = True
+                    due[a + 1].append(p)
+                    continue
+                r = rate[p]
+                # The first grid posture where the chain bound reaches d, and the grid bound's.
+                by_chain = bisect_left(fr, f_a + d / r) if r > 0.0 else n
+                by_grid = a + max(1, math.ceil(d / grid[p]))
+                due[min(max(by_chain, by_grid), n)].append(p)
+            if contact and a >= 0 and check(q):
+                return a
+            a += 1
+            while a < n and not due[a]:
+                a += 1
+            if a >= n:
+                return None
+            now, due[a] = due[a], []
+            f_a, q = fr[a], postures[a]
+
+
+def _ancestors(model: pin.Model, j: int) -> list[int]:
+    """``j`` and every joint above it, down to the universe (0)."""
+    out = [j]
+    while j > 0:
+        j = int(model.parents[j])
+        out.append(j)
+    return out
+
+
+def _chain_weights(model: pin.Model, go: pin.GeometryObject) -> np.ndarray:
+    """(njoints,) [m/rad, or 1 for prismatic] how far a point of ``go`` moves per unit turn of
+    each joint above it (its bounding sphere's reach from the joint); 0 elsewhere and for an
+    object in the world (joint 0)."""
+    W = np.zeros(model.njoints)
+    k = int(go.parentJoint)
+    if k == 0:
+        return W
+    g = go.geometry
+    try:
+        g.computeLocalAABB()
+        rho, c = max(float(g.aabb_radius), 0.0), np.asarray(g.aabb_center, float)
+    except Exception:  # no local AABB: a point at its placement (as the motion bound does)
+        rho, c = 0.0, np.zeros(3)
+    offset = _joint_offsets(model)
+    reach, j = float(np.linalg.norm(go.placement.act(c))) + rho, k
+    while j > 0:
+        W[j] = 1.0 if _is_prismatic(model.joints[j]) else reach
+        reach += offset[j]
+        j = int(model.parents[j])
+    return W
