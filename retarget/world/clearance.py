@@ -38,6 +38,7 @@ from __future__ import annotations
 import math
 from bisect import bisect_left
 from collections.abc import Callable, Sequence
+from heapq import heappop, heappush
 
 import numpy as np
 import pinocchio as pin
@@ -112,9 +113,11 @@ class ClearanceWalk:
         rate = (self._V[act] @ np.abs(difference(self.model, q0, q1))).tolist()
         grid = (self._movers[act] * float(max_step)).tolist()
         fr: list[float] = fractions.tolist()
-        # due[b]: the pairs (positions in act) next due at grid posture b (n: not in the
-        # segment); a only grows, so finding the next due posture scans each b once.
-        due: list[list[int]] = [[] for _ in range(n + 1)]
+        # due[b]: the pairs (positions in act) next due at grid posture b, b in heap (n: not
+        # in the segment); buckets made as pairs land in them, not one a posture (a long
+        # segment's thousand lists would each cost an allocation, and the collector's time).
+        due: dict[int, list[int]] = {}
+        heap: list[int] = []
         distance, place = pin.computeDistance, pin.updateGeometryPlacements
         model, data, g, gd, margin = (
             self.model,
@@ -129,29 +132,35 @@ class ClearanceWalk:
             place(model, data, g, gd, q)
             self.visits += a >= 0  # the row at the start is the caller's
             for b in range(a + 1, min(a + REFRESH, n - 1) + 1):  # due soon: refreshed now
-                if due[b]:
-                    now += due[b]
-                    due[b] = []
+                soon = due.pop(b, None)
+                if soon:
+                    now += soon
             contact = False
             for p in now:
                 d = distance(g, gd, act[p]).min_distance - margin
                 if d <= 0.0:
                     contact = True
-                    due[a + 1].append(p)
-                    continue
-                r = rate[p]
-                # The first grid posture where the chain bound reaches d, and the grid bound's.
-                by_chain = bisect_left(fr, f_a + d / r) if r > 0.0 else n
-                by_grid = a + max(1, math.ceil(d / grid[p]))
-                due[min(max(by_chain, by_grid), n)].append(p)
+                    b = a + 1
+                else:
+                    r = rate[p]
+                    # The first grid posture where the chain bound reaches d, and the grid's.
+                    by_chain = bisect_left(fr, f_a + d / r) if r > 0.0 else n
+                    b = min(max(by_chain, a + max(1, math.ceil(d / grid[p]))), n)
+                bucket = due.get(b)
+                if bucket is None:
+                    due[b] = [p]
+                    heappush(heap, b)
+                else:
+                    bucket.append(p)
             if contact and a >= 0 and check(q):
                 return a
-            a += 1
-            while a < n and not due[a]:
-                a += 1
+            while True:  # the nearest bucket still held (one emptied by a refresh is gone)
+                a = heappop(heap)
+                now = due.pop(a, None)
+                if now:
+                    break
             if a >= n:
                 return None
-            now, due[a] = due[a], []
             f_a, q = fr[a], postures[a]
 
 
