@@ -634,14 +634,15 @@ def broad_phase(manager, geometry: pin.GeometryModel, geometry_data: pin.Geometr
     ``update``), stopping at the first contact: what ``pinocchio.computeCollisions(manager,
     True)`` does, called as the manager's own ``collide`` with one reused callback. The module
     function resolves its argument among some fifty overloads (one per broad-phase type) on
-    every call, about a tenth of a whole check's instructions."""
+    every call, about a tenth of a whole check's instructions. The manager's ``collide``
+    resets the callback itself (coal calls its ``init``) and returns its verdict: no
+    ``init()`` or ``collision`` read from Python, each a conversion of the callback to its
+    base class through Boost.Python's type graph (about a thousand instructions)."""
     callback = pin.CollisionCallBackDefault(geometry, geometry_data, True)
-    init, collide = callback.init, manager.collide
+    collide = manager.collide
 
     def run() -> bool:
-        init()
-        collide(callback)
-        return bool(callback.collision)
+        return collide(callback)
 
     return run
 
