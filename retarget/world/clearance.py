@@ -43,6 +43,7 @@ from heapq import heappop, heappush
 import numpy as np
 import pinocchio as pin
 
+from ..identity_cache import IdentityCache
 from ..lie import difference
 from .motion import _is_prismatic, _joint_offsets
 
@@ -59,7 +60,10 @@ DISTANCE_SLACK = 1e-5
 class ClearanceWalk:
     """The walk of the module doc over ``geometry``'s pairs (objects on ``model``'s joints or
     fixed in the world, joint 0), whose collision test is distance < ``margin`` [m] (the
-    screen's security margin). Holds its own ``pinocchio.Data``."""
+    screen's security margin). Holds its own ``pinocchio.Data``. ``shared``: an object that
+    stands for ``geometry``'s structure (its objects' shapes, joints and placements on them,
+    its pairs), e.g. the screen model a world copied it from: the pair tables are cached by
+    its identity, so the worlds of one scene build them once."""
 
     def __init__(
         self,
@@ -67,26 +71,17 @@ class ClearanceWalk:
         geometry: pin.GeometryModel,
         geometry_data: pin.GeometryData,
         margin: float,
+        shared: object | None = None,
     ):
         self.model, self.geometry, self.geometry_data = model, geometry, geometry_data
         self.data = model.createData()
         self.margin = float(margin) + DISTANCE_SLACK
-        objs = geometry.geometryObjects
-        chains = [_chain_weights(model, go) for go in objs]
-        ancestors = [_ancestors(model, int(go.parentJoint)) for go in objs]
-        pairs = [(cp.first, cp.second) for cp in geometry.collisionPairs]
-        nv = model.nv
-        V = np.zeros((len(pairs), nv))
-        movers = np.empty(len(pairs))
-        col_of = np.array([model.joints[j].idx_v for j in range(1, model.njoints)], int)
-        for k, (a, b) in enumerate(pairs):
-            common = max(set(ancestors[a]) & set(ancestors[b]))
-            below = (set(ancestors[a]) | set(ancestors[b])) - set(_ancestors(model, common))
-            for j in below:
-                V[k, col_of[j - 1]] = chains[a][j] + chains[b][j]
-            movers[k] = 2.0 if objs[a].parentJoint != 0 and objs[b].parentJoint != 0 else 1.0
-        self._V = V  # (pairs, nv): the chain bound's weights per pair
-        self._movers = movers  # (pairs,): how many of the pair's objects move (grid bound)
+        if shared is None:
+            self._V, self._movers = _pair_tables(model, geometry)
+        else:
+            self._V, self._movers = _TABLES.fetch(
+                (model, shared), lambda: _pair_tables(model, geometry)
+            )
         self.visits = 0  # grid postures visited, over all walks
 
     def walk(
@@ -162,6 +157,30 @@ class ClearanceWalk:
             if a >= n:
                 return None
             f_a, q = fr[a], postures[a]
+
+
+def _pair_tables(model: pin.Model, geometry: pin.GeometryModel) -> tuple[np.ndarray, np.ndarray]:
+    """((pairs, nv) the chain bound's weights V per pair, (pairs,) how many of the pair's
+    objects move: 1 or 2, the grid bound's factor). Read-only."""
+    objs = geometry.geometryObjects
+    chains = [_chain_weights(model, go) for go in objs]
+    ancestors = [set(_ancestors(model, int(go.parentJoint))) for go in objs]
+    pairs = [(cp.first, cp.second) for cp in geometry.collisionPairs]
+    V = np.zeros((len(pairs), model.nv))
+    movers = np.empty(len(pairs))
+    col_of = [model.joints[j].idx_v for j in range(1, model.njoints)]
+    for k, (a, b) in enumerate(pairs):
+        common = max(ancestors[a] & ancestors[b])
+        for j in (ancestors[a] | ancestors[b]) - set(_ancestors(model, common)):
+            V[k, col_of[j - 1]] = chains[a][j] + chains[b][j]
+        movers[k] = 2.0 if objs[a].parentJoint != 0 and objs[b].parentJoint != 0 else 1.0
+    V.setflags(write=False)
+    movers.setflags(write=False)
+    return V, movers
+
+
+#: Pair tables by (model, the object standing for the geometry's structure).
+_TABLES = IdentityCache(16)
 
 
 def _ancestors(model: pin.Model, j: int) -> list[int]:

@@ -573,7 +573,11 @@ class CollisionWorld:
             ok = CLEARANCE and self.screen is not None and self.bound.exact
             self._walk = (
                 ClearanceWalk(
-                    self.model, self.screen.geometry, self.screen.geometry_data, HULL_MARGIN
+                    self.model,
+                    self.screen.geometry,
+                    self.screen.geometry_data,
+                    HULL_MARGIN,
+                    self._layout.screen_model,
                 )
                 if ok
                 else False
