@@ -144,6 +144,25 @@ SESSION4 = (
 )
 
 
+#: Session 5 (the lead): the end of session 4 (98fe3e7) against this tree, the whole plan from
+#: home, Panda, drawer, 0.6 m. Instructions per plan by callgrind (5 plans after 2 warm-up
+#: plans, less a run with none). Wall clock: the machine swung between two speeds (a 17 ms
+#: pure-Python loop took 17 or 31 ms, in stretches of a fraction of a second), so each plan
+#: was timed between two 3 ms calibration loops and only plans with both loops within 10 % of
+#: the fastest count ("fast" medians of 40 plans; three sittings, the trees alternated).
+#: What changed: the scene's layout (geometry, pairs, screen hulls) built once and shared
+#: (a world: ~5 ms afresh, <1 ms shared; the row "the scene new each time" pays it); the
+#: transit checks walk the configuration-free grid by pair clearances (ClearanceWalk: the
+#: shelf re-check checks ~200 of ~1400 grid postures); broad-phase checks without Python-side
+#: callback calls; the follower's drawer pose in floats.
+SESSION5 = (
+    ("whole plan, shelf + box: instructions", "222.7M", "185.9M"),
+    ("whole plan, free: instructions", "190.8M", "157.4M"),
+    ("whole plan, shelf + box: fast wall ms", "36.6 / 35.1 / 33.2", "31.4 / 29.2 / 30.6"),
+    ("whole plan, free: fast wall ms", "29.9 / 30.6 / 28.8", "29.3 / 26.2 / 26.0"),
+)
+
+
 def main(argv: list[str]) -> int:
     from predictor.templates import template_prediction
     from retarget.plan import Placement, PlanOptions, plan_interaction
@@ -282,6 +301,11 @@ def main(argv: list[str]) -> int:
     print()
     print("session 4 in all (end of session 3 / now; callgrind, and three interleaved sittings):")
     for label, before, after in SESSION4:
+        print(f"{label:48s} {before:>20s} {after:>20s}")
+    print()
+    print("session 5 in all (end of session 4 / now; callgrind, and the fast plans of three")
+    print("interleaved sittings):")
+    for label, before, after in SESSION5:
         print(f"{label:48s} {before:>20s} {after:>20s}")
     return 0
 

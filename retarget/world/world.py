@@ -35,8 +35,9 @@ pairs, each tested on its own.
 
 What does not change between worlds of one scene (the robot's models, the fixture's shapes and
 poses, the obstacles) is built once per process and shared (:class:`_Layout`: the geometry
-model at rest with its collision pairs and the screen's hulls; about 3 of the 4 ms a world costs
-on the Panda's drawer scene): a study over start postures, or a re-plan, reuses it. Each world
+model at rest with its collision pairs and the screen's hulls; on the Panda's drawer scene with
+the shelf and box, a world costs about 5 ms built afresh and under 1 ms on a shared layout): a
+study over start postures, or a re-plan, reuses it. Each world
 copies the geometry models it moves and holds its own data and state, so worlds never see each
 other's fixture placements or grasp pairs; a changed scene (an obstacle moved, a mesh file
 rewritten, another fixture) builds its own layout.
