@@ -17,7 +17,14 @@ import pinocchio as pin
 
 from .identity_cache import IdentityCache
 
-__all__ = ["difference", "integrate", "interpolate", "is_vector_space", "row_differences"]
+__all__ = [
+    "bound_ops",
+    "difference",
+    "integrate",
+    "interpolate",
+    "is_vector_space",
+    "row_differences",
+]
 
 _KNOWN = IdentityCache(32)
 
@@ -44,6 +51,24 @@ def integrate(model: pin.Model, q: np.ndarray, v: np.ndarray) -> np.ndarray:
     if is_vector_space(model):
         return np.asarray(q, float) + np.asarray(v, float)
     return pin.integrate(model, q, v)
+
+
+def bound_ops(model: pin.Model):
+    """(difference(q0, q1), integrate(q, v)) for ``model``, decided once: the hot loops (an IK
+    step, a tracked path) call them hundreds of times a plan, and asking the cache each time
+    costs more than the arithmetic. The same results as :func:`difference` and
+    :func:`integrate`."""
+    if is_vector_space(model):
+        return _vector_difference, _vector_integrate
+    return (lambda q0, q1: pin.difference(model, q0, q1)), (lambda q, v: pin.integrate(model, q, v))
+
+
+def _vector_difference(q0: np.ndarray, q1: np.ndarray) -> np.ndarray:
+    return np.asarray(q1, float) - np.asarray(q0, float)
+
+
+def _vector_integrate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
+    return np.asarray(q, float) + np.asarray(v, float)
 
 
 def row_differences(model: pin.Model, Q: np.ndarray) -> np.ndarray:

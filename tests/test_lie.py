@@ -20,10 +20,13 @@ def test_difference_and_integrate_are_pinocchio_bit_for_bit(arm, vector):
     assert lie.is_vector_space(m) is vector
     rng = np.random.default_rng(11)
     Q = np.array([pin.randomConfiguration(m) for _ in range(40)])
+    difference, integrate = lie.bound_ops(m)  # the hot loops' pair, decided once
     for q0, q1 in itertools.pairwise(Q):
         assert np.array_equal(lie.difference(m, q0, q1), pin.difference(m, q0, q1))
+        assert np.array_equal(difference(q0, q1), pin.difference(m, q0, q1))
         v = rng.normal(size=m.nv) * rng.choice([1e-4, 1.0, 5.0])
         assert np.array_equal(lie.integrate(m, q0, v), pin.integrate(m, q0, v))
+        assert np.array_equal(integrate(q0, v), pin.integrate(m, q0, v))
     D = lie.row_differences(m, Q)
     assert D.shape == (39, m.nv)
     ref = np.array([pin.difference(m, a, b) for a, b in itertools.pairwise(Q)])

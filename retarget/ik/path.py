@@ -232,7 +232,7 @@ class _Tracker:
         ik, o = self.ik, self.o
         P = ik.problem
         model = ik.model
-        difference, integrate = _lie.difference, _lie.integrate
+        difference, integrate = _lie.bound_ops(model)
         run = _Run(start, q0, self.W, self.D, model.nq)
         ik.reset(q0)
         prev = before = ik.q
@@ -249,7 +249,7 @@ class _Tracker:
             # Constant-velocity guess from the last two points: its error is second order in
             # the step, so one QP step usually converges where two would be needed.
             f = carry[i] if extrapolate and i > 1 else 0.0
-            guess = integrate(model, prev, f * difference(model, before, prev)) if f else None
+            guess = integrate(prev, f * difference(before, prev)) if f else None
             if k < 0:
                 converge(T, tpd, trd, n_it, guess)
                 dense[i] = ik.q

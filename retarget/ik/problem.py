@@ -142,6 +142,7 @@ class IkProblem:
             and np.array_equal(self.lim_q, np.arange(nv))
         )
         self.q_posture = np.array(robot.q_home, float)
+        self._difference = _lie.bound_ops(m)[0]
         o = self.options
         self._w_p = float(o.posture_weight)
         self._fade2 = 1.0 / float(o.posture_fade) ** 2
@@ -225,7 +226,7 @@ class IkProblem:
         g = jwt.dot(e)
         if self._w_p > 0.0:
             w_p = self._w_p * min(1.0, ee * self._fade2)
-            g -= w_p * _lie.difference(self.model, q, self.q_posture)
+            g -= w_p * self._difference(q, self.q_posture)
         else:
             w_p = 0.0
         H.ravel()[:: self.nv + 1] += self._mu0 + self._lm * ee + w_p

@@ -238,7 +238,7 @@ class DifferentialIk:
         model = self.model
         solve = self.backend
         avoid = P.avoid_zone is not None
-        integrate = _lie.integrate
+        integrate = _lie.bound_ops(model)[1]
         best = P.position_error + P.orientation_error
         stall = 0
         it = 0
@@ -249,7 +249,7 @@ class DifferentialIk:
             dq = solve(P)
             if avoid and it == 0:  # once a target: the task converges undisturbed after it
                 dq = P.avoidance_step(q, dq)
-            q = integrate(model, q, dq)
+            q = integrate(q, dq)
             P.evaluate(q)
             it += 1
             err = P.position_error + P.orientation_error
