@@ -452,9 +452,9 @@ def retreat_path(
     fractions = (0.25, 0.5, 0.75, 1.0)
     best = None
     self_check = checker is not None and checker.available
+    ik.set_free_axes(None)  # the whole orientation kept, every direction
     for label, direction in ways:
         # From q_end only: a retreat on another IK branch would be a new motion, not a retreat.
-        ik.set_free_axes(None)
         ik.reset(q_end)
         rows = [q_end]
         for f in fractions:
