@@ -156,10 +156,16 @@ SESSION4 = (
 #: shelf re-check checks ~200 of ~1400 grid postures); broad-phase checks without Python-side
 #: callback calls; the follower's drawer pose in floats.
 SESSION5 = (
-    ("whole plan, shelf + box: instructions", "222.7M", "185.9M"),
-    ("whole plan, free: instructions", "190.8M", "157.4M"),
+    ("whole plan, shelf + box: instructions", "222.7M", "180.9M"),
+    ("whole plan, free: instructions", "190.8M", "158.0M"),
     ("whole plan, shelf + box: fast wall ms", "36.6 / 35.1 / 33.2", "31.4 / 29.2 / 30.6"),
     ("whole plan, free: fast wall ms", "29.9 / 30.6 / 28.8", "29.3 / 26.2 / 26.0"),
+    # This script's own medians of 20 at calibration 0.8-0.9 ms (quiet by that row), the two
+    # trees one after the other; the sittings still differed by up to 1.25x.
+    ("quiet: whole plan, shelf + box: wall ms", "35.8 / 39.9", "28.8 / 33.6 / 35.8 / 32.7"),
+    ("quiet: whole plan, free: wall ms", "37.2 / 36.8", "25.0 / 30.3 / 28.8 / 30.1"),
+    ("quiet: RRT-Connect transit: wall ms", "7.0 / 7.7", "4.1 / 5.5 / 4.5 / 5.6"),
+    ("quiet: 5 mm re-check of an RRT path: wall ms", "4.5", "2.3 / 3.1"),
 )
 
 
