@@ -78,6 +78,20 @@ def test_a_changed_scene_builds_its_own_layout(scene, tmp_path):
     finally:
         ik_collision.TWO_STAGE = old
     assert mesh_only.screen is None and base.screen is not None
+    # A collision model changed in place (a pair removed) is another arm.
+    arm = robot.collision_model
+    pairs = [(cp.first, cp.second) for cp in arm.collisionPairs]
+    arm.removeCollisionPair(arm.collisionPairs[0])
+    try:
+        pruned = CollisionWorld(robot, plan.fixture, obstacles_from_json(SHELF_AND_BOX))
+        assert pruned._layout is not base._layout
+        assert len(pruned.geometry.collisionPairs) == len(base.geometry.collisionPairs) - 1
+    finally:
+        arm.removeAllCollisionPairs()
+        for a, b in pairs:
+            arm.addCollisionPair(pin.CollisionPair(a, b))
+    again = CollisionWorld(robot, plan.fixture, obstacles_from_json(SHELF_AND_BOX))
+    assert again._layout is base._layout
     # A mesh obstacle rewritten on disk (same path) is read again.
     import trimesh
 

@@ -775,10 +775,14 @@ def _layout(robot, fixture, obstacles: tuple[Obstacle, ...], support: bool) -> _
     key = _scene_key(fixture, obstacles, support)
     if key is None:
         return _build_layout(robot, fixture, obstacles, support)
+    arm = robot.collision_model
+    # The models' sizes too: a collision model grown or pruned in place is another arm.
+    sizes = (robot.model.nq, robot.model.njoints, robot.model.nframes, robot.tool_frame_id)
+    sizes += (0, 0) if arm is None else (arm.ngeoms, len(arm.collisionPairs))
     return _LAYOUTS.fetch(
-        (robot.model, robot.collision_model),
+        (robot.model, arm),
         lambda: _build_layout(robot, fixture, obstacles, support),
-        (key,),
+        (key, sizes),
     )
 
 
