@@ -45,7 +45,7 @@ import pinocchio as pin
 
 from ..identity_cache import IdentityCache
 from ..lie import difference
-from .motion import _is_prismatic, _joint_offsets
+from .motion import _chain_reach, _joint_offsets, _sphere
 
 __all__ = ["REFRESH", "ClearanceWalk"]
 
@@ -163,7 +163,8 @@ def _pair_tables(model: pin.Model, geometry: pin.GeometryModel) -> tuple[np.ndar
     """((pairs, nv) the chain bound's weights V per pair, (pairs,) how many of the pair's
     objects move: 1 or 2, the grid bound's factor). Read-only."""
     objs = geometry.geometryObjects
-    chains = [_chain_weights(model, go) for go in objs]
+    offset = _joint_offsets(model)
+    chains = [_chain_weights(model, offset, go) for go in objs]
     ancestors = [set(_ancestors(model, int(go.parentJoint))) for go in objs]
     pairs = [(cp.first, cp.second) for cp in geometry.collisionPairs]
     V = np.zeros((len(pairs), model.nv))
@@ -192,24 +193,9 @@ def _ancestors(model: pin.Model, j: int) -> list[int]:
     return out
 
 
-def _chain_weights(model: pin.Model, go: pin.GeometryObject) -> np.ndarray:
+def _chain_weights(model: pin.Model, offset: np.ndarray, go: pin.GeometryObject) -> np.ndarray:
     """(njoints,) [m/rad, or 1 for prismatic] how far a point of ``go`` moves per unit turn of
     each joint above it (its bounding sphere's reach from the joint); 0 elsewhere and for an
     object in the world (joint 0)."""
-    W = np.zeros(model.njoints)
-    k = int(go.parentJoint)
-    if k == 0:
-        return W
-    g = go.geometry
-    try:
-        g.computeLocalAABB()
-        rho, c = max(float(g.aabb_radius), 0.0), np.asarray(g.aabb_center, float)
-    except Exception:  # no local AABB: a point at its placement (as the motion bound does)
-        rho, c = 0.0, np.zeros(3)
-    offset = _joint_offsets(model)
-    reach, j = float(np.linalg.norm(go.placement.act(c))) + rho, k
-    while j > 0:
-        W[j] = 1.0 if _is_prismatic(model.joints[j]) else reach
-        reach += offset[j]
-        j = int(model.parents[j])
-    return W
+    c, rho = _sphere(go)
+    return _chain_reach(model, offset, int(go.parentJoint), float(np.linalg.norm(c)) + rho)

@@ -86,13 +86,8 @@ def joint_reach_weights(
     local = np.zeros(nj)  # farthest geometry point from each joint's origin, in its own frame
     if geometry is not None:
         for go in geometry.geometryObjects:
-            g = go.geometry
-            try:
-                g.computeLocalAABB()
-                rho, c = float(g.aabb_radius), np.asarray(g.aabb_center, float)
-            except Exception:  # a geometry without a local AABB: its placement only
-                rho, c = 0.0, np.zeros(3)
-            d = float(np.linalg.norm(go.placement.act(c))) + max(rho, 0.0)
+            c, rho = _sphere(go)
+            d = float(np.linalg.norm(c)) + rho
             local[go.parentJoint] = max(local[go.parentJoint], d)
     else:
         local[nj - 1] = 0.1
@@ -187,12 +182,7 @@ class MotionBound:
         offset = _joint_offsets(model)
         W = np.zeros((G, nv))
         for g, (k, c, _) in enumerate(spheres):
-            reach, j = float(np.linalg.norm(c)), int(k)
-            while j > 0:
-                jm = model.joints[j]
-                W[g, jm.idx_v : jm.idx_v + jm.nv] = 1.0 if _is_prismatic(jm) else reach
-                reach += offset[j]
-                j = model.parents[j]
+            W[g] = _chain_reach(model, offset, int(k), float(np.linalg.norm(c)))[col_joint]
         self._W = W
         if not extra_spheres:  # the models kept alive with the tables: their ids stay theirs
             tables = {k: v for k, v in self.__dict__.items() if k not in ("model", "data")}
@@ -236,17 +226,23 @@ class MotionBound:
         kw = (ma * (self._rev * om)[..., None, :]).sum(axis=-1)
         return kc + self._radii * kw
 
+    def free_steps(self, Q: np.ndarray, max_step: float):
+        """Per step of the path through the rows of ``Q`` (N, nq): (its tangents (N - 1, nv),
+        its configuration-free bound Σ w_i |Δ_i| [m] (N - 1,), and how many equal checks keep
+        every point's motion between checks within ``max_step`` [m] by that bound (N - 1,), at
+        least 1): :func:`substeps` for every step at once."""
+        DV = row_differences(self.model, Q)
+        free = np.abs(DV) @ self.weights
+        return DV, free, np.maximum(1, np.ceil(free / max_step - 1e-12)).astype(int)
+
     def path_fractions(self, Q: np.ndarray, max_step: float) -> list[np.ndarray]:
         """:meth:`fractions` of every step of the path through the rows of ``Q`` (N, nq), in
         one pass: the short steps' end speeds and slacks computed together (a dense path's
         rows cost two FK evaluations each, no Python loop over numpy calls)."""
-        model = self.model
         N = len(Q)
         if N < 2:
             return []
-        DV = row_differences(model, Q)
-        free = np.abs(DV) @ self.weights
-        n_free = np.maximum(1, np.ceil(free / max_step - 1e-12)).astype(int)
+        DV, free, n_free = self.free_steps(Q, max_step)
         out: list[np.ndarray | None] = [None] * (N - 1)
         if not self._joints or not self.exact:
             return [np.arange(1, n + 1) / n for n in n_free]
@@ -343,17 +339,34 @@ def _joint_offsets(model: pin.Model) -> np.ndarray:
 
 def _arm_spheres(geometry: pin.GeometryModel | None) -> list[tuple[int, np.ndarray, float]]:
     """(joint, centre in the joint frame, radius) of every moving geometry's bounding sphere."""
-    out: list[tuple[int, np.ndarray, float]] = []
     if geometry is None:
-        return out
-    for go in geometry.geometryObjects:
-        if go.parentJoint == 0:
-            continue
-        g = go.geometry
-        try:
-            g.computeLocalAABB()
-            rho, c = float(g.aabb_radius), np.asarray(g.aabb_center, float)
-        except Exception:  # no local AABB: a point at its placement
-            rho, c = 0.0, np.zeros(3)
-        out.append((int(go.parentJoint), np.asarray(go.placement.act(c)), max(rho, 0.0)))
-    return out
+        return []
+    return [
+        (int(go.parentJoint), *_sphere(go)) for go in geometry.geometryObjects if go.parentJoint
+    ]
+
+
+def _sphere(go: pin.GeometryObject) -> tuple[np.ndarray, float]:
+    """(centre (3,) in its joint's frame, radius [m]) of ``go``'s bounding sphere: its local
+    AABB's, or a point at its placement when the geometry has none."""
+    g = go.geometry
+    try:
+        g.computeLocalAABB()
+        rho, c = float(g.aabb_radius), np.asarray(g.aabb_center, float)
+    except Exception:  # no local AABB: a point at its placement
+        rho, c = 0.0, np.zeros(3)
+    return np.asarray(go.placement.act(c)), max(rho, 0.0)
+
+
+def _chain_reach(model: pin.Model, offset: np.ndarray, joint: int, reach: float) -> np.ndarray:
+    """(njoints,) for ``joint`` and every joint above it, how fast a point at distance ``reach``
+    [m] from ``joint``'s origin moves per unit rate of that joint: 1 (prismatic), else its
+    distance from the joint's origin, ``reach`` plus the ``offset`` (:func:`_joint_offsets`) of
+    each joint on the way up (the triangle inequality); 0 for every other joint."""
+    W = np.zeros(model.njoints)
+    j = joint
+    while j > 0:
+        W[j] = 1.0 if _is_prismatic(model.joints[j]) else reach
+        reach += offset[j]
+        j = int(model.parents[j])
+    return W

@@ -67,7 +67,7 @@ from ..ik.collision import (
     non_adjacent_pairs,
     screen_pays,
 )
-from ..lie import difference, interpolate, row_differences
+from ..lie import interpolate
 from .clearance import ClearanceWalk
 from .motion import MotionBound
 from .obstacles import Obstacle
@@ -521,9 +521,9 @@ class CollisionWorld:
                 return CollisionHit(i, 0.0, pairs[0], pairs, np.array(q))
         # A coarse dyadic pass (1/2, 1/4, 3/4, ... 15/16) over the long segments, before the
         # motion bound's grid is built: a motion that collides over a stretch is found here.
+        _, free, n_free = bound.free_steps(Q, step)
         for i in range(len(Q) - 1):
-            dv = np.abs(difference(model, Q[i], Q[i + 1]))
-            if float(dv @ bound.weights) <= _COARSE_LEVELS * step:
+            if float(free[i]) <= _COARSE_LEVELS * step:
                 continue
             dyadic = interpolate(model, Q[i], Q[i + 1], _DYADIC_ARRAY)
             for f, q in zip(_DYADIC, dyadic, strict=True):
@@ -538,9 +538,7 @@ class CollisionWorld:
         walk = self._clearance()
         if walk is not None:
             active = self.screen.active_pairs()
-            free = np.abs(row_differences(model, Q)) @ bound.weights
-            for i in range(len(Q) - 1):
-                n = max(1, math.ceil(float(free[i]) / step - 1e-12))
+            for i, n in enumerate(n_free.tolist()):
                 if n < 2:
                     continue
                 inner = np.arange(1, n) / n
@@ -793,7 +791,7 @@ def _scene_key(fixture, obstacles: tuple[Obstacle, ...], support: bool) -> bytes
 
     h = hashlib.blake2b(digest_size=20)
     flags = (support, _ARM_HULLS, ik_collision.TWO_STAGE, ik_collision.GROUP_BY_JOINT)
-    flags += (ik_collision.HULL_VERTEX_BUDGET, getattr(ik_collision, "SCREEN_HULL_POINTS", None))
+    flags += (ik_collision.HULL_VERTEX_BUDGET,)
     h.update(repr(flags).encode())
     if fixture is not None:
         grasp = getattr(fixture, "grasp", None)
