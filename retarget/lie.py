@@ -42,14 +42,14 @@ def _vector_space(model: pin.Model) -> bool:
 def difference(model: pin.Model, q0: np.ndarray, q1: np.ndarray) -> np.ndarray:
     """``pinocchio.difference(model, q0, q1)``: the (nv,) velocity from q0 to q1 in unit time."""
     if is_vector_space(model):
-        return np.asarray(q1, float) - np.asarray(q0, float)
+        return _vector_difference(q0, q1)
     return pin.difference(model, q0, q1)
 
 
 def integrate(model: pin.Model, q: np.ndarray, v: np.ndarray) -> np.ndarray:
     """``pinocchio.integrate(model, q, v)``: q moved by the (nv,) velocity v in unit time."""
     if is_vector_space(model):
-        return np.asarray(q, float) + np.asarray(v, float)
+        return _vector_integrate(q, v)
     return pin.integrate(model, q, v)
 
 
