@@ -6,6 +6,7 @@ import json
 
 import numpy as np
 import pytest
+from scenes import SHELF_AND_BOX
 
 from predictor.templates import template_prediction
 from retarget.errors import PlanningError
@@ -19,11 +20,6 @@ from retarget.transit import (
 )
 from retarget.world import CollisionWorld, obstacles_from_json
 from robots import load_robot
-
-SHELF_AND_BOX = [
-    {"name": "shelf", "kind": "box", "size": [0.5, 0.8, 0.02], "position": [0.75, 0.0, 0.3]},
-    {"name": "side_box", "kind": "box", "size": [0.3, 0.2, 0.5], "position": [0.35, 0.45, 0.25]},
-]
 
 
 @pytest.fixture(scope="module")

@@ -5,17 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
+from scenes import SHELF_AND_BOX
 
 from predictor.templates import template_prediction
 from retarget.plan import Placement, PlanOptions, plan_interaction
 from retarget.world import CollisionWorld, WorldState, obstacles_from_json
 from retarget.world.world import _DYADIC, _bit_reversed
 from robots import load_robot
-
-SHELF_AND_BOX = [
-    {"name": "shelf", "kind": "box", "size": [0.5, 0.8, 0.02], "position": [0.75, 0.0, 0.3]},
-    {"name": "side_box", "kind": "box", "size": [0.3, 0.2, 0.5], "position": [0.35, 0.45, 0.25]},
-]
 
 
 @pytest.fixture(scope="module")

@@ -11,6 +11,7 @@ import math
 import numpy as np
 import pinocchio as pin
 import pytest
+from scenes import SHELF_AND_BOX
 
 import retarget.world.world as world_module
 from predictor.templates import template_prediction
@@ -18,11 +19,6 @@ from retarget.lie import interpolate
 from retarget.plan import Placement, plan_interaction
 from retarget.world import CollisionWorld, WorldState, obstacles_from_json
 from robots import load_robot
-
-SHELF_AND_BOX = [
-    {"name": "shelf", "kind": "box", "size": [0.5, 0.8, 0.02], "position": [0.75, 0.0, 0.3]},
-    {"name": "side_box", "kind": "box", "size": [0.3, 0.2, 0.5], "position": [0.35, 0.45, 0.25]},
-]
 
 
 @pytest.fixture(scope="module", params=("panda", "ur5"))

@@ -12,6 +12,7 @@ import itertools
 import numpy as np
 import pinocchio as pin
 import pytest
+from scenes import SHELF_AND_BOX
 
 import retarget.ik.collision as ik_collision
 from predictor.templates import template_prediction
@@ -22,12 +23,6 @@ from retarget.world import CollisionWorld, WorldState, obstacles_from_json
 from robots import load_robot
 
 ARMS = ("panda", "ur5", "kinova")
-
-#: The scene of benchmarks/transit_speed.py: a shelf above the drawer, a box beside the arm.
-SHELF_AND_BOX = [
-    {"name": "shelf", "kind": "box", "size": [0.5, 0.8, 0.02], "position": [0.75, 0.0, 0.3]},
-    {"name": "side_box", "kind": "box", "size": [0.3, 0.2, 0.5], "position": [0.35, 0.45, 0.25]},
-]
 
 
 @pytest.fixture(scope="module", autouse=True)
