@@ -108,3 +108,49 @@ def test_scene_file_carries_obstacles(tmp_path):
     data["obstacles"][0]["size"] = [0.5, -1, 0.02]
     with pytest.raises(ObstacleError, match="shelf"):
         Scene.from_json(data, tmp_path)
+
+
+_BOX = {"name": "shelf", "kind": "box", "size": [0.4, 0.6, 0.02], "position": [0.7, 0, 0.3]}
+
+
+@pytest.mark.parametrize(
+    "entry, words",
+    [
+        # a misspelt key was ignored: the shelf stood at the origin, around the robot's base
+        ({**_BOX, "postion": [0.7, 0, 0.3]}, ["shelf", "unknown key", "postion"]),
+        ({**_BOX, "radius": 0.1}, ["shelf", "radius"]),
+        # a mesh path that is not a string was an internal error (TypeError from pathlib)
+        ({"name": "rack", "kind": "mesh", "mesh": 5}, ["rack", "mesh must be a file path"]),
+        ({"name": "rack", "kind": "mesh", "mesh": ["a.stl"]}, ["rack", "got list"]),
+        # a matrix whose last row is not [0, 0, 0, 1] was silently taken for a rigid pose
+        (
+            {
+                **{k: v for k, v in _BOX.items() if k != "position"},
+                "matrix": [[1, 0, 0, 0.7], [0, 1, 0, 0], [0, 0, 1, 0.3], [5, 5, 5, 5]],
+            },
+            ["shelf", "last row"],
+        ),
+        ({**_BOX, "matrix": np.eye(4).tolist()}, ["shelf", "not both"]),
+        ({**_BOX, "size": [True, True, True]}, ["shelf", "size[0]", "bool"]),
+        ({**_BOX, "position": [0.7, "0", 0.3]}, ["shelf", "position[1]"]),
+        ({**_BOX, "quaternion": [1e200, 1e200, 0, 0]}, []),  # huge but finite: normalised
+    ],
+)
+def test_hostile_obstacle_fields(entry, words):
+    if not words:
+        (ob,) = obstacles_from_json([entry])
+        np.testing.assert_allclose(np.linalg.det(ob.pose[:3, :3]), 1.0)
+        return
+    with pytest.raises(ObstacleError) as exc:
+        obstacles_from_json([entry])
+    for w in words:
+        assert w in str(exc.value), str(exc.value)
+
+
+def test_listing_object_without_obstacles_key_and_file_named(tmp_path):
+    with pytest.raises(ObstacleError, match="needs an 'obstacles' list.*'shelves'"):
+        obstacles_from_json({"shelves": [_BOX]})  # was silently no obstacle at all
+    listing = tmp_path / "obs.json"
+    listing.write_text(json.dumps([{**_BOX, "sise": [1, 1, 1]}]))
+    with pytest.raises(ObstacleError, match=r"obs\.json.*shelf.*sise"):
+        load_obstacles(listing)

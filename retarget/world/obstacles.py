@@ -20,6 +20,7 @@ that lists it; ``scale`` is one number or three.
 from __future__ import annotations
 
 import math
+import numbers
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -62,11 +63,15 @@ class Obstacle:
             raise ObstacleError(f"an obstacle needs a non-empty name, got {self.name!r}")
         if self.kind not in OBSTACLE_KINDS:
             raise ObstacleError(f"{where}: kind {self.kind!r}; choose one of {OBSTACLE_KINDS}")
-        size = tuple(float(v) for v in self.size)
+        try:
+            size = tuple(float(v) for v in self.size)
+            scale = tuple(float(v) for v in self.scale)
+            pose = np.array(self.pose, float)
+        except (TypeError, ValueError) as exc:
+            raise ObstacleError(f"{where}: size, scale and pose must be numbers ({exc})") from exc
         if self.kind == "mesh":
             if not self.mesh:
                 raise ObstacleError(f"{where}: kind 'mesh' needs a 'mesh' file")
-            scale = tuple(float(v) for v in self.scale)
             if len(scale) != 3 or not all(math.isfinite(v) and v > 0 for v in scale):
                 raise ObstacleError(f"{where}: scale must be 3 positive numbers, got {scale}")
             object.__setattr__(self, "scale", scale)
@@ -82,9 +87,13 @@ class Obstacle:
                     f" {self.kind}: {_SIZE_MEANING[self.kind]})"
                 )
         object.__setattr__(self, "size", size)
-        pose = np.array(self.pose, float)
         if pose.shape != (4, 4) or not np.isfinite(pose).all():
             raise ObstacleError(f"{where}: pose must be a finite 4×4 matrix, got {pose.shape}")
+        if not np.allclose(pose[3], [0.0, 0.0, 0.0, 1.0], rtol=0.0, atol=1e-9):
+            raise ObstacleError(
+                f"{where}: the pose matrix's last row is {pose[3].tolist()}; a rigid pose's is"
+                " [0, 0, 0, 1]"
+            )
         R = pose[:3, :3]
         if not np.allclose(R.T @ R, np.eye(3), atol=1e-6) or np.linalg.det(R) < 0:
             raise ObstacleError(f"{where}: the pose's rotation is not a rotation matrix")
@@ -138,26 +147,67 @@ class Obstacle:
         name = d.get("name", f"obstacle_{index}")
         kind = d.get("kind")
         where = f"obstacle {name!r}"
-        try:
-            if "matrix" in d:
-                pose = np.array(d["matrix"], float)
-            else:
-                pose = np.eye(4)
-                pose[:3, 3] = np.array(d.get("position", (0.0, 0.0, 0.0)), float).reshape(3)
-                qx, qy, qz, qw = np.array(d.get("quaternion", (0, 0, 0, 1)), float).reshape(4)
-                n = math.sqrt(qx * qx + qy * qy + qz * qz + qw * qw)
-                if not (n > 0 and math.isfinite(n)):
-                    raise ObstacleError(f"{where}: quaternion (x, y, z, w) must be non-zero")
-                pose[:3, :3] = _quat_matrix(qx / n, qy / n, qz / n, qw / n)
-            size = tuple(np.array(d.get("size", ()), float).reshape(-1))
-            scale = d.get("scale", 1.0)
-            scale = (float(scale),) * 3 if np.isscalar(scale) else tuple(float(v) for v in scale)
-        except (TypeError, ValueError) as exc:
-            raise ObstacleError(f"{where}: malformed field ({exc})") from exc
+        unknown = [k for k in d if k not in _KEYS]
+        if unknown:  # a misspelt "position" would put the obstacle at the origin
+            raise ObstacleError(f"{where}: unknown key(s) {unknown}; the keys are {list(_KEYS)}")
+        if "matrix" in d and ("position" in d or "quaternion" in d):
+            raise ObstacleError(
+                f"{where}: give its pose as 'matrix' or as 'position' + 'quaternion', not both"
+            )
+        if "matrix" in d:
+            pose = _numbers(d["matrix"], where, "matrix", (4, 4))
+        else:
+            pose = np.eye(4)
+            pose[:3, 3] = _numbers(d.get("position", (0.0, 0.0, 0.0)), where, "position", (3,))
+            qx, qy, qz, qw = _numbers(d.get("quaternion", (0, 0, 0, 1)), where, "quaternion", (4,))
+            n = math.hypot(qx, qy, qz, qw)  # no overflow for huge components
+            if not (n > 0 and math.isfinite(n)):
+                raise ObstacleError(
+                    f"{where}: quaternion (x, y, z, w) must be finite and non-zero, got"
+                    f" {[qx, qy, qz, qw]}"
+                )
+            pose[:3, :3] = _quat_matrix(qx / n, qy / n, qz / n, qw / n)
+        size = tuple(_numbers(d.get("size", ()), where, "size", None))
+        scale = d.get("scale", 1.0)
+        if isinstance(scale, numbers.Real) and not isinstance(scale, bool):
+            scale = (float(scale),) * 3
+        else:
+            scale = tuple(_numbers(scale, where, "scale", None))
         mesh = d.get("mesh")
+        if mesh is not None and not isinstance(mesh, str):
+            raise ObstacleError(
+                f"{where}: mesh must be a file path (a string), got {type(mesh).__name__} {mesh!r}"
+            )
         if mesh is not None and base_dir is not None and not Path(mesh).is_absolute():
             mesh = str(Path(base_dir) / mesh)
         return cls(name=name, kind=kind, size=size, pose=pose, mesh=mesh, scale=scale)
+
+
+_KEYS = ("name", "kind", "size", "position", "quaternion", "matrix", "mesh", "scale")
+
+
+def _numbers(value: Any, where: str, field: str, shape: tuple[int, ...] | None) -> np.ndarray:
+    """``value`` as a float array (``shape``, or any flat list when None); an element that is
+    not a number (a string, a bool, a list where a number goes) raises naming its path."""
+
+    def walk(v: Any, path: str, depth: int) -> None:
+        if depth == want:
+            if isinstance(v, bool) or not isinstance(v, numbers.Real):
+                raise ObstacleError(
+                    f"{where}: {path}: expected a number, got {type(v).__name__} {v!r}"
+                )
+            return
+        if isinstance(v, (str, bytes, Mapping)) or not isinstance(v, (Sequence, np.ndarray)):
+            raise ObstacleError(f"{where}: {path}: expected a list, got {type(v).__name__} {v!r}")
+        for i, x in enumerate(v):
+            walk(x, f"{path}[{i}]", depth + 1)
+
+    want = 1 if shape is None else len(shape)
+    walk(value, field, 0)
+    arr = np.array(value, float)
+    if shape is not None and arr.shape != shape:
+        raise ObstacleError(f"{where}: {field} must have shape {shape}, got {arr.shape}")
+    return arr
 
 
 def _quat_matrix(x: float, y: float, z: float, w: float) -> np.ndarray:
@@ -178,7 +228,12 @@ def obstacles_from_json(
     if items is None:
         return ()
     if isinstance(items, Mapping):
-        items = items.get("obstacles", ())
+        if "obstacles" not in items:
+            raise ObstacleError(
+                f"an obstacle listing that is a JSON object needs an 'obstacles' list; it has"
+                f" the keys {list(items)[:10]}"
+            )
+        items = items["obstacles"]
     if isinstance(items, (str, bytes)) or not isinstance(items, Sequence):
         raise ObstacleError(f"obstacles must be a JSON list, got {type(items).__name__}")
     out = tuple(Obstacle.from_json(d, base_dir, i) for i, d in enumerate(items))
@@ -200,7 +255,10 @@ def load_obstacles(path: str | Path) -> tuple[Obstacle, ...]:
         raise ObstacleError(f"obstacle file {str(p)!r} does not exist") from None
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise ObstacleError(f"cannot read obstacle file {str(p)!r}: {exc}") from exc
-    return obstacles_from_json(data, p.parent)
+    try:
+        return obstacles_from_json(data, p.parent)
+    except ObstacleError as exc:  # name the file as well as the obstacle
+        raise ObstacleError(f"obstacle file {str(p)!r}: {exc}") from exc
 
 
 __all__ += ["load_obstacles"]
