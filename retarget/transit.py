@@ -21,6 +21,7 @@ from __future__ import annotations
 import json
 import logging
 import math
+import numbers
 import operator
 import time
 from collections.abc import Mapping, Sequence
@@ -157,6 +158,15 @@ def parse_start_q(robot, value: Any) -> np.ndarray:
             ) from exc
         if isinstance(value, Mapping) and "q" in value:
             value = value["q"]
+        try:
+            return _start_values(robot, value)
+        except StartPostureError as exc:  # name the file as well
+            raise StartPostureError(f"--start-q {str(p)!r}: {exc}") from None
+    return _start_values(robot, value)
+
+
+def _start_values(robot, value: Any) -> np.ndarray:
+    """:func:`parse_start_q` of a value read (a mapping or a sequence)."""
     names = list(robot.joint_names)
     if isinstance(value, Mapping):
         unknown = [k for k in value if k not in names]
@@ -172,14 +182,31 @@ def parse_start_q(robot, value: Any) -> np.ndarray:
             f"start posture: expected 'home', a list of {len(names)} joint values or an object"
             f" {{joint: value}}, got {type(value).__name__}"
         )
-    try:
-        angles = np.array(value, float).reshape(-1)
-    except (TypeError, ValueError) as exc:
-        raise StartPostureError(f"start posture: not numbers ({exc})") from exc
+    for i, v in enumerate(value):  # a nested list or a bool is a mistake, not a joint value
+        if isinstance(v, (bool, np.bool_)) or not isinstance(v, numbers.Real):
+            joint = f" (joint {names[i]!r})" if i < len(names) and len(value) == len(names) else ""
+            raise StartPostureError(
+                f"start posture: value {i}{joint} is {type(v).__name__} {v!r}; give a number"
+                " [rad or m] per joint"
+            )
+    angles = np.array(value, float).reshape(-1)
     if angles.size == robot.model.nq and robot.model.nq != len(names):
-        q = angles  # already a configuration (continuous joints as cos, sin)
+        q = angles.copy()  # already a configuration (continuous joints as cos, sin)
         if not np.isfinite(q).all():
             raise StartPostureError("start posture: values must be finite")
+        for j, iq, nq, _ in robot._joint_slices():
+            if nq != 2:
+                continue
+            name = robot.model.names[j]
+            norm = math.hypot(q[iq], q[iq + 1])
+            if abs(norm - 1.0) > 1e-3:  # (0, 0) has no angle: the IK's SVD failed on it
+                raise StartPostureError(
+                    f"start posture: {angles.size} values read as a configuration, but the"
+                    f" (cos, sin) pair of continuous joint {name!r}, ({q[iq]:.4g},"
+                    f" {q[iq + 1]:.4g}), has norm {norm:.4g}, not 1; give {len(names)} joint"
+                    f" angles instead, in the order {names}"
+                )
+            q[iq : iq + 2] /= norm
         return q
     if angles.size != len(names):
         raise StartPostureError(

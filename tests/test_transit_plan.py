@@ -70,6 +70,39 @@ def test_bad_start_postures_say_what(panda, tmp_path):
         check_start(panda, CollisionWorld(panda, None, crate), panda.q_home)
 
 
+def test_start_postures_of_the_wrong_kind_are_refused_naming_the_file(panda, tmp_path):
+    q = panda.q_home.tolist()
+    f = tmp_path / "q.json"
+    for value, needle in (
+        ([q], "value 0 is list"),  # nested: was flattened and planned from silently
+        ([True, *q[1:]], "value 0 (joint 'panda_joint1') is bool"),  # was read as 1 rad
+        ([*q[:6], "x"], "joint 'panda_joint7') is str 'x'"),
+        ({**dict(zip(panda.joint_names, q, strict=True)), "panda_joint3": [0.0]}, "list"),
+    ):
+        f.write_text(json.dumps(value))
+        with pytest.raises(StartPostureError) as info:
+            parse_start_q(panda, str(f))
+        assert needle in str(info.value) and "q.json" in str(info.value), str(info.value)
+    f.write_text("[0, 0, 0]")
+    with pytest.raises(StartPostureError, match=r"--start-q .*q\.json.*3 values"):
+        parse_start_q(panda, str(f))
+
+
+def test_configuration_with_a_zero_cos_sin_pair_is_refused(tmp_path):
+    """7 values for a 6-joint arm with a continuous joint read as a configuration; a (0, 0)
+    pair has no angle (it was an internal error: the IK's SVD did not converge)."""
+    from urdf_factory import write_urdf
+
+    arm = load_robot(write_urdf(tmp_path / "arm.urdf"), geometry="none")
+    assert arm.model.nq == len(arm.joint_names) + 1
+    with pytest.raises(StartPostureError, match="continuous joint 'forearm_roll'.*norm 0"):
+        parse_start_q(arm, [0.0] * arm.model.nq)
+    q = arm.q_home.copy()
+    i = int(np.flatnonzero(np.isclose(q, 1.0))[0])  # the continuous joint's cos
+    q[i : i + 2] = [0.7071, 0.7071]  # written by hand to 4 digits: normalised
+    np.testing.assert_allclose(np.hypot(*parse_start_q(arm, q.tolist())[i : i + 2]), 1.0)
+
+
 def test_straight_when_free(panda, drawer):
     world = CollisionWorld(panda, drawer.fixture)
     tr = plan_transit(world, panda.q_home, drawer.joint_path.q[0])
