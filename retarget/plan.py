@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from predictor.command import Command
-from predictor.prediction import Prediction
+from predictor.prediction import MAX_TRAJECTORY_EXTENT, Prediction
 from predictor.region import square_crop
 from robots import Robot
 
@@ -70,6 +70,12 @@ class Placement:
             raise PlanningError(
                 f"Placement(distance={self.distance}, height={self.height}, bearing="
                 f"{self.bearing}): distance must be positive [m], all values finite"
+            )
+        if max(self.distance, abs(self.height)) > MAX_TRAJECTORY_EXTENT:
+            raise PlanningError(
+                f"Placement(distance={self.distance:g}, height={self.height:g}): more than"
+                f" {MAX_TRAJECTORY_EXTENT:g} m from the base, out of any arm's reach (a"
+                " placement that far broke the IK's arithmetic): check the units, metres"
             )
         if self.anchor not in ("object", "start"):
             raise PlanningError(f"Placement anchor={self.anchor!r}: choose 'object' or 'start'")

@@ -39,6 +39,9 @@ PLACEMENTS = {
     "bearing bool": (dict(bearing=True), "Placement(bearing=...)"),
     "anchor number": (dict(anchor=1), "Placement(anchor=...)"),
     "distance inf": (dict(distance=float("inf")), "distance must be positive"),
+    # 1e20 m reached the IK and ended in "daqp failed on an IK step" (overflow warnings)
+    "distance 1e20": (dict(distance=1e20), "more than 1000 m from the base"),
+    "height -1e20": (dict(height=-1e20), "height=-1e+20): more than 1000 m"),
 }
 
 

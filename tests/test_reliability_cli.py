@@ -370,3 +370,12 @@ def test_urdf_names_do_not_style_robots_inspect(tmp_path, capsys):
     assert run(["robots", "inspect", str(urdf)]) == EXIT_OK
     out = capsys.readouterr().out
     assert "[blink]evil[/blink][on red]" in out  # printed as text, not applied as style
+
+
+def test_absurd_distance_exits_2_naming_it(tmp_path, capsys):
+    """Was exit 2 with numpy overflow warnings and "daqp failed on an IK step; try
+    IkOptions(solver='proxqp')", a fix that does not apply."""
+    assert run(_plan_args(tmp_path / "o", "--distance", "1e20")) == EXIT_BAD_INPUT
+    err = _flat(capsys.readouterr().err)
+    assert "distance=1e+20" in err and "1000 m" in err and "Warning" not in err, err
+    assert not (tmp_path / "o").exists()
