@@ -247,7 +247,8 @@ def square_crop(box: Any, image_size: tuple[int, int] | None = None) -> CropBox:
         w, h = image_size
         if x2 <= 0 or y2 <= 0 or x1 >= w or y1 >= h:
             raise InvalidBoxError(
-                f"Detection box {[x1, y1, x2, y2]} lies outside the {w}×{h} image."
+                f"Detection box {[float(v) for v in (x1, y1, x2, y2)]} lies outside the"
+                f" {w}×{h} image."
             )
     side = max(1, round(max(x2 - x1, y2 - y1)))
     x0 = math.floor((x1 + x2) / 2.0 - side / 2.0 + 0.5)

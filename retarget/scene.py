@@ -25,6 +25,8 @@ hand-written scenes; ``to_json(inline=True)``), or ``null``.
 
 from __future__ import annotations
 
+import copy
+import difflib
 import json
 import math
 import os
@@ -274,6 +276,12 @@ class Scene:
             b = tuple(float(v) for v in self.object_box)
             if len(b) != 4 or not (b[2] > b[0] and b[3] > b[1]):
                 raise SceneError(f"Scene object_box={self.object_box!r} must be (x1, y1, x2, y2).")
+            w, h = self.intrinsics.width, self.intrinsics.height
+            if b[2] <= 0 or b[3] <= 0 or b[0] >= w or b[1] >= h:
+                raise SceneError(
+                    f"Scene object_box={[round(v, 3) for v in b]} lies outside the {w}×{h} image;"
+                    " give the box in pixels of this image (x1, y1, x2, y2)"
+                )
             object.__setattr__(self, "object_box", b)
         if self.object_point is not None:
             p = np.array(self.object_point, dtype=float)
@@ -395,10 +403,16 @@ class Scene:
             data = jsonfile.read_json(path, what="scene file", error=SceneFileError)
         except SceneFileError as exc:
             raise SceneFileError(f"Cannot read scene file: {exc}") from None
+        from retarget.world.obstacles import ObstacleError
+
         try:
             return cls.from_json(data, base_dir=path.parent)
         except SceneFileError as exc:
             raise SceneFileError(f"scene file {str(path)!r}: {exc}") from exc
+        except (SceneError, ObstacleError) as exc:  # from the fields' checks: same class
+            named = copy.copy(exc)
+            named.args = (f"scene file {str(path)!r}: {exc}",)
+            raise named from exc
 
     # ------------------------------------------------------------------ the built-in scene
 
@@ -496,12 +510,33 @@ class Scene:
         )
 
 
+_SCENE_KEYS = (
+    "schema",
+    "intrinsics",
+    "camera_pose",
+    "mount",
+    "wrist_frame",
+    "depth_window",
+    "depth_range",
+    "object_box",
+    "object_point",
+    "depth",
+    "image",
+    "obstacles",
+)
+
+
 def _validate_scene_json(data: Mapping[str, Any]) -> tuple[int, int]:
     """Check a scene dict's fields by path before anything is built; returns (H, W).
 
-    Unknown keys are kept for other readers (a scene may carry more, e.g. obstacles).
+    Unknown keys are kept for other readers, unless one is a near miss of a known key (a
+    misspelt "obstacles" would silently drop them).
     """
     err = SceneFileError
+    for key in data:
+        near = difflib.get_close_matches(str(key), _SCENE_KEYS, n=1, cutoff=0.8)
+        if key not in _SCENE_KEYS and near:  # a misspelt "obstacles" dropped every obstacle
+            raise err(f"unknown key {key!r}: did you mean {near[0]!r}?")
     intr = data["intrinsics"]
     if not isinstance(intr, Mapping):
         raise err(f"intrinsics: expected an object (fx, fy, cx, cy, width, height), got {intr!r}")
@@ -528,6 +563,10 @@ def _validate_scene_json(data: Mapping[str, Any]) -> tuple[int, int]:
         raise err(
             f"camera_pose: expected an object with position [x, y, z] [m] and quaternion"
             f" [x, y, z, w], got {type(pose).__name__}"
+        )
+    if "matrix" in pose and ("position" in pose or "quaternion" in pose):
+        raise err(
+            "camera_pose: give the pose as 'matrix' or as 'position' + 'quaternion', not both"
         )
     if "matrix" in pose:
         jsonfile.numbers(pose["matrix"], "camera_pose.matrix", err, ndim=2, shape=(4, 4))
@@ -566,8 +605,10 @@ def _read_array(
         path = base / value
         try:
             arr = np.load(path, allow_pickle=False, mmap_mode="r")
-        except (OSError, ValueError) as exc:
-            raise SceneFileError(f"Cannot read scene {key} file {str(path)!r}: {exc}.") from exc
+        except (OSError, ValueError, EOFError) as exc:  # EOFError: an empty file
+            raise SceneFileError(
+                f"Cannot read scene {key} file {str(path)!r}: {exc or type(exc).__name__}."
+            ) from exc
         if not isinstance(arr, np.ndarray):
             raise SceneFileError(f"scene {key} file {str(path)!r} holds no single array")
         if check and arr.shape != shape:

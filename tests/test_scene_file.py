@@ -118,3 +118,57 @@ def test_bad_files(tmp_path):
         Scene.from_json(data)
     with pytest.raises(SceneFileError, match="Cannot read scene file"):
         Scene.load(tmp_path / "nope.json")
+
+
+def _saved(tmp_path, edit=None):
+    path = _small().save(tmp_path / "scene.json")
+    if edit is not None:
+        data = json.loads(path.read_text())
+        edit(data)
+        path.write_text(json.dumps(data))
+    return path
+
+
+def test_empty_depth_file_is_named_not_an_internal_error(tmp_path):
+    path = _saved(tmp_path)
+    (tmp_path / "scene.depth.npy").write_bytes(b"")  # was EOFError, exit 3
+    with pytest.raises(SceneFileError, match=r"scene\.json.*depth file .*scene\.depth\.npy"):
+        Scene.load(path)
+
+
+def test_pose_given_both_ways_is_refused(tmp_path):
+    """A matrix beside position + quaternion silently won over them."""
+    path = _saved(tmp_path, lambda d: d["camera_pose"].update(matrix=np.eye(4).tolist()))
+    with pytest.raises(SceneFileError, match=r"scene\.json.*camera_pose.*not both"):
+        Scene.load(path)
+
+
+def test_near_miss_keys_are_refused_and_other_keys_kept(tmp_path):
+    """A misspelt "obstacles" planned with no obstacle at all."""
+    shelf = [{"name": "shelf", "kind": "box", "size": [1, 1, 0.02], "position": [0.7, 0, 0.3]}]
+    path = _saved(tmp_path, lambda d: d.update(obstacle=shelf))
+    with pytest.raises(SceneFileError, match="unknown key 'obstacle': did you mean 'obstacles'"):
+        Scene.load(path)
+    path = _saved(tmp_path, lambda d: d.update(notes="by hand", calibration={"id": 3}))
+    assert Scene.load(path).obstacles == ()
+
+
+def test_errors_of_the_fields_name_the_file_and_keep_their_class(tmp_path):
+    path = _saved(tmp_path, lambda d: d.update(object_box=[5, 4, 1, 1]))
+    with pytest.raises(SceneError, match=r"scene\.json.*object_box=\(5, 4, 1, 1\)"):
+        Scene.load(path)
+    m = np.eye(4)
+    m[3] = 1.0
+    path = _saved(tmp_path, lambda d: d.update(camera_pose={"matrix": m.tolist()}))
+    with pytest.raises(SceneError, match=r"scene\.json.*last row"):
+        Scene.load(path)
+    path = _saved(tmp_path, lambda d: d["camera_pose"].update(quaternion=[0, 0, 0, 2]))
+    with pytest.raises(InvalidCameraPoseError, match=r"scene\.json.*norm 2"):
+        Scene.load(path)
+
+
+def test_object_box_outside_the_image_is_refused_at_load(tmp_path):
+    """Was refused only when planning, as "Detection box [np.float64(5000.0), ...]"."""
+    path = _saved(tmp_path, lambda d: d.update(object_box=[5000, 4000, 6000, 5000]))
+    with pytest.raises(SceneError, match=r"scene\.json.*\[5000\.0, 4000\.0.*outside the 8×6"):
+        Scene.load(path)
