@@ -23,7 +23,9 @@ without them is one phase, ``interaction``. A failed plan (``success`` false) is
 from __future__ import annotations
 
 import math
+import numbers
 import os
+import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -35,9 +37,12 @@ from .errors import PlanningError
 
 __all__ = [
     "DEFAULT_TOPIC",
+    "MAX_STAMP",
     "PHASE_TOPIC",
     "ExportError",
     "RosTrajectory",
+    "check_stamp",
+    "check_topic",
     "joint_trajectory_yaml",
     "read_rosbag",
     "ros_trajectory",
@@ -90,6 +95,37 @@ class RosTrajectory:
                 for k in range(len(self.t))
             ],
         }
+
+
+MAX_STAMP = 2**31 - 1
+"""[s] The latest ``header.stamp``: ``builtin_interfaces/Time.sec`` is an int32 (2038-01-19)."""
+
+_TOPIC = re.compile(r"/[A-Za-z_][A-Za-z0-9_]*(/[A-Za-z_][A-Za-z0-9_]*)*")
+
+
+def check_stamp(seconds: Any) -> None:
+    """Raise :class:`ExportError` unless ``seconds`` is a stamp a ROS 2 message can hold."""
+    if isinstance(seconds, bool) or not isinstance(seconds, numbers.Real):
+        raise ExportError(f"--stamp {seconds!r}: expected seconds since the epoch (a number)")
+    if not math.isfinite(seconds):
+        raise ExportError(f"--stamp {seconds}: a stamp is a finite number of seconds")
+    if seconds < 0:
+        raise ExportError(f"--stamp {seconds:g}: a stamp is >= 0 [s since the epoch]")
+    if seconds > MAX_STAMP:
+        raise ExportError(
+            f"--stamp {seconds:g}: more than {MAX_STAMP} s, the int32 seconds of"
+            " builtin_interfaces/Time (2038-01-19); give seconds since the epoch, not ns"
+        )
+
+
+def check_topic(topic: Any) -> None:
+    """Raise :class:`ExportError` unless ``topic`` is a fully qualified ROS 2 topic name."""
+    if not isinstance(topic, str) or not _TOPIC.fullmatch(topic):
+        raise ExportError(
+            f"--topic {topic!r}: a ROS 2 topic name starts with '/' and is made of tokens of"
+            " letters, digits and '_' (not starting with a digit) joined by single '/', e.g."
+            f" {DEFAULT_TOPIC}"
+        )
 
 
 def _time(seconds: float) -> dict[str, int]:
@@ -155,8 +191,14 @@ def ros_trajectory(
             f" {f.get('waypoint', '?')}); its trajectory is only the reached prefix. Add"
             " --partial to export that prefix anyway (the file name says .partial)"
         )
-    if stamp_ns < 0:
-        raise ExportError(f"--stamp {stamp_ns * 1e-9:g}: a stamp is >= 0 [s since the epoch]")
+    if isinstance(stamp_ns, bool) or not isinstance(stamp_ns, numbers.Real):
+        raise ExportError(f"stamp_ns={stamp_ns!r}: expected an integer number of nanoseconds")
+    check_stamp(float(stamp_ns) * 1e-9)
+    if any(ord(c) < 32 or ord(c) == 127 for c in str(frame_id)):
+        raise ExportError(
+            f"--frame-id {frame_id!r}: a frame id holds no control characters (a newline"
+            " folds into a space in the YAML)"
+        )
     t = np.asarray(traj["t"], float)
     q = np.asarray(traj["q"], float)
     n = len(t)
@@ -296,8 +338,7 @@ def write_rosbag(
     plugins = {"mcap": StoragePlugin.MCAP, "sqlite3": StoragePlugin.SQLITE3}
     if storage not in plugins:
         raise ExportError(f"--storage {storage!r}: choose mcap or sqlite3")
-    if not topic.startswith("/"):
-        raise ExportError(f"--topic {topic!r}: a ROS 2 topic name starts with '/'")
+    check_topic(topic)
     out = Path(path)
     if out.exists():
         raise ExportError(f"{out} exists; rosbag2 writes a new folder: remove it or pick another")

@@ -143,3 +143,37 @@ def test_bad_options_name_the_flag(plan_dir, tmp_path):
         write_rosbag(tr, tmp_path / "b", topic="no_slash")
     with pytest.raises(ExportError, match="--storage"):
         write_rosbag(tr, tmp_path / "b", storage="zip")
+
+
+@pytest.mark.parametrize(
+    "args, needle",
+    [
+        (["--stamp", "nan"], "--stamp nan: a stamp is a finite"),  # was ValueError, exit 3
+        (["--stamp", "inf", "--format", "rosbag"], "--stamp inf"),
+        # int32 seconds: a bag raised struct.error (exit 3), the YAML held an unpublishable sec
+        (["--stamp", "3e9", "--format", "rosbag"], "int32 seconds"),
+        (["--stamp", "1e30"], "not ns"),
+        (["--topic", "/bad topic!", "--format", "rosbag"], "--topic '/bad topic!'"),
+        (["--topic", "/a//b/"], "--topic '/a//b/'"),
+        (["--topic", "/9lives"], "not starting with a digit"),
+        (["--frame-id", "base\nlink"], "control characters"),
+    ],
+)
+def test_hostile_export_options_exit_2_and_write_nothing(plan_dir, tmp_path, args, needle):
+    out = tmp_path / "out"
+    res = runner.invoke(app, ["export", str(plan_dir / "plan.json"), "--out", str(out), *args])
+    assert res.exit_code == 2, res.output
+    assert needle in " ".join(res.output.split()) and "Traceback" not in res.output
+    assert not out.exists()
+
+
+def test_library_stamp_and_topic_checks(plan_dir, tmp_path):
+    with pytest.raises(ExportError, match="int32"):
+        ros_trajectory(_plan(plan_dir), stamp_ns=3 * 10**18)
+    with pytest.raises(ExportError, match="stamp_ns"):
+        ros_trajectory(_plan(plan_dir), stamp_ns="0")
+    tr = ros_trajectory(_plan(plan_dir), stamp_ns=np.int64(1_700_000_000_500_000_000))
+    assert tr.message()["header"]["stamp"] == {"sec": 1_700_000_000, "nanosec": 500_000_000}
+    with pytest.raises(ExportError, match="--topic"):
+        write_rosbag(tr, tmp_path / "b", topic="/a b")
+    assert not (tmp_path / "b").exists()

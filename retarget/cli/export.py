@@ -61,11 +61,19 @@ def register(app: typer.Typer) -> None:
         from predictor.atomic import atomic_write_text as write_text_atomic
         from retarget.errors import PlanningError
         from retarget.export import check_output_folder
-        from retarget.ros2 import joint_trajectory_yaml, ros_trajectory, write_rosbag
+        from retarget.ros2 import (
+            check_stamp,
+            check_topic,
+            joint_trajectory_yaml,
+            ros_trajectory,
+            write_rosbag,
+        )
 
         if format_ not in FORMATS:
             fail(f"--format {format_!r}: choose {' or '.join(FORMATS)}")
         try:
+            check_stamp(stamp)  # before round(stamp * 1e9): NaN was an internal error
+            check_topic(topic)
             tr = ros_trajectory(
                 plan, partial=partial, stamp_ns=round(stamp * 1e9), frame_id=frame_id
             )
