@@ -120,3 +120,53 @@ def test_plan_without_an_object_exits_2(pull_plan, tmp_path):
     assert res.exit_code == 2
     assert "no object" in res.output
     assert not (tmp_path / "o").exists()
+
+
+def _set_path(d, path, value):
+    for k in path[:-1]:
+        d = d[k]
+    d[path[-1]] = value
+
+
+# Each was an internal error (exit 3) or a simulation of a plan it should not have run.
+CORRUPT_PLANS = {
+    "NaN joint value": (("trajectory", "q", 5, 2), float("nan"), "trajectory.q[5][2]"),
+    "joint beyond its limits": (("trajectory", "q", 5, 2), 1e6, "'panda_joint3' beyond its"),
+    "times going back": (("trajectory", "t", 10), -1.0, "must not decrease"),
+    "command a number": (("command",), 5, "command: expected an object"),
+    "phases a string": (("phases",), "abc", "phases: expected a list"),
+    "phase time text": (
+        ("phases",),
+        [{"name": "interaction", "t_start": "0", "t_end": 1.2}],
+        "phases[0].t_start",
+    ),
+    "no waypoints": (("waypoints",), [], "waypoints: the plan has none"),
+    "start point text": (("start_point",), "abc", "start_point"),
+    "other schema": (("schema",), "irmt.plan/9", "irmt.plan/9"),
+    "success as text": (("success",), "yes", "success: expected true or false"),
+    "short joint names": (("joint_names",), ["panda_joint1"], "expected 1 entries"),
+    "edited URDF": (("urdf_sha256",), "0" * 64, "differs from the one planned with"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(CORRUPT_PLANS))
+def test_corrupt_plans_exit_2_named_and_write_nothing(case, pull_plan, tmp_path):
+    path, value, needle = CORRUPT_PLANS[case]
+    d = json.loads(pull_plan.read_text())
+    _set_path(d, path, value)
+    bad = tmp_path / "corrupt.json"
+    bad.write_text(json.dumps(d))
+    res = runner.invoke(app, ["simulate", str(bad), "--out", str(tmp_path / "o")])
+    out = " ".join(res.output.split())
+    assert res.exit_code == 2, (case, res.output)
+    assert needle in out and "corrupt.json" in out and "Traceback" not in out, out
+    assert not (tmp_path / "o").exists()
+
+
+def test_unreadable_plan_files_exit_2(tmp_path):
+    (tmp_path / "deep.json").write_text("[" * 5000 + "]" * 5000)
+    (tmp_path / "a_folder.json").mkdir()
+    for name, needle in (("deep.json", "nested"), ("a_folder.json", "is a folder")):
+        res = runner.invoke(app, ["simulate", str(tmp_path / name), "--out", str(tmp_path / "o")])
+        assert res.exit_code == 2 and needle in " ".join(res.output.split()), res.output
+    assert not (tmp_path / "o").exists()

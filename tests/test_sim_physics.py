@@ -196,6 +196,7 @@ def test_mesh_that_will_not_convert_names_mesh_and_link(tmp_path):
         '<axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="10" velocity="1"/></joint></robot>'
     )
     plan = dict(_plan("panda", "pull open drawer"), urdf=str(urdf), package_dirs=[])
+    plan.pop("urdf_sha256", None)  # another URDF than the one planned with, on purpose
     with pytest.raises(MeshCompileError) as err:
         build_model(plan, load_fixture(plan), replace(SimOptions()))
     assert err.value.link == "forearm"

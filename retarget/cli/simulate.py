@@ -29,18 +29,18 @@ def register(app: typer.Typer) -> None:
         plots: Annotated[bool, typer.Option(help="Write the PNG plots.")] = True,
     ) -> None:
         """Execute PLAN in physics (MuJoCo): exit 0 task completed, 1 task failed, 2 bad input."""
-        import json
-
         from rich.table import Table
 
+        from predictor import jsonfile
         from retarget.errors import PlanningError
         from retarget.sim import SimOptions, load_fixture, save_sim, simulate
+        from retarget.viz.errors import PlanInputError
         from robots import RobotError
 
         try:
-            data = json.loads(plan.read_text())
-        except (OSError, ValueError) as exc:
-            fail(f"{plan}: cannot read a plan.json ({exc}); give the file `irmt plan` wrote")
+            data = jsonfile.read_json(plan, what="plan file", error=PlanInputError)
+        except PlanInputError as exc:
+            fail(f"{exc}; give the file `irmt plan` wrote")
         try:
             opts = SimOptions(grasp=grasp)
             fixture = load_fixture(data) if isinstance(data, dict) and data.get("success") else None

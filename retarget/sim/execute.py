@@ -60,6 +60,7 @@ def load_fixture(plan: Mapping[str, Any]) -> Any:
     """The plan's fixture: its ``fixture`` entry, else one built from its command and start."""
     from retarget.fixtures import Fixture, FixtureError, build_fixture
 
+    _check_fields(plan)
     try:
         if plan.get("fixture"):
             return Fixture.from_json(plan["fixture"])
@@ -81,9 +82,73 @@ def load_fixture(plan: Mapping[str, Any]) -> Any:
         raise SimInputError(f"the plan's object: {exc}") from None
 
 
-def _check_plan(plan: Mapping[str, Any]) -> None:
+def _check_fields(plan: Mapping[str, Any]) -> None:
+    """The fields the simulator reads, by path, before any model is built: the viewer's checks
+    (schema, types, finite numbers, times that do not decrease, q rows as wide as the joint
+    names), then the command, the waypoints and the phases."""
+    from retarget.viz.errors import PlanInputError
+    from retarget.viz.planio import read_plan
+
     if not isinstance(plan, Mapping) or "joint_names" not in plan:
         raise SimInputError("not a plan.json (no joint_names); give the file `irmt plan` wrote")
+    try:
+        read_plan(plan, origin="plan")
+    except PlanInputError as exc:
+        raise SimInputError(str(exc).removeprefix("plan: ")) from None
+    if not isinstance(plan.get("success"), bool):
+        raise SimInputError(
+            f"success: expected true or false, got {plan.get('success')!r}; write the plan with"
+            " `irmt plan`"
+        )
+    cmd = plan.get("command")
+    if cmd is not None and (
+        not isinstance(cmd, Mapping)
+        or not all(
+            isinstance(cmd.get(k), (str, type(None))) for k in ("action", "object", "motion")
+        )
+    ):
+        raise SimInputError(
+            f"command: expected an object with text action, object and motion, got {cmd!r}"
+        )
+    if not plan["waypoints"]:
+        raise SimInputError("waypoints: the plan has none; write the plan with `irmt plan`")
+    phases = plan.get("phases")
+    if phases is not None and not isinstance(phases, list):
+        raise SimInputError(
+            f"phases: expected a list of phase objects, got {type(phases).__name__}"
+        )
+    for i, ph in enumerate(phases or ()):
+        if not isinstance(ph, Mapping):
+            raise SimInputError(f"phases[{i}]: expected an object, got {type(ph).__name__}")
+        for key in ("t0", "t1", "t_start", "t_end", "start", "end"):
+            v = ph.get(key)
+            if v is not None and (
+                isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v)
+            ):
+                raise SimInputError(f"phases[{i}].{key}: expected a finite time [s], got {v!r}")
+
+
+def _check_limits(plan: Mapping[str, Any], sm: SimModel) -> None:
+    """Every trajectory sample within the joint limits MuJoCo compiled from the URDF (a plan
+    beyond them was executed clipped and judged as if it had been followed)."""
+    m = sm.model
+    q = np.asarray(plan["trajectory"]["q"], float)
+    for k, name in enumerate(sm.joint_names):
+        j = m.joint(name).id
+        if not m.jnt_limited[j] or k >= q.shape[1]:
+            continue
+        lo, hi = m.jnt_range[j]
+        bad = np.flatnonzero((q[:, k] < lo - 1e-6) | (q[:, k] > hi + 1e-6))
+        if bad.size:
+            i = int(bad[0])
+            raise SimInputError(
+                f"trajectory.q[{i}][{k}] = {q[i, k]:.6g}: joint {name!r} beyond its limits"
+                f" [{lo:.4g}, {hi:.4g}] in the URDF; write the plan with `irmt plan`"
+            )
+
+
+def _check_plan(plan: Mapping[str, Any]) -> None:
+    _check_fields(plan)
     if not plan.get("success"):
         f = plan.get("failure") or {}
         raise SimInputError(
@@ -187,6 +252,7 @@ def simulate(
     _check_plan(plan)
     fx = fixture if fixture is not None else load_fixture(plan)
     sm = model if model is not None else build_model(plan, fx, opts)
+    _check_limits(plan, sm)
     m = sm.model
     d = mujoco.MjData(m)
     phases = plan_phases(plan)

@@ -374,6 +374,17 @@ def build_model(plan: Mapping[str, Any], fixture: Any, opts: SimOptions | None =
     urdf = Path(str(plan.get("urdf") or ""))
     if not urdf.is_file():
         raise SimInputError(f"plan's urdf {str(urdf)!r}: no such file; re-plan on this machine")
+    sha = plan.get("urdf_sha256")
+    if sha:  # an edited URDF would be simulated as if it were the arm planned for
+        from robots.reference import urdf_sha256
+
+        got = urdf_sha256(urdf)
+        if got != sha:
+            raise SimInputError(
+                f"plan's urdf {str(urdf)!r}: its text differs from the one planned with (sha256"
+                f" {got[:12]}… here, {str(sha)[:12]}… in the plan): the arm may differ. Re-plan"
+                " with this URDF"
+            )
     text, effort, mesh_links = _robot_xml(urdf, [str(p) for p in plan.get("package_dirs", ())])
     try:
         spec = mujoco.MjSpec.from_string(text)

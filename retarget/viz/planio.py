@@ -154,8 +154,8 @@ def read_plan(plan: Any, *, origin: str | None = None) -> dict[str, Any]:
     schema = data.get("schema")
     if schema != PLAN_SCHEMA:
         raise PlanInputError(
-            f"{origin}: schema is {schema!r}, this viewer reads {PLAN_SCHEMA!r}; write the plan"
-            " with this version of irmt (`irmt plan`)"
+            f"{origin}: schema is {schema!r}, this version of irmt reads {PLAN_SCHEMA!r}; write"
+            " the plan with this version of irmt (`irmt plan`)"
         )
     missing = [k for k in _REQUIRED if k not in data]
     if missing:
