@@ -139,6 +139,32 @@ def _stamp(ns: int) -> dict[str, int]:
     return {"sec": int(sec), "nanosec": int(nanosec)}
 
 
+def _check_fields(data: Any, origin: str) -> None:
+    """The fields an export reads, by path (the viewer's checks: finite numbers, times that do
+    not decrease, q rows as wide as the joint names), the success flag and the phases."""
+    from .viz.errors import PlanInputError
+    from .viz.planio import read_plan
+
+    try:
+        read_plan(data, origin=origin)
+    except PlanInputError as exc:
+        raise ExportError(str(exc)) from None
+    if not isinstance(data.get("success", False), bool):
+        raise ExportError(f"{origin}: success: expected true or false, got {data['success']!r}")
+    phases = data.get("phases")
+    if phases is not None and not isinstance(phases, list):
+        raise ExportError(f"{origin}: phases: expected a list, got {type(phases).__name__}")
+    for i, ph in enumerate(phases or ()):
+        if not isinstance(ph, Mapping):
+            raise ExportError(f"{origin}: phases[{i}]: expected an object, got {ph!r}")
+        for key in ("t_start", "start"):
+            v = ph.get(key)
+            if v is not None and (
+                isinstance(v, bool) or not isinstance(v, numbers.Real) or not math.isfinite(v)
+            ):
+                raise ExportError(f"{origin}: phases[{i}].{key}: expected a time [s], got {v!r}")
+
+
 def _phases(plan: Mapping[str, Any], t: np.ndarray) -> tuple[tuple[str, float], ...]:
     listed = plan.get("phases")
     if listed:
@@ -177,6 +203,7 @@ def ros_trajectory(
         data, origin = plan.to_json(), "plan"
     else:
         data, origin = plan, "plan"
+    _check_fields(data, origin)
     traj = data.get("trajectory")
     if not traj or not traj.get("t"):
         raise ExportError(

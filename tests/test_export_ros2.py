@@ -177,3 +177,25 @@ def test_library_stamp_and_topic_checks(plan_dir, tmp_path):
     with pytest.raises(ExportError, match="--topic"):
         write_rosbag(tr, tmp_path / "b", topic="/a b")
     assert not (tmp_path / "b").exists()
+
+
+@pytest.mark.parametrize(
+    "edit, needle",
+    [
+        # a JointTrajectory whose time_from_start goes back, written without a word
+        (lambda d: d["trajectory"]["t"].__setitem__(10, -1.0), "trajectory.t[10]"),
+        (lambda d: d["trajectory"]["q"][5].__setitem__(2, float("nan")), "trajectory.q[5][2]"),
+        (lambda d: d.__setitem__("phases", "abc"), "phases: expected a list"),  # was exit 3
+        (lambda d: d.__setitem__("phases", [{"name": "x", "t_start": "0"}]), "phases[0]"),
+        (lambda d: d.__setitem__("success", "yes"), "success: expected true or false"),
+    ],
+)
+def test_corrupt_plans_are_refused_naming_the_field(plan_dir, tmp_path, edit, needle):
+    d = _plan(plan_dir)
+    edit(d)
+    bad = tmp_path / "corrupt.json"
+    bad.write_text(json.dumps(d))
+    res = runner.invoke(app, ["export", str(bad), "--out", str(tmp_path / "o")])
+    out = " ".join(res.output.split())
+    assert res.exit_code == 2 and needle in out and "corrupt.json" in out, res.output
+    assert not (tmp_path / "o").exists()
