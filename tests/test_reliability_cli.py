@@ -379,3 +379,35 @@ def test_absurd_distance_exits_2_naming_it(tmp_path, capsys):
     err = _flat(capsys.readouterr().err)
     assert "distance=1e+20" in err and "1000 m" in err and "Warning" not in err, err
     assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize("kind", ["missing", "file"])
+def test_package_dir_that_is_not_a_folder_exits_2_naming_it(kind, tmp_path, capsys):
+    """A mistyped --package-dir was accepted without a word (its meshes were then missing,
+    or never looked for)."""
+    bad = tmp_path / "nope"
+    if kind == "file":
+        bad.write_text("x")
+    assert run(_plan_args(tmp_path / "o", "--package-dir", str(bad))) == EXIT_BAD_INPUT
+    err = _flat(capsys.readouterr().err)
+    what = "no such folder" if kind == "missing" else "a file, not a folder"
+    assert f"--package-dir '{bad}'" in err and what in err, err
+    assert not (tmp_path / "o").exists()
+    assert run(["robots", "inspect", "panda", "--package-dir", str(bad)]) == EXIT_BAD_INPUT
+    assert what in _flat(capsys.readouterr().err)
+
+
+@pytest.mark.parametrize("text", ["1e300", "361", "6.3rad", "-400deg"])
+def test_bearing_beyond_a_full_turn_exits_2(text, tmp_path, capsys):
+    """--bearing 1e300 planned: every digit of the angle lost in its cosine."""
+    assert run(_plan_args(tmp_path / "o", "--bearing", text)) == EXIT_BAD_INPUT
+    err = _flat(capsys.readouterr().err)
+    assert f"--bearing '{text}'" in err and "-360..360 deg" in err, err
+    assert not (tmp_path / "o").exists()
+
+
+def test_bearing_of_a_full_turn_is_accepted(tmp_path):
+    from retarget.cli._units import parse_angle
+
+    assert parse_angle("360") == pytest.approx(2 * np.pi)
+    assert parse_angle("-6.28rad") == pytest.approx(-6.28)

@@ -4,6 +4,7 @@ text that came from an input (commands, names, file contents) before it reaches 
 from __future__ import annotations
 
 import re
+from pathlib import Path
 from typing import NoReturn
 
 import typer
@@ -29,6 +30,21 @@ def safe(text: object) -> str:
 def print_error(message: str, *, title: str = "error") -> None:
     """Print ``message`` (what was wrong and what to do) to stderr, escaped (:func:`safe`)."""
     err_console.print(f"[bold red]{title}:[/bold red] {safe(message)}", highlight=False)
+
+
+def package_dirs(dirs: list[Path] | None, option: str = "--package-dir") -> tuple[Path, ...]:
+    """``dirs`` as given, each an existing folder (a mistyped one would be ignored silently and
+    the meshes it holds reported missing later, or never); else :func:`fail` naming it."""
+    out = tuple(dirs or ())
+    for d in out:
+        p = d.expanduser()
+        if not p.is_dir():
+            what = "a file, not a folder" if p.exists() else "no such folder"
+            fail(
+                f"{option} {str(d)!r}: {what}; give the folder that holds the URDF's packages"
+                " (the parent of the package folder)"
+            )
+    return out
 
 
 def fail(message: str, code: int = 2) -> NoReturn:

@@ -14,6 +14,9 @@ __all__ = ["AngleInputError", "parse_angle", "parse_angles"]
 
 _DEG_SUFFIXES = ("deg", "°")
 
+#: [rad] The largest angle an option takes: one full turn either way.
+MAX_ANGLE = 2.0 * math.pi * (1.0 + 1e-12)
+
 
 class AngleInputError(PlanningError):
     """An angle option (``--bearing``, ``--bearings``) that cannot be read."""
@@ -44,6 +47,11 @@ def parse_angle(text: str, option: str = "--bearing") -> float:
         ) from None
     if not math.isfinite(value):
         raise AngleInputError(f"{option} {text!r}: the angle must be finite")
+    if abs(value * scale) > MAX_ANGLE:  # 1e300 "works", every digit lost in the cosine
+        raise AngleInputError(
+            f"{option} {text!r}: more than a full turn; give an angle within -360..360 deg"
+            " (-6.28..6.28 rad)"
+        )
     return value * scale
 
 

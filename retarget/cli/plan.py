@@ -8,7 +8,7 @@ from typing import Annotated
 
 import typer
 
-from ._common import console, fail, safe
+from ._common import console, fail, package_dirs, safe
 
 DEMO_ROBOT = "panda"
 DEMO_COMMAND = "pull open drawer"
@@ -304,7 +304,10 @@ def register(app: typer.Typer) -> None:
                     bearing=parse_angle(bearing, "--bearing"),
                 )
             r = load_robot(
-                robot, tool_frame=tool_frame, package_dirs=package_dir or (), geometry=geometry
+                robot,
+                tool_frame=tool_frame,
+                package_dirs=package_dirs(package_dir),
+                geometry=geometry,
             )
             from retarget.path_tolerance import PathTolerance
             from retarget.transit import TransitOptions

@@ -8,7 +8,7 @@ from typing import Annotated
 
 import typer
 
-from ._common import console, fail, safe
+from ._common import console, fail, package_dirs, safe
 
 
 def register(app: typer.Typer) -> None:
@@ -96,7 +96,10 @@ def register(app: typer.Typer) -> None:
 
         try:
             r = load_robot(
-                robot, tool_frame=tool_frame, package_dirs=package_dir or (), geometry=geometry
+                robot,
+                tool_frame=tool_frame,
+                package_dirs=package_dirs(package_dir),
+                geometry=geometry,
             )
         except RobotError as exc:
             fail(str(exc))
