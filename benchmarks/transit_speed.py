@@ -169,6 +169,20 @@ SESSION5 = (
 )
 
 
+def _cpu_model() -> str:
+    """The processor's name (Linux), for comparing sittings on different machines."""
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    import platform
+
+    return platform.processor() or "unknown processor"
+
+
 def main(argv: list[str]) -> int:
     from predictor.templates import template_prediction
     from retarget.plan import Placement, PlanOptions, plan_interaction
@@ -273,7 +287,7 @@ def main(argv: list[str]) -> int:
     timed("5 mm re-check of an RRT path", recheck, None)
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     print(f"Panda, pull open drawer at 0.6 m; {n} runs each; load average {load:.2f} on"
-          f" {os.cpu_count()} cores")  # fmt: skip
+          f" {os.cpu_count()} cores ({_cpu_model()})")  # fmt: skip
     print(f"{'case':38s} {'median ms':>10s} {'p90 ms':>8s} {'target':>7s}  notes")
     for label, med, p90, target, info in rows:
         tgt = "" if target is None else f"{target:.0f}"

@@ -565,7 +565,24 @@ def plan_interaction(
         collision=world_out.get("collision"),
         transit=world_out.get("transit"),
         phases=world_out.get("phases"),
-        notes=world_out.get("notes", ()),
+        notes=tuple(world_out.get("notes", ())) + _motion_notes(prediction),
+    )
+
+
+#: [m] A predicted motion that stays this near its start moves nothing.
+STILL_MOTION = 1e-3
+
+
+def _motion_notes(prediction: Prediction) -> tuple[str, ...]:
+    """A note when the predicted motion barely leaves its start (a network's output that
+    collapsed to zero plans as a success that does nothing)."""
+    extent = float(np.linalg.norm(np.asarray(prediction.trajectory, float), axis=1).max())
+    if extent >= STILL_MOTION:
+        return ()
+    return (
+        f"the predicted motion stays within {1e3 * extent:.3g} mm of its start: the"
+        " interaction moves nothing; check the prediction (irmt predict) or plan the motion"
+        " template",
     )
 
 

@@ -1,6 +1,8 @@
 """An independent check of a written plan (``plan.json``), trusting none of the planner's own
 diagnostics: a fresh Pinocchio model built from the URDF the plan names, forward kinematics of
-its samples, every waypoint met in order, limits at every sample, ``qd`` consistent with ``q``.
+its samples, every waypoint met in order, limits at every sample, ``qd`` consistent with ``q``,
+the tool within the plan's path tolerance of the polyline through its waypoints at 1 kHz, and
+every joint the plan's default margin from its URDF limits.
 
 Used by ``tests/test_property_plans.py`` and ``benchmarks/property_plans.py``.
 """
@@ -9,6 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from functools import lru_cache
+from itertools import pairwise
 from typing import Any
 
 import numpy as np
@@ -17,6 +20,10 @@ import pinocchio as pin
 POSITION_TOL = 2e-3  # [m] a waypoint is met when a sample of the dense motion is this near
 ORIENTATION_TOL = np.radians(3.0)  # [rad] ... and its tool orientation this near
 SUB_STEPS = 8  # cubic Hermite points between two output samples, for the waypoint search
+RATE_HZ = 1000.0  # the path-tolerance check's sampling rate
+#: [m] Added to the plan's tolerance: a cubic Hermite through the file's samples (100 Hz) is
+#: not the timed trajectory itself (piecewise quadratic), off by ~a_max dt^2 / 8 x the lever.
+HERMITE_SLACK = 1e-4
 
 
 @lru_cache(maxsize=16)
@@ -72,6 +79,81 @@ def _dense(t: np.ndarray, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
     pts = h00[None, :, None] * a + h10[None, :, None] * dt * va
     pts = pts + h01[None, :, None] * b + h11[None, :, None] * dt * vb
     return np.vstack([pts.reshape(-1, q.shape[1]), q[-1:]])
+
+
+def _hermite_at(t: np.ndarray, q: np.ndarray, qd: np.ndarray, T: np.ndarray) -> np.ndarray:
+    """The cubic Hermite through the samples (t, q, qd), at the times ``T``."""
+    i = np.clip(np.searchsorted(t, T, side="right") - 1, 0, len(t) - 2)
+    h = (t[i + 1] - t[i])[:, None]
+    s = (T - t[i])[:, None] / h
+    h00, h10 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s
+    h01, h11 = -2 * s**3 + 3 * s**2, s**3 - s**2
+    return h00 * q[i] + h10 * h * qd[i] + h01 * q[i + 1] + h11 * h * qd[i + 1]
+
+
+def _polyline_distance(points: np.ndarray, corners: np.ndarray) -> np.ndarray:
+    """(n,) [m] each point's distance to the polyline through ``corners`` (m, 3)."""
+    best = np.full(len(points), np.inf)
+    for a, b in pairwise(corners):
+        ab = b - a
+        L = float(ab @ ab)
+        u = np.clip((points - a) @ ab / L, 0.0, 1.0) if L > 0 else np.zeros(len(points))
+        best = np.minimum(best, np.linalg.norm(points - (a + u[:, None] * ab), axis=1))
+    return best
+
+
+def _on_path_window(plan: Mapping[str, Any], t: np.ndarray) -> tuple[float, float]:
+    """[s] The stretch of a plan that follows its waypoints: from the first phase after the
+    transit to the end of the interaction; the whole trajectory when it has no phases."""
+    phases = plan.get("phases") or []
+    if not phases:
+        return float(t[0]), float(t[-1])
+    after = [p for p in phases if p["name"] != "transit"]
+    inter = [p for p in phases if p["name"] == "interaction"]
+    return float(after[0]["t_start"]), float((inter or after)[-1]["t_end"])
+
+
+def path_problems(plan: Mapping[str, Any], q_lo: np.ndarray, q_hi: np.ndarray) -> list[str]:
+    """The tool off the polyline through the waypoints by more than the plan's own tolerance
+    (``options.path_tolerance.position``) at 1 kHz on the on-path stretch, and joints nearer
+    their URDF limits ``q_lo``, ``q_hi`` than the plan's default margin (a fraction of the
+    range; the transit's samples left out when the start posture is itself that near)."""
+    problems: list[str] = []
+    traj = plan["trajectory"]
+    t, q, qd = (np.asarray(traj[k], float) for k in ("t", "q", "qd"))
+    if len(t) < 2:
+        return problems
+    tol = ((plan.get("options") or {}).get("path_tolerance") or {}).get("position")
+    if tol is not None:
+        t0, t1 = _on_path_window(plan, t)
+        T = np.arange(t0, t1, 1.0 / RATE_HZ)
+        P = np.array([p.translation for p in tool_poses(plan, _hermite_at(t, q, qd, T))])
+        corners = np.array([w["position"] for w in plan["waypoints"]], float)
+        d = _polyline_distance(P, corners)
+        k = int(np.argmax(d))
+        if d[k] > tol + HERMITE_SLACK:
+            problems.append(
+                f"tool {1e3 * d[k]:.3f} mm off the waypoints' polyline at t = {T[k]:.3f} s"
+                f" (tolerance {1e3 * tol:.3g} mm, 1 kHz)"
+            )
+    margin = (plan.get("joint_margin") or {}).get("default_fraction")
+    finite = np.isfinite(q_lo) & np.isfinite(q_hi)
+    if margin and finite.any():
+        T = np.arange(t[0], t[-1], 1.0 / RATE_HZ)
+        X = _hermite_at(t, q, qd, T)[:, finite]
+        lo, hi = q_lo[finite], q_hi[finite]
+        frac = np.minimum(X - lo, hi - X) / (hi - lo)
+        if frac[0].min() < margin and plan.get("phases"):  # a start inside the margin
+            end = next(p["t_end"] for p in plan["phases"] if p["name"] == "transit")
+            frac = frac[T > end]
+        if frac.size and frac.min() < margin - 1e-9:
+            i, j = np.unravel_index(np.argmin(frac), frac.shape)
+            name = np.asarray(plan["joint_names"])[finite][j]
+            problems.append(
+                f"joint {name} {100 * frac[i, j]:.3f} % of its range from a limit at"
+                f" t = {T[i]:.3f} s (default margin {100 * margin:.3g} %)"
+            )
+    return problems
 
 
 def check_plan(plan: Mapping[str, Any]) -> list[str]:
@@ -138,4 +220,4 @@ def check_plan(plan: Mapping[str, Any]) -> list[str]:
             )
             break
         k += int(hits[0])
-    return problems
+    return problems + path_problems(plan, lo, hi)

@@ -2,7 +2,8 @@
 bearing −90–90° × point count × built-in arm. Every successful plan passes the independent check
 of ``tests/plan_check.py`` (fresh Pinocchio FK from the URDF named in plan.json, every waypoint
 met in order, position / velocity / acceleration limits at every sample and at 1 kHz, qd
-consistent with q); nothing raises outside the irmt error tree.
+consistent with q, the tool within the path tolerance of the waypoints' polyline at 1 kHz, the
+default joint margin); nothing raises outside the irmt error tree.
 
 Hypothesis runs derandomized (the same cases every run): ``IRMT_PROPERTY_EXAMPLES`` examples
 (default 320, 40 per arm); ``benchmarks/property_plans.py`` runs 10,000 and prints a table.
@@ -116,12 +117,22 @@ def test_the_check_catches_a_broken_plan():
         for row in tr["qd"][30:40]:
             row[2] *= 0.5
 
+    def bent(tr, d):  # the base joint turned 0.05 rad for 60 ms: the tool ~3 cm aside
+        for row in tr["q"][40:46]:
+            row[0] += 0.05
+
+    def near_limit(tr, d):  # inside the limits, inside the 3 % margin
+        lo, hi = d["limits"]["q_min"][3], d["limits"]["q_max"][3]
+        tr["q"][10][3] = hi - 0.01 * (hi - lo)
+
     assert any("position limit" in p for p in broken(over_limit))
     assert any("velocity limit" in p for p in broken(fast))
     assert any("acceleration limit" in p for p in broken(jerky))
     assert any("waypoint 12 not met" in p for p in broken(shifted))
     assert any("not met in order" in p for p in broken(reordered))
     assert any("qd inconsistent" in p for p in broken(qd_lies))
+    assert any("off the waypoints' polyline" in p for p in broken(bent))
+    assert any("panda_joint4 1.0" in p and "margin 3 %" in p for p in broken(near_limit))
 
 
 @pytest.mark.slow

@@ -137,3 +137,17 @@ def test_study_and_grid_types(tmp_path):
     _raises(lambda: StudyGrid.build(["panda"], ["take cup"], ["0.6"]), PlanningError, "numbers")
     _raises(lambda: StudyGrid.build([None], ["take cup"]), PlanningError, "--robot None")
     assert not list(tmp_path.iterdir())  # nothing written by a refused call
+
+
+@pytest.mark.parametrize("scale", [0.0, 1e-12])
+def test_a_still_motion_is_noted(panda, scale):
+    """A prediction whose motion collapsed to (almost) nothing planned as a plain success that
+    does nothing; the plan now says so (plan.json notes), and a real motion has no such note."""
+    still = Prediction(trajectory=PRED.trajectory * scale, command=PRED.command)
+    plan = plan_interaction(panda, still, Placement(0.6))
+    notes = [n for n in plan.notes if "moves nothing" in n]
+    assert len(notes) == 1 and "mm of its start" in notes[0], plan.notes
+    assert plan.to_json()["notes"] == list(plan.notes)
+    moving = plan_interaction(panda, PRED, Placement(0.6))
+    assert float(np.linalg.norm(PRED.trajectory, axis=1).max()) > 0.1
+    assert not [n for n in moving.notes if "moves nothing" in n]

@@ -1,9 +1,14 @@
 """Acceptance (issue 11): successful plans over the Table VII grid touch nothing, re-checked by
-sampling their trajectories at 1 kHz against the same world."""
+sampling their trajectories at 1 kHz against the same world, and pass the independent check of
+``tests/plan_check.py`` on their plan.json (fresh FK from the URDF: waypoints in order, limits,
+the tool within its tolerance of the waypoints' polyline at 1 kHz, the default joint margin)."""
 
 from __future__ import annotations
 
+import json
+
 import pytest
+from plan_check import check_plan
 
 from predictor.templates import template_prediction
 from retarget.phases import resampled_collisions
@@ -27,6 +32,9 @@ def _grid(name: str, points: tuple[int, ...], start_q=None) -> tuple[int, int, l
                     ok += 1
                     assert plan.collision is not None and plan.collision.hit is None
                     found = resampled_collisions(plan, rate_hz=1000.0)
+                    # and from plan.json alone: waypoints, limits, the tool on its path, margins
+                    written = json.loads(json.dumps(plan.to_json(), allow_nan=False))
+                    assert check_plan(written) == [], (text, d, n)
                     if found is not None:
                         hits.append((text, d, n, found))
                 elif plan.failure["reason"] == "collision":

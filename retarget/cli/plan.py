@@ -84,6 +84,8 @@ def _summary(plan, files: list[Path]) -> None:
             f"{c.samples} postures, ≤ {1e3 * c.max_step:.0f} mm apart:"
             f" {'clear' if c.hit is None else 'contact'}",
         )
+    for note in getattr(plan, "notes", ()):
+        table.add_row("note", safe(note))
     for k in ("ik", "toppra", "total"):
         table.add_row(f"time: {k} \\[ms]", f"{plan.timing_ms.get(k, float('nan')):.2f}")
     for p in files:
