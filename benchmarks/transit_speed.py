@@ -169,6 +169,20 @@ SESSION5 = (
 )
 
 
+#: Session 6 (the lead): no change to the planner's speed (callgrind 183.4M instructions per
+#: shelf plan, as session 5's 181-185M); a new machine (AMD EPYC, 2 cores), whose speed
+#: swung between two levels over the session: this script's calibration row read 0.6 ms in
+#: the first hour and 0.8 ms later (session 5's quiet sittings: 0.8-0.9 ms). Medians of 20.
+SESSION6 = (
+    ("calibration 0.6 ms: whole plan, shelf + box", "20.1 / 21.2 / 21.6"),
+    ("calibration 0.6 ms: whole plan, free", "17.4 / 18.1 / 18.1"),
+    ("calibration 0.6 ms: RRT-Connect transit", "3.2 / 3.2 / 3.3"),
+    ("calibration 0.8 ms: whole plan, shelf + box", "30.1 / 29.6 / 28.4"),
+    ("calibration 0.8 ms: whole plan, free", "26.2 / 25.7 / 25.0"),
+    ("calibration 0.8 ms: RRT-Connect transit", "4.6 / 4.5 / 4.4"),
+)
+
+
 def _cpu_model() -> str:
     """The processor's name (Linux), for comparing sittings on different machines."""
     try:
@@ -327,6 +341,10 @@ def main(argv: list[str]) -> int:
     print("interleaved sittings):")
     for label, before, after in SESSION5:
         print(f"{label:48s} {before:>20s} {after:>20s}")
+    print()
+    print("session 6 (the same code on a new machine, at its two speeds; medians of 20, ms):")
+    for label, figures in SESSION6:
+        print(f"{label:48s} {figures:>20s}")
     return 0
 
 
