@@ -157,7 +157,12 @@ class PlanOptions:
     def timing_options(self) -> TimingOptions:
         if self.timing is not None:
             return self.timing
-        return TimingOptions(speed=self.speed, rate_hz=self.rate_hz, jerk_limit=self.jerk_limit)
+        # Built once per options (a plan asks for it at every stage; it validates each time).
+        made = self.__dict__.get("_timing_made")
+        if made is None:
+            made = TimingOptions(speed=self.speed, rate_hz=self.rate_hz, jerk_limit=self.jerk_limit)
+            object.__setattr__(self, "_timing_made", made)
+        return made
 
     def to_json(self) -> dict:
         return {

@@ -269,12 +269,19 @@ class CartesianPath:
 
 
 def _near_duplicates(poses: list[pin.SE3], distance: float, angle: float) -> np.ndarray:
+    """Each pose within ``distance`` [m] and ``angle`` [rad] of the one before (the first:
+    False). The angle from the relative rotation's trace, clipped: exact to ~1e-8 rad near
+    zero, far below any threshold this is used with."""
     flags = np.zeros(len(poses), dtype=bool)
-    for i in range(1, len(poses)):
-        dp = np.linalg.norm(poses[i].translation - poses[i - 1].translation)
-        rel = poses[i - 1].rotation.T @ poses[i].rotation
-        dr = float(np.linalg.norm(pin.log3(rel)))
-        flags[i] = dp < distance and dr < angle
+    if len(poses) < 2:
+        return flags
+    H = np.array([p.homogeneous for p in poses])
+    dp = np.linalg.norm(np.diff(H[:, :3, 3], axis=0), axis=1)
+    R = H[:, :3, :3]
+    # trace(R_{i-1}^T R_i) = sum of the elementwise products
+    cos = (np.einsum("kij,kij->k", R[:-1], R[1:]) - 1.0) / 2.0
+    dr = np.arccos(np.clip(cos, -1.0, 1.0))
+    flags[1:] = (dp < distance) & (dr < angle)
     return flags
 
 
