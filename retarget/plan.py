@@ -13,6 +13,7 @@ import logging
 import math
 import time
 from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -205,7 +206,9 @@ class Plan:
     ``collision`` the check of the motions against it (None: not checked); ``transit`` the
     motion from the start posture (None: planned without ``start_q``); ``phases`` the labelled
     stretches of ``trajectory`` (None: the unphased approach + interaction of old);
-    ``notes`` what was left out and why.
+    ``notes`` what was left out and why; ``obstacles`` the
+    :class:`retarget.world.Obstacle` s the plan was checked against (the scene's and the
+    caller's, base frame), so that plan.json describes the whole world.
     """
 
     robot: Robot
@@ -226,6 +229,7 @@ class Plan:
     transit: Transit | None = None
     phases: tuple[Phase, ...] | None = None
     notes: tuple[str, ...] = ()
+    obstacles: tuple[Any, ...] = ()
 
     @property
     def command(self) -> Command:
@@ -350,14 +354,26 @@ class Plan:
         }
 
     def _world_json(self) -> dict:
-        """The issue-11 entries of plan.json: fixture, collision check, transit, phases."""
+        """The issue-11 entries of plan.json: fixture, collision check, transit, phases, notes
+        and the obstacles (each as the obstacle files write it: ``obstacles_from_json`` reads
+        them back)."""
         return {
             "fixture": None if self.fixture is None else self.fixture.to_json(),
             "collision_check": None if self.collision is None else self.collision.to_json(),
             "transit": None if self.transit is None else self.transit.to_json(),
             "phases": None if self.phases is None else [p.to_json() for p in self.phases],
             "notes": list(self.notes),
+            "obstacles": [_portable_obstacle(o) for o in self.obstacles],
         }
+
+
+def _portable_obstacle(obstacle: Any) -> dict:
+    """An obstacle's JSON with its mesh file, if any, as an absolute path (plan.json is read
+    from other folders: the viewer, the simulator)."""
+    d = obstacle.to_json()
+    if d.get("mesh"):
+        d["mesh"] = str(Path(d["mesh"]).resolve())
+    return d
 
 
 def _phase_columns(phases: tuple[Phase, ...], n: int) -> dict:
@@ -571,6 +587,7 @@ def plan_interaction(
         transit=world_out.get("transit"),
         phases=world_out.get("phases"),
         notes=tuple(world_out.get("notes", ())) + _motion_notes(prediction),
+        obstacles=tuple(world_out.get("obstacles", ())),
     )
 
 
@@ -622,9 +639,10 @@ def _plan_world(
         overrides=options.fixture_overrides,
     )
     out["fixture"] = fx
+    obs = tuple(getattr(scene, "obstacles", ()) or ()) + tuple(obstacles or ())
+    out["obstacles"] = obs
     if not options.collisions and q_start is None:
         return out
-    obs = tuple(getattr(scene, "obstacles", ()) or ()) + tuple(obstacles or ())
     ta = time.perf_counter()
     world = CollisionWorld(robot, fx, obs)
     if q_start is not None:

@@ -38,6 +38,8 @@ from .model import (
     GEOM_FIXTURE,
     GEOM_GRIPPER,
     GEOM_HANDLE,
+    GEOM_OBSTACLE,
+    OBSTACLE_PREFIX,
     SimModel,
     SimOptions,
     build_model,
@@ -316,7 +318,7 @@ def simulate(
         )
     # contact pair classes: 1 intended (gripper - grasped handle/body), 2 unintended (arm - fixture)
     armlike = np.isin(gc, (GEOM_ARM, GEOM_GRIPPER))
-    fixlike = np.isin(gc, (GEOM_HANDLE, GEOM_FIXTURE))
+    fixlike = np.isin(gc, (GEOM_HANDLE, GEOM_FIXTURE, GEOM_OBSTACLE))
     pairs = np.zeros((m.ngeom, m.ngeom), np.int8)
     pairs[np.ix_(armlike, fixlike)] = 2
     pairs[np.ix_(gc == GEOM_GRIPPER, gc == GEOM_HANDLE)] = 1
@@ -357,13 +359,16 @@ def simulate(
                         g0, g1 = int(geoms[k, 0]), int(geoms[k, 1])
                         ga, gf = (g0, g1) if armlike[g0] else (g1, g0)
                         link = m.body(int(m.geom_bodyid[ga])).name
-                        body = m.body(int(m.geom_bodyid[gf])).name.removeprefix("fx_")
+                        obstacle = gc[gf] == GEOM_OBSTACLE
+                        prefix = OBSTACLE_PREFIX if obstacle else "fx_"
+                        body = m.body(int(m.geom_bodyid[gf])).name.removeprefix(prefix)
                         e = unintended.get((link, body))
                         if e is None:
                             unintended[(link, body)] = {
                                 "link": link,
                                 "body": body,
-                                "shape": m.geom(gf).name.removeprefix("fx_"),
+                                "kind": "obstacle" if obstacle else "fixture",
+                                "shape": m.geom(gf).name.removeprefix(prefix),
                                 "phase": PHASES[int(ref.phase[i])],
                                 "t_first": round(float(d.time), 4),
                                 "count": 1,
@@ -533,10 +538,14 @@ def _finish(
         t_err_inter = float(terr[inter].max()) if inter.any() else 0.0
         if hits:
             c = hits[0]
+            what = (
+                f"obstacle {c['body']}"
+                if c.get("kind") == "obstacle"
+                else f"fixture body {c['body']} ({c['shape']})"
+            )
             reason = (
-                f"unintended contact: arm link {c['link']} hit fixture body {c['body']} "
-                f"({c['shape']}) at t={c['t_first']} s during {c['phase']}, "
-                f"peak {c['peak_force']:.0f} N"
+                f"unintended contact: arm link {c['link']} hit {what} at t={c['t_first']} s"
+                f" during {c['phase']}, peak {c['peak_force']:.0f} N"
             )
         elif pushed is not None:
             reason = pushed

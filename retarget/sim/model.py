@@ -29,6 +29,10 @@ friction (``frictionloss``) and limits; free bodies with a free joint and their 
 Contacts: every arm geom against every fixture geom (never arm against arm: the plan checked
 self-collision; never the static carcass against the drawer or door it guides: the joint does);
 free bodies also touch the static support.
+
+The obstacles (plan.json ``obstacles``: the scene's and ``--obstacles``): one static body each,
+``ob_<name>``, touching the arm and free bodies like the fixture; a mesh obstacle collides as
+its convex hull (MuJoCo's mesh contact), at least as large as the mesh the planner checked.
 """
 
 from __future__ import annotations
@@ -51,7 +55,9 @@ __all__ = [
     "GEOM_FIXTURE",
     "GEOM_GRIPPER",
     "GEOM_HANDLE",
+    "GEOM_OBSTACLE",
     "GEOM_OTHER",
+    "OBSTACLE_PREFIX",
     "SimModel",
     "SimOptions",
     "build_model",
@@ -62,7 +68,8 @@ __all__ = [
 log = logging.getLogger(__name__)
 
 # geom classes (SimModel.geom_class)
-GEOM_OTHER, GEOM_ARM, GEOM_GRIPPER, GEOM_HANDLE, GEOM_FIXTURE = 0, 1, 2, 3, 4
+GEOM_OTHER, GEOM_ARM, GEOM_GRIPPER, GEOM_HANDLE, GEOM_FIXTURE, GEOM_OBSTACLE = 0, 1, 2, 3, 4, 5
+OBSTACLE_PREFIX = "ob_"  # the MuJoCo bodies of the plan's obstacles: ob_<name>
 
 _ARM_CONTYPE, _ARM_CONAFF = 2, 0
 _FIX_CONTYPE, _FIX_CONAFF = 1, 2
@@ -362,6 +369,63 @@ def _add_fixture(spec: Any, fixture: Any, mount_pose: np.ndarray, opts: SimOptio
             g.rgba = [0.8, 0.6, 0.4, 1.0] if s.role == "handle" else [0.7, 0.7, 0.75, 1.0]
 
 
+def plan_obstacles(plan: Mapping[str, Any]) -> list[Any]:
+    """The plan's obstacles (``obstacles``: [] for a plan without), each read as the planner
+    reads an obstacle file; a malformed one is refused (SimInputError naming it): simulating
+    without an obstacle the plan was checked against would judge another world."""
+    from retarget.world.obstacles import Obstacle, ObstacleError
+
+    entries = plan.get("obstacles") or []
+    if not isinstance(entries, list):
+        raise SimInputError(
+            f"obstacles: expected a list of obstacles, got {type(entries).__name__}; write the"
+            " plan with `irmt plan`"
+        )
+    out = []
+    for i, entry in enumerate(entries):
+        try:
+            ob = Obstacle.from_json(entry, index=i)
+            if ob.kind == "mesh":
+                ob.geometry()  # the file is there and reads
+        except ObstacleError as exc:
+            raise SimInputError(f"obstacles[{i}]: {exc}") from None
+        out.append(ob)
+    names = [o.name for o in out]
+    dup = sorted({n for n in names if names.count(n) > 1})
+    if dup:
+        raise SimInputError(f"obstacles: the names {dup} are used twice; give each its own")
+    return out
+
+
+def _add_obstacles(spec: Any, obstacles: Sequence[Any], opts: SimOptions) -> None:
+    mujoco = import_mujoco()
+    for ob in obstacles:
+        el = spec.worldbody.add_body(name=f"{OBSTACLE_PREFIX}{ob.name}")
+        pose = np.asarray(ob.pose, float)
+        el.pos = pose[:3, 3]
+        el.quat = _quat(pose[:3, :3])
+        g = el.add_geom(name=f"{OBSTACLE_PREFIX}{ob.name}")
+        if ob.kind == "box":
+            g.type = mujoco.mjtGeom.mjGEOM_BOX
+            g.size = np.asarray(ob.size, float) / 2
+        elif ob.kind == "cylinder":
+            g.type = mujoco.mjtGeom.mjGEOM_CYLINDER
+            g.size = [float(ob.size[0]), float(ob.size[1]) / 2, 0.0]
+        elif ob.kind == "sphere":
+            g.type = mujoco.mjtGeom.mjGEOM_SPHERE
+            g.size = [float(ob.size[0]), 0.0, 0.0]
+        else:
+            mesh = spec.add_mesh(name=f"{OBSTACLE_PREFIX}{ob.name}_mesh")
+            mesh.file = str(mujoco_mesh(Path(ob.mesh), f"obstacle {ob.name}"))
+            mesh.scale = np.asarray(ob.scale, float)
+            g.type = mujoco.mjtGeom.mjGEOM_MESH
+            g.meshname = mesh.name
+        g.friction = [0.5 * opts.friction_scale, 0.005, 0.0001]
+        g.contype = _FIX_CONTYPE
+        g.conaffinity = _FREE_CONAFF
+        g.rgba = [0.5, 0.55, 0.6, 0.6]
+
+
 # --- the whole model -----------------------------------------------------------------------
 
 
@@ -468,6 +532,7 @@ def build_model(plan: Mapping[str, Any], fixture: Any, opts: SimOptions | None =
         g.condim = 4
     mount_pose = perturbation(np.asarray(fixture.pose), opts.object_offset, opts.object_yaw)
     _add_fixture(spec, fixture, mount_pose, opts)
+    _add_obstacles(spec, plan_obstacles(plan), opts)
     for n in joint_names:
         act = spec.add_actuator(name=f"act_{n}", target=n)
         act.trntype = mujoco.mjtTrn.mjTRN_JOINT
@@ -551,6 +616,8 @@ def build_model(plan: Mapping[str, Any], fixture: Any, opts: SimOptions | None =
         b = int(model.geom_bodyid[gid])
         if gid in handle_geoms:
             geom_class[gid] = GEOM_HANDLE
+        elif model.body(b).name.startswith(OBSTACLE_PREFIX):
+            geom_class[gid] = GEOM_OBSTACLE
         elif b in fixture_ids:
             geom_class[gid] = GEOM_FIXTURE
         elif b in gripper_bodies:

@@ -311,6 +311,11 @@ def add_plan(
             pts.append(_draw_object(node, obj, image, solid=False))
     elif obj:
         pts.append(_draw_object(node, obj, image))
+    from .obstacles import draw_obstacles, plan_obstacles
+
+    obstacles = plan_obstacles(plan)
+    if obstacles:
+        pts.append(draw_obstacles(node, obstacles))
     start = plan.get("start_point")
     if start is not None:
         node["start"].set_object(mg.Sphere(0.015), mg.MeshPhongMaterial(color=COLORS["start"]))
