@@ -97,6 +97,18 @@ def test_run_cap_and_max_runs(tmp_path, capsys):
     assert not (tmp_path / "results.csv").exists()
 
 
+@pytest.mark.parametrize("text", ["1e300", "361", "0,7rad", "-720:0:90"])
+def test_bearings_beyond_a_full_turn_are_refused(tmp_path, capsys, text):
+    # as irmt plan --bearing: 1e300 deg planned with every digit of the angle lost
+    base = ["reach", "--robot", "panda", "--command", "pull open drawer", "--out", str(tmp_path)]
+    assert run([*base, "--distances", "0.6", "--points", "4", "--bearings", text]) == 2
+    err = " ".join(capsys.readouterr().err.split())
+    assert f"--bearings {text!r}" in err and "full turn" in err
+    assert not (tmp_path / "results.csv").exists()
+    with pytest.raises(ReachSpecError, match="--bearings 1e\\+300 rad: more than a full turn"):
+        StudyGrid.build(["panda"], ["pull open drawer"], [0.6], bearings=[1e300])
+
+
 # ---------------------------------------------------------------------- lock and resume
 
 

@@ -62,8 +62,14 @@ def parse_angles(text: str, option: str = "--bearings") -> tuple[float, ...]:
 
     raw, scale = _split_unit(str(text), option)
     try:
-        return parse_range(raw) if scale == 1.0 else parse_range(raw + "deg", angle=True)
+        values = parse_range(raw) if scale == 1.0 else parse_range(raw + "deg", angle=True)
     except PlanningError as exc:
         raise AngleInputError(
             f"{option} {text!r}: {exc}; angles are degrees (-30:30:15, 30deg) or radians (0.5rad)"
         ) from None
+    if any(abs(v) > MAX_ANGLE for v in values):  # as parse_angle: the cosine loses every digit
+        raise AngleInputError(
+            f"{option} {text!r}: more than a full turn; give angles within -360..360 deg"
+            " (-6.28..6.28 rad)"
+        )
+    return values

@@ -52,6 +52,9 @@ TABLE_VII_COMMANDS = (
 
 _ROUND = 9  # decimals kept of distances, heights and bearings
 
+MAX_BEARING = 2.0 * math.pi * (1.0 + 1e-12)
+"""[rad] The largest bearing of a grid: one full turn either way (as ``irmt plan --bearing``)."""
+
 
 class ReachSpecError(PlanningError):
     """A study grid that cannot be built (a bad range, an unknown command, no runs)."""
@@ -292,6 +295,12 @@ class StudyGrid:
                 raise ReachSpecError(f"{name} must hold finite values, got {list(axis)!r}")
         if any(float(d) <= 0 for d in distances):
             raise ReachSpecError(f"distances must be > 0 [m], got {list(distances)!r}")
+        turns = [float(b) for b in bearings if abs(float(b)) > MAX_BEARING]
+        if turns:
+            raise ReachSpecError(
+                f"--bearings {turns[0]:g} rad: more than a full turn (every digit of the angle"
+                " would be lost); give bearings within -360..360 deg (-6.28..6.28 rad)"
+            )
         n_runs = (
             len(set(map(str, robots)))
             * len(set(texts))
