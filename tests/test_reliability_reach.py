@@ -109,6 +109,19 @@ def test_bearings_beyond_a_full_turn_are_refused(tmp_path, capsys, text):
         StudyGrid.build(["panda"], ["pull open drawer"], [0.6], bearings=[1e300])
 
 
+def test_distances_and_heights_beyond_1000_m_are_refused(tmp_path, capsys):
+    # each run was an error row ("more than 1000 m from the base") and the study exited 0
+    base = ["reach", "--robot", "panda", "--command", "pull open drawer", "--out", str(tmp_path)]
+    for flag, value in (("--distances", "0.6,1e300"), ("--heights", "1e300")):
+        args = ["--distances", "0.6", "--points", "4", flag, value]
+        assert run([*base, *args]) == EXIT_BAD_INPUT
+        err = " ".join(capsys.readouterr().err.split())
+        assert f"{flag} 1e+300: more than 1000 m" in err
+        assert not (tmp_path / "results.csv").exists()
+    with pytest.raises(ReachSpecError, match="--heights -2000: more than 1000 m"):
+        StudyGrid.build(["panda"], ["pull open drawer"], [0.6], heights=[-2000.0])
+
+
 # ---------------------------------------------------------------------- lock and resume
 
 

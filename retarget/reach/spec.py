@@ -23,6 +23,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from predictor.command import Command
+from predictor.prediction import MAX_TRAJECTORY_EXTENT
 from retarget.errors import PlanningError
 from retarget.scene import STANDARD_HEIGHT
 
@@ -295,6 +296,13 @@ class StudyGrid:
                 raise ReachSpecError(f"{name} must hold finite values, got {list(axis)!r}")
         if any(float(d) <= 0 for d in distances):
             raise ReachSpecError(f"distances must be > 0 [m], got {list(distances)!r}")
+        far = [float(v) for v in (*distances, *heights) if abs(float(v)) > MAX_TRAJECTORY_EXTENT]
+        if far:
+            name = "--distances" if far[0] in map(float, distances) else "--heights"
+            raise ReachSpecError(
+                f"{name} {far[0]:g}: more than {MAX_TRAJECTORY_EXTENT:g} m from the base, out"
+                " of any arm's reach (every run would fail); check the units, metres"
+            )
         turns = [float(b) for b in bearings if abs(float(b)) > MAX_BEARING]
         if turns:
             raise ReachSpecError(
