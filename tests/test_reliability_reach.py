@@ -122,6 +122,27 @@ def test_distances_and_heights_beyond_1000_m_are_refused(tmp_path, capsys):
         StudyGrid.build(["panda"], ["pull open drawer"], [0.6], heights=[-2000.0])
 
 
+def test_runs_sharing_an_id_name_the_axis(tmp_path, capsys):
+    # before: "two runs of the grid share an id; check the axes for duplicates", no axis named
+    from urdf_factory import write_urdf
+
+    for sub in ("a", "b"):
+        (tmp_path / sub).mkdir()
+        write_urdf(tmp_path / sub / "arm.urdf")
+    a, b = str(tmp_path / "a" / "arm.urdf"), str(tmp_path / "b" / "arm.urdf")
+    out = tmp_path / "out"
+    base = ["reach", "--command", "pull open drawer", "--points", "4", "--out", str(out)]
+    for args, needle in (
+        (["--robot", a, "--robot", b], f"--robot {a!r} and {b!r}"),
+        (["--robot", "panda", "--distances", "0.6,0.60000001"], "--distances 0.6 and 0.60000001"),
+        (["--robot", "panda", "--heights", "0.1,0.10000001"], "--heights 0.1 and 0.10000001"),
+    ):
+        assert run([*base, "--backend", "serial", "--no-maps", *args]) == EXIT_BAD_INPUT
+        err = " ".join(capsys.readouterr().err.split())
+        assert needle in err and "same run in results.csv" in err, err
+    assert not out.exists()
+
+
 # ---------------------------------------------------------------------- lock and resume
 
 

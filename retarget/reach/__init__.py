@@ -23,7 +23,7 @@ import logging
 import math
 import os
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -216,7 +216,7 @@ def study(
     specs = grid.specs()
     ids = {s.id: i for i, s in enumerate(specs)}
     if len(ids) != len(specs):
-        raise ReachSpecError("two runs of the grid share an id; check the axes for duplicates")
+        raise ReachSpecError(_shared_id_message(specs))
     fn = run_fn if run_fn is not None else Runner(threshold=threshold)
     be = (
         backend
@@ -269,6 +269,35 @@ def study(
     rows.sort(key=lambda r: ids[r["id"]])
     summary = _summary(rows, [], grid, threshold)
     return StudyResult(grid, tuple(rows), ran, elapsed, None, summary, ())
+
+
+_ID_AXES = (
+    (
+        "robot",
+        "--robot",
+        "the robot by its file name without .urdf; rename one file or give it once",
+    ),
+    ("distance", "--distances", "the distance to 0.1 mm; give values that differ more"),
+    ("height", "--heights", "the height to 0.1 mm; give values that differ more"),
+    ("bearing", "--bearings", "the bearing to 1e-4 rad; give values that differ more"),
+)
+
+
+def _shared_id_message(specs: Sequence[RunSpec]) -> str:
+    """What makes two runs of a grid share an id (results.csv's key), naming the axis."""
+    seen: dict[str, RunSpec] = {}
+    for spec in specs:
+        other = seen.setdefault(spec.id, spec)
+        if other is spec:
+            continue
+        for axis, flag, how in _ID_AXES:
+            a, b = getattr(other, axis), getattr(spec, axis)
+            if a != b:
+                return (
+                    f"{flag} {a!r} and {b!r} would be the same run in results.csv (id"
+                    f" {spec.id!r} keys {how})"
+                )
+    return "two runs of the grid share an id; check the axes for duplicates"
 
 
 def _summary(
