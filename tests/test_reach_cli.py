@@ -67,3 +67,12 @@ def test_reach_bad_input_names_it(tmp_path):
     assert res.exit_code == 2 and "start:stop:step" in res.output
     res = runner.invoke(app, ["reach", "--robot", "ur5", "--out", str(tmp_path)])
     assert res.exit_code == 2 and "--command" in res.output
+
+
+def test_reach_bad_range_names_its_flag(tmp_path):
+    # before: "' , ' gives no finite values", not saying whether --distances or --heights
+    base = ["reach", "--robot", "ur5", "--command", "take cup", "--out", str(tmp_path / "o")]
+    for flag, text in (("--distances", " , "), ("--heights", "1:0:1"), ("--heights", "abc")):
+        res = runner.invoke(app, [*base, flag, text])
+        assert res.exit_code == 2 and f"{flag}: " in res.output and repr(text) in res.output
+    assert not (tmp_path / "o").exists()

@@ -107,7 +107,7 @@ def register(app: typer.Typer) -> None:
         from rich.text import Text
 
         from retarget.errors import PlanningError
-        from retarget.reach import Runner, StudyGrid, parse_range, study
+        from retarget.reach import Runner, StudyGrid, study
         from retarget.scene import STANDARD_HEIGHT
 
         from ._units import parse_angles
@@ -116,8 +116,8 @@ def register(app: typer.Typer) -> None:
             grid = StudyGrid.build(
                 robot,
                 command,
-                parse_range(distances, max_values=max_runs),
-                parse_range(heights, max_values=max_runs) if heights else (STANDARD_HEIGHT,),
+                _values("--distances", distances, max_runs),
+                _values("--heights", heights, max_runs) if heights else (STANDARD_HEIGHT,),
                 parse_angles(bearings, "--bearings"),
                 points,
                 prediction or [],
@@ -196,6 +196,16 @@ def register(app: typer.Typer) -> None:
         console.print(f"summary: {out / 'summary.md'}")
         if result.maps:
             console.print(f"maps:    {len(result.maps)} × {out}/reach_<robot>_<command>.png")
+
+
+def _values(option: str, text: str, max_values: int) -> tuple[float, ...]:
+    """:func:`retarget.reach.parse_range` of ``text``, its error naming ``option``."""
+    from retarget.reach import ReachSpecError, parse_range
+
+    try:
+        return parse_range(text, max_values=max_values)
+    except ReachSpecError as exc:
+        raise ReachSpecError(f"{option}: {exc}") from None
 
 
 def _say_resolved(texts: list[str]) -> None:
