@@ -76,3 +76,18 @@ def test_reach_bad_range_names_its_flag(tmp_path):
         res = runner.invoke(app, [*base, flag, text])
         assert res.exit_code == 2 and f"{flag}: " in res.output and repr(text) in res.output
     assert not (tmp_path / "o").exists()
+
+
+def test_reach_bad_threshold_and_scene_name_the_flag(tmp_path):
+    # before: "study(threshold=...): expected a positive number" and "scene='bogus'": the
+    # library's argument names, not the flags
+    base = ["reach", "--robot", "ur5", "--command", "take cup", "--out", str(tmp_path / "o")]
+    for args, needle in (
+        (["--threshold", "nan"], "--threshold nan"),
+        (["--threshold", "-1"], "--threshold -1.0"),
+        (["--threshold", "0"], "--threshold 0.0"),
+        (["--scene", "bogus"], "--scene 'bogus': choose one of"),
+    ):
+        res = runner.invoke(app, [*base, *args])
+        assert res.exit_code == 2 and needle in res.output, res.output
+    assert not (tmp_path / "o").exists()

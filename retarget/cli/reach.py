@@ -95,6 +95,8 @@ def register(app: typer.Typer) -> None:
         Appends DIR/results.csv as runs finish (--resume continues it), then writes
         DIR/summary.md (Table VII's shape per robot) and DIR/reach_<robot>_<command>.png maps.
         """
+        import math
+
         from rich.progress import (
             BarColumn,
             MofNCompleteColumn,
@@ -112,6 +114,15 @@ def register(app: typer.Typer) -> None:
 
         from ._units import parse_angles
 
+        if threshold is not None and not (math.isfinite(threshold) and threshold > 0):
+            fail(
+                f"--threshold {threshold!r}: the fidelity threshold must be a positive number"
+                " (e.g. 0.05), or leave it out for each motion's own"
+            )
+        from retarget.reach.run import SCENE_MODES
+
+        if scene not in SCENE_MODES:
+            fail(f"--scene {scene!r}: choose one of {', '.join(SCENE_MODES)}")
         try:
             grid = StudyGrid.build(
                 robot,
