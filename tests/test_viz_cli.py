@@ -77,3 +77,39 @@ def test_live_viewer_takes_a_free_port_when_asked_one_is_taken(plan_file):
     assert res.exit_code == 0, _text(res)
     text = _text(res)
     assert f"port {taken} is taken" in text and "Meshcat viewer: http://127.0.0.1:" in text
+
+
+def _png_header_only(path, width, height):
+    """A PNG whose header claims width × height pixels (one row of data): cheap to write."""
+    import struct
+    import zlib
+
+    def chunk(kind, data):
+        return (
+            struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
+        )
+
+    ihdr = struct.pack(">IIBBBBB", width, height, 8, 0, 0, 0, 0)
+    body = chunk(b"IHDR", ihdr) + chunk(b"IDAT", zlib.compress(bytes(width + 1)))
+    path.write_bytes(b"\x89PNG\r\n\x1a\n" + body + chunk(b"IEND", b""))
+
+
+def test_view_image_that_cannot_be_shown_is_named(tmp_path, plan_file):
+    # before: an empty or one-channel .npy and a PNG over PIL's pixel limit were internal
+    # errors (exit 3: "cannot write empty image", "Cannot handle this data type")
+    import numpy as np
+
+    np.save(tmp_path / "empty.npy", np.zeros((0, 0, 3), np.uint8))
+    np.save(tmp_path / "one.npy", np.zeros((4, 4, 1), np.uint8))
+    _png_header_only(tmp_path / "bomb.png", 30000, 30000)
+    out = tmp_path / "x.html"
+    for name, needle in (
+        ("empty.npy", "at least 1x1 pixel, got uint8 (0, 0, 3)"),
+        ("one.npy", "(H, W, 4) uint8 image of at least 1x1 pixel, got uint8 (4, 4, 1)"),
+        ("bomb.png", "900000000 pixels"),
+    ):
+        img = tmp_path / name
+        res = runner.invoke(app, ["view", str(plan_file), "--html", str(out), "--image", str(img)])
+        assert res.exit_code == 2, _text(res)
+        assert f"--image {img}" in _text(res) and needle in _text(res)
+        assert not out.exists()

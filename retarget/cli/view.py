@@ -26,11 +26,22 @@ def _read_image(path: Path):
 
         try:
             with Image.open(path) as im:
+                im.draft("RGB", (1024, 1024))  # a JPEG decodes at a fraction of its size
+                im.thumbnail((1024, 1024))  # the viewer shows it at most 256 px wide
                 img = np.asarray(im.convert("RGB"))
+        except Image.DecompressionBombError as exc:
+            fail(
+                f"--image {path}: {str(exc).rstrip('.')}; give a smaller image (the viewer"
+                " shows 256 px)"
+            )
         except (OSError, UnidentifiedImageError) as exc:
             fail(f"--image {path}: not an image file ({exc}); give a PNG/JPEG or an .npy array")
-    if img.dtype != np.uint8 or img.ndim not in (2, 3):
-        fail(f"--image {path}: expected an (H, W[, 3]) uint8 image, got {img.dtype} {img.shape}")
+    shape_ok = img.ndim == 2 or (img.ndim == 3 and img.shape[2] in (3, 4))
+    if img.dtype != np.uint8 or not shape_ok or 0 in img.shape:
+        fail(
+            f"--image {path}: expected an (H, W), (H, W, 3) or (H, W, 4) uint8 image of at"
+            f" least 1x1 pixel, got {img.dtype} {img.shape}"
+        )
     return img
 
 
