@@ -113,3 +113,17 @@ def test_view_image_that_cannot_be_shown_is_named(tmp_path, plan_file):
         assert res.exit_code == 2, _text(res)
         assert f"--image {img}" in _text(res) and needle in _text(res)
         assert not out.exists()
+
+
+def test_view_non_finite_numbers_are_refused(tmp_path, plan_file):
+    # before: --mesh-resolution nan/inf wrote a page (every triangle kept); --serve-seconds nan
+    # started the live viewer, then was an internal error at time.sleep(nan)
+    out = tmp_path / "x.html"
+    for args, needle in (
+        (["--mesh-resolution", "nan"], "--mesh-resolution nan: must be a finite number >= 0"),
+        (["--mesh-resolution", "inf"], "--mesh-resolution inf: must be a finite number >= 0"),
+        (["--serve-seconds", "nan"], "--serve-seconds nan: must be a number of seconds >= 0"),
+    ):
+        res = runner.invoke(app, ["view", str(plan_file), "--html", str(out), *args])
+        assert res.exit_code == 2 and needle in _text(res), _text(res)
+        assert not out.exists()

@@ -90,6 +90,8 @@ def register(app: typer.Typer) -> None:
         node per (command, point count) that the viewer's scene tree toggles. Several are
         shown side by side, each robot in its own lane.
         """
+        import math
+
         from retarget.viz import PlanInputError, PlanRobotError, VizError
         from retarget.viz.planio import load_plan_robot, read_plan
         from retarget.viz.study import (
@@ -99,8 +101,13 @@ def register(app: typer.Typer) -> None:
             read_study,
         )
 
-        if mesh_resolution < 0:
-            fail(f"--mesh-resolution {mesh_resolution}: must be >= 0 [m]")
+        if not (math.isfinite(mesh_resolution) and mesh_resolution >= 0):
+            fail(
+                f"--mesh-resolution {mesh_resolution}: must be a finite number >= 0 [m]"
+                " (0 keeps every triangle)"
+            )
+        if serve_seconds is not None and not serve_seconds >= 0:  # NaN: time.sleep raised
+            fail(f"--serve-seconds {serve_seconds}: must be a number of seconds >= 0")
         if html is not None:  # a device, pipe, symlink or folder there is refused, not replaced
             from retarget.export import check_output_file
 
