@@ -211,3 +211,45 @@ def test_predict_then_plan_end_to_end(trained: tuple[Path, Path], tmp_path: Path
     np.testing.assert_allclose(pos[1:] - pos[0], traj, atol=1e-9)
     assert plan["prediction"]["source"].startswith("irmt-net:")
     assert plan["success"] == (res.exit_code == 0)
+
+
+def test_damaged_checkpoints_are_named(trained: tuple[Path, Path], tmp_path: Path) -> None:
+    """A checkpoint of the right format whose parts are missing, of the wrong type, do not fit
+    its configuration or hold NaN: exit 2 naming the file (before: KeyError, RuntimeError of
+    load_state_dict, ValueError: internal errors; NaN weights: 'trajectory holds NaN')."""
+    import copy
+
+    _, out = trained
+    raw = torch.load(out / "checkpoint.pt", weights_only=True)
+    cases = {}
+
+    def damaged(name: str, change) -> None:
+        ckpt = copy.deepcopy(raw)
+        change(ckpt)
+        torch.save(ckpt, tmp_path / name)
+        cases[name] = tmp_path / name
+
+    damaged("noconfig.pt", lambda c: c.pop("config"))
+    damaged("wide.pt", lambda c: c["config"]["model"].update(transformer_ff=256))
+    damaged("missing.pt", lambda c: c["model"].pop("position"))
+    damaged("vocab.pt", lambda c: c.update(vocab={"x": 1}))
+    damaged("epoch.pt", lambda c: c.update(epoch="abc"))
+    damaged("nan.pt", lambda c: c["model"]["position"].fill_(float("nan")))
+    needles = {
+        "noconfig.pt": "is damaged: its 'config' is NoneType",
+        "wide.pt": "its weights do not fit its model configuration",
+        "missing.pt": "its weights do not fit its model configuration",
+        "vocab.pt": "is damaged (no 'actions')",
+        "epoch.pt": "is damaged (ValueError",
+        "nan.pt": "hold NaN or inf (position, ...)",
+    }
+    image = tmp_path / "x.png"
+    Image.fromarray(np.zeros((8, 8, 3), np.uint8)).save(image)
+    for name, path in cases.items():
+        dest = tmp_path / f"out_{name}"
+        args = ["--image", str(image), "--command", "pull open drawer", "--out", str(dest)]
+        res = runner.invoke(app, ["predict", *args, "--checkpoint", str(path)])
+        text = " ".join(res.output.split())
+        assert res.exit_code == 2, (name, text)
+        assert f"checkpoint {path}" in text and needles[name] in text, (name, text)
+        assert not dest.exists()

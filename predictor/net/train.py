@@ -302,38 +302,82 @@ def save_checkpoint(
 
 
 def load_checkpoint(path: str | Path) -> Checkpoint:
-    """Read a checkpoint written by :func:`save_checkpoint` (tensors only, no pickled code)."""
+    """Read a checkpoint written by :func:`save_checkpoint` (tensors only, no pickled code).
+
+    A file that is not one, or one whose parts are missing or of the wrong type, raises
+    :class:`NetError` naming the file.
+    """
     path = Path(path)
     if not path.is_file():
         raise NetError(f"checkpoint {path} not found; give the checkpoint.pt that irmt train wrote")
     try:
         raw = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as exc:  # torch raises several types for a bad file
-        raise NetError(f"checkpoint {path} cannot be read ({exc})") from exc
+        raise NetError(
+            f"checkpoint {path} cannot be read ({type(exc).__name__}: {exc}); it is damaged or"
+            " not a checkpoint.pt of irmt train"
+        ) from exc
     if not isinstance(raw, dict) or raw.get("format") != CHECKPOINT_FORMAT:
         raise NetError(f"{path} is not an IRMT-Net checkpoint (format {CHECKPOINT_FORMAT})")
-    return Checkpoint(
-        config=RunConfig.from_dict(raw["config"]),
-        vocab=Labels.from_dict(raw["vocab"]),
-        model_state=raw["model"],
-        optimizer_state=raw.get("optimizer"),
-        epoch=int(raw["epoch"]),
-        batch_in_epoch=int(raw["batch_in_epoch"]),
-        step=int(raw["step"]),
-        elapsed_s=float(raw.get("elapsed_s", 0.0)),
-        rng_state=raw.get("rng"),
-        history=list(raw.get("history", [])),
-    )
+    damaged = f"checkpoint {path} is damaged"
+    for key in ("config", "vocab", "model"):
+        if not isinstance(raw.get(key), dict):
+            raise NetError(
+                f"{damaged}: its {key!r} is {type(raw.get(key)).__name__}, not a mapping;"
+                " train again (irmt train) or use another checkpoint"
+            )
+    try:
+        config = RunConfig.from_dict(raw["config"])
+        vocab = Labels.from_dict(raw["vocab"])
+        return Checkpoint(
+            config=config,
+            vocab=vocab,
+            model_state=raw["model"],
+            optimizer_state=raw.get("optimizer"),
+            epoch=int(raw["epoch"]),
+            batch_in_epoch=int(raw["batch_in_epoch"]),
+            step=int(raw["step"]),
+            elapsed_s=float(raw.get("elapsed_s", 0.0)),
+            rng_state=raw.get("rng"),
+            history=list(raw.get("history", [])),
+        )
+    except NetError as exc:  # ConfigError: a setting of its stored configuration
+        raise NetError(f"{damaged}: its configuration: {exc}") from exc
+    except (KeyError, TypeError, ValueError) as exc:
+        what = f"no {exc}" if isinstance(exc, KeyError) else f"{type(exc).__name__}: {exc}"
+        raise NetError(
+            f"{damaged} ({what}); train again (irmt train) or use another checkpoint"
+        ) from exc
 
 
 def load_model(path: str | Path) -> tuple[IRMTNet, Labels, RunConfig]:
     """The network of a checkpoint in eval mode, its vocabulary and configuration.
 
     The backbone is built without loading ``backbone_weights`` (the checkpoint holds them).
+    Weights that do not fit the stored configuration, or that hold NaN or inf (a diverged
+    training), raise :class:`NetError` naming the file.
     """
     ckpt = load_checkpoint(path)
     model = _quiet_model(ckpt.config.model)
-    model.load_state_dict(ckpt.model_state)
+    try:
+        model.load_state_dict(ckpt.model_state)
+    except (RuntimeError, TypeError, AttributeError) as exc:
+        first = str(exc).strip().splitlines()
+        detail = " ".join(line.strip() for line in first[:3])
+        raise NetError(
+            f"checkpoint {path}: its weights do not fit its model configuration ({detail});"
+            " train again (irmt train) or use another checkpoint"
+        ) from exc
+    bad = [
+        name
+        for name, t in model.state_dict().items()
+        if t.is_floating_point() and not bool(torch.isfinite(t).all())
+    ]
+    if bad:
+        raise NetError(
+            f"checkpoint {path}: {len(bad)} weight tensor(s) hold NaN or inf ({bad[0]}, ...):"
+            " the training diverged; train again with a lower learning rate"
+        )
     model.eval()
     return model, ckpt.vocab, ckpt.config
 
