@@ -269,6 +269,11 @@ def crop_image(image: Any, crop: CropBox, fill: float = 0) -> np.ndarray:
     x0, y0, x1, y1 = (round(v) for v in crop.xyxy)
     if x1 <= x0 or y1 <= y0:
         raise InvalidBoxError(f"Crop {crop.to_json()} is less than one pixel wide or high.")
+    if max(x1 - x0, y1 - y0) > 2 * max(h, w, 1):  # the padding alone could fill the memory
+        raise InvalidBoxError(
+            f"Crop {crop.to_json()} is more than twice the {w}×{h} image; give a box in the"
+            " image's pixels"
+        )
     out = np.full((y1 - y0, x1 - x0, *img.shape[2:]), fill, dtype=img.dtype)
     sx0, sy0, sx1, sy1 = max(x0, 0), max(y0, 0), min(x1, w), min(y1, h)
     if sx1 > sx0 and sy1 > sy0:

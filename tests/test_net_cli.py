@@ -253,3 +253,19 @@ def test_damaged_checkpoints_are_named(trained: tuple[Path, Path], tmp_path: Pat
         assert res.exit_code == 2, (name, text)
         assert f"checkpoint {path}" in text and needles[name] in text, (name, text)
         assert not dest.exists()
+
+
+def test_predict_crop_far_larger_than_the_image(trained: tuple[Path, Path], tmp_path: Path) -> None:
+    """--crop 0,0,1e300,1e300 on a 64×64 image: before, an internal error (ValueError:
+    Maximum allowed dimension exceeded) — and 0,0,1e5,1e5 a 30 GB padded crop."""
+    _, out = trained
+    image = tmp_path / "x.png"
+    Image.fromarray(np.zeros((64, 64, 3), np.uint8)).save(image)
+    dest = tmp_path / "out"
+    args = ["predict", "--image", str(image), "--command", "pull open drawer", "--out", str(dest)]
+    res = runner.invoke(
+        app, [*args, "--checkpoint", str(out / "checkpoint.pt"), "--crop", "0,0,1e300,1e300"]
+    )
+    text = " ".join(res.output.split())
+    assert res.exit_code == 2 and "--crop '0,0,1e300,1e300'" in text, text
+    assert "more than twice the 64×64 image" in text and not dest.exists()

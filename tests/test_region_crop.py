@@ -89,3 +89,11 @@ def test_box_centre_is_in_pixel_centre_coordinates():
     np.testing.assert_array_equal(box_centre((10, 4, 20, 6)), [14.5, 4.5])
     with pytest.raises(InvalidBoxError, match="empty or inverted"):
         box_centre((3, 3, 3, 4))
+
+
+def test_crop_far_larger_than_the_image_is_refused():
+    # before: np.full of the padded crop (here 3 TB: MemoryError; 1e5 px: 30 GB filled)
+    img = np.zeros((64, 64, 3), np.uint8)
+    with pytest.raises(InvalidBoxError, match="more than twice the 64×64 image"):
+        crop_image(img, CropBox(0, 0, 1e6, 1e6))
+    assert crop_image(img, CropBox(-32, -32, 128, 128)).shape == (128, 128, 3)

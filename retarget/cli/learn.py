@@ -281,6 +281,12 @@ def register(app: typer.Typer) -> None:
                 except ValueError:
                     fail(f"--crop {crop!r} must be four numbers x1,y1,x2,y2 [px]")
                 box = square_crop(values, (rgb.shape[1], rgb.shape[0]))
+                if box.width > 2 * max(rgb.shape[:2]):  # the padded crop would fill memory
+                    fail(
+                        f"--crop {crop!r}: a {box.width:g} px box, more than twice the"
+                        f" {rgb.shape[1]}×{rgb.shape[0]} image; give the object's box in"
+                        " IMAGE pixels"
+                    )
             cmd = Command.parse(command)
             if detect:
                 _predict_detected(
