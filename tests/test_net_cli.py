@@ -269,3 +269,26 @@ def test_predict_crop_far_larger_than_the_image(trained: tuple[Path, Path], tmp_
     text = " ".join(res.output.split())
     assert res.exit_code == 2 and "--crop '0,0,1e300,1e300'" in text, text
     assert "more than twice the 64×64 image" in text and not dest.exists()
+
+
+def test_predict_image_past_the_pixel_limit(trained: tuple[Path, Path], tmp_path: Path) -> None:
+    """A PNG whose header says 30000×30000: before, an internal error (DecompressionBombError)."""
+    import struct
+    import zlib
+
+    def chunk(kind: bytes, data: bytes) -> bytes:
+        return (
+            struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
+        )
+
+    image = tmp_path / "huge.png"
+    ihdr = struct.pack(">IIBBBBB", 30000, 30000, 8, 0, 0, 0, 0)
+    body = chunk(b"IHDR", ihdr) + chunk(b"IDAT", zlib.compress(bytes(30001)))
+    image.write_bytes(b"\x89PNG\r\n\x1a\n" + body + chunk(b"IEND", b""))
+    _, out = trained
+    dest = tmp_path / "out"
+    args = ["predict", "--image", str(image), "--command", "pull open drawer", "--out", str(dest)]
+    res = runner.invoke(app, [*args, "--checkpoint", str(out / "checkpoint.pt")])
+    text = " ".join(res.output.split())
+    assert res.exit_code == 2 and f"--image {image}" in text and "900000000 pixels" in text, text
+    assert not dest.exists()

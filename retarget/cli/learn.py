@@ -271,6 +271,8 @@ def register(app: typer.Typer) -> None:
         try:
             with Image.open(image) as im:
                 rgb = np.asarray(im.convert("RGB"), dtype=np.uint8).copy()
+        except Image.DecompressionBombError as exc:
+            fail(f"--image {image}: {str(exc).rstrip('.')}; give a smaller image")
         except (OSError, UnidentifiedImageError) as exc:
             fail(f"--image {image} cannot be read as an image ({exc})")
         try:
