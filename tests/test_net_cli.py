@@ -292,3 +292,21 @@ def test_predict_image_past_the_pixel_limit(trained: tuple[Path, Path], tmp_path
     text = " ".join(res.output.split())
     assert res.exit_code == 2 and f"--image {image}" in text and "900000000 pixels" in text, text
     assert not dest.exists()
+
+
+def test_predict_detect_options_out_of_range(tmp_path: Path) -> None:
+    """--threshold nan (every score compared False: 'nothing detected', exit 1), --max-objects 0,
+    --detector-classes 1: before, accepted (or reported as missing detector weights)."""
+    image = tmp_path / "x.png"
+    Image.fromarray(np.zeros((8, 8, 3), np.uint8)).save(image)
+    args = ["predict", "--image", str(image), "--command", "pull open drawer", "--detect"]
+    args += ["--checkpoint", str(tmp_path / "none.pt"), "--out", str(tmp_path / "out")]
+    for extra, needle in (
+        (["--threshold", "nan"], "--threshold nan: a detection score threshold within 0..1"),
+        (["--threshold", "1.5"], "--threshold 1.5: a detection score threshold within 0..1"),
+        (["--max-objects", "0"], "--max-objects 0: keep at least 1 detection"),
+        (["--detector-classes", "1"], "--detector-classes 1: the background and at least one"),
+    ):
+        res = runner.invoke(app, [*args, *extra])
+        assert res.exit_code == 2 and needle in " ".join(res.output.split()), res.output
+    assert not (tmp_path / "out").exists()

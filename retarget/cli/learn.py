@@ -268,6 +268,15 @@ def register(app: typer.Typer) -> None:
             fail(f"--variant {variant!r} is not known; use 'v+c' or 'v'")
         if detect and crop is not None:
             fail("--detect finds the boxes itself: drop --crop (or drop --detect)")
+        if not 0.0 <= threshold <= 1.0:  # NaN too: every score compared False, "nothing found"
+            fail(f"--threshold {threshold}: a detection score threshold within 0..1")
+        if max_objects < 1:
+            fail(f"--max-objects {max_objects}: keep at least 1 detection")
+        if detector_classes < 2:
+            fail(
+                f"--detector-classes {detector_classes}: the background and at least one object"
+                " class (COCO weights: 91)"
+            )
         try:
             with Image.open(image) as im:
                 rgb = np.asarray(im.convert("RGB"), dtype=np.uint8).copy()
