@@ -121,3 +121,32 @@ def test_config_files_toml_and_json(tmp_path: Path) -> None:
         load_config(tmp_path / "c.yaml")
     with pytest.raises(NetError, match="not found"):
         load_checkpoint(tmp_path / "none.pt")
+
+
+@pytest.mark.parametrize(
+    "text, needle",
+    [
+        ('[train]\nseed = "abc"\n', "train.seed = 'abc': expected a whole number"),
+        ('[train]\nepochs = "3"\n', "train.epochs = '3': expected a whole number"),
+        ("[train]\nepochs = 2.5\n", "train.epochs = 2.5: expected a whole number"),
+        ('[train]\ncache = "no"\n', "train.cache = 'no': expected true or false"),
+        ("[train]\nbetas = 5\n", "train.betas = 5: expected a list of 2 finite numbers"),
+        ("[train]\nbetas = [0.9, 1.5]\n", "train.betas = [0.9, 1.5] must be two values"),
+        ("[train]\nmax_minutes = nan\n", "train.max_minutes = nan: expected a finite number"),
+        ("[train]\ngrad_clip = -1.0\n", "train.grad_clip = -1.0 must be >= 0"),
+        ("[train]\ndevice = 5\n", "train.device = 5: expected text"),
+        ('[model]\nimage_size = "64"\n', "model.image_size = '64': expected a whole number"),
+        ("[model]\ntrajectory_hidden = 5\n", "model.trajectory_hidden = 5: expected a list"),
+        ("[model]\ndropout = 1.5\n", "model.dropout = 1.5 must be within [0, 1)"),
+        ("[loss]\naction = -1.0\n", "loss.action = -1.0 must be >= 0"),
+        ('[loss]\nmargin_value = "x"\n', "loss.margin_value = 'x': expected a number"),
+    ],
+)
+def test_config_values_of_the_wrong_type_or_range(tmp_path: Path, text: str, needle: str) -> None:
+    """Before: TypeError/AttributeError of a comparison (internal errors), or the value went
+    through (seed 'abc' failed in the loop, cache 'no' was true, a negative loss weight)."""
+    path = tmp_path / "c.toml"
+    path.write_text(text)
+    with pytest.raises(ConfigError) as err:
+        load_config(path)
+    assert needle in str(err.value)

@@ -11,7 +11,7 @@ import torch
 from torch import Tensor
 from torch.nn import functional as F
 
-from predictor.net.model import NetError, NetOutput
+from predictor.net.model import ConfigError, NetError, NetOutput
 
 __all__ = [
     "LossWeights",
@@ -60,6 +60,11 @@ class LossWeights:
     object: float = 1.0
     trajectory: float = 10.0
     margin_value: float = 2.0
+
+    def __post_init__(self) -> None:
+        for name in ("action", "margin", "object", "trajectory", "margin_value"):
+            if not getattr(self, name) >= 0:  # NaN too
+                raise ConfigError(f"loss.{name} = {getattr(self, name)} must be >= 0")
 
     def to_dict(self) -> dict[str, float]:
         """JSON-able dict."""

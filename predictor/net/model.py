@@ -74,6 +74,47 @@ class ConfigError(NetError):
     """A network or training setting is out of range; the message names the setting."""
 
 
+def check_setting_types(cls: type, data: dict[str, Any], section: str) -> None:
+    """Refuse a value of ``data`` whose type is not that of the field's default in dataclass
+    ``cls``: ``epochs = "3"``, ``seed = "abc"``, ``lr = nan``, ``cache = "no"``, ``betas = 5``
+    (before the comparisons of ``__post_init__`` raised TypeError, or the value went through).
+
+    Raises :class:`ConfigError` naming ``section.key``, the value and the type expected.
+    """
+    import math
+
+    defaults = {f.name: f.default for f in fields(cls)}
+    for key, value in data.items():
+        default = defaults.get(key)
+        where = f"{section}.{key} = {value!r}"
+        if isinstance(default, bool):
+            if not isinstance(value, bool):
+                raise ConfigError(f"{where}: expected true or false")
+        elif isinstance(default, int):
+            if isinstance(value, bool) or not isinstance(value, int):
+                raise ConfigError(f"{where}: expected a whole number")
+        elif isinstance(default, float):
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise ConfigError(f"{where}: expected a number")
+            if not math.isfinite(value):
+                raise ConfigError(f"{where}: expected a finite number")
+        elif isinstance(default, str):
+            if not isinstance(value, str):
+                raise ConfigError(f"{where}: expected text")
+        elif isinstance(default, tuple):
+            kind = int if all(isinstance(v, int) for v in default) else float
+            ok = isinstance(value, (list, tuple)) and len(value) == len(default)
+            ok = ok and all(
+                not isinstance(v, bool)
+                and isinstance(v, (int,) if kind is int else (int, float))
+                and math.isfinite(v)
+                for v in value
+            )
+            if not ok:
+                what = "whole numbers" if kind is int else "finite numbers"
+                raise ConfigError(f"{where}: expected a list of {len(default)} {what}")
+
+
 @dataclass(frozen=True)
 class NetConfig:
     """Every setting of the network.  Defaults are the paper's configuration (Section VI.A).
@@ -154,6 +195,8 @@ class NetConfig:
                 f"model.transformer_heads = {self.transformer_heads} must divide the feature "
                 f"dimension d = {self.feature_dim}"
             )
+        if not 0.0 <= self.dropout < 1.0:
+            raise ConfigError(f"model.dropout = {self.dropout} must be within [0, 1)")
         if self.activation not in _ACTIVATIONS:
             raise ConfigError(
                 f"model.activation = {self.activation!r}; use one of {list(_ACTIVATIONS)}"
@@ -236,6 +279,7 @@ class NetConfig:
         if unknown:
             raise ConfigError(f"unknown [model] settings {unknown}; known: {sorted(known)}")
         data = dict(data)
+        check_setting_types(cls, data, "model")
         if "trajectory_hidden" in data:
             data["trajectory_hidden"] = tuple(data["trajectory_hidden"])
         return cls(**data)

@@ -61,7 +61,7 @@ from predictor.atomic import atomic_write
 from predictor.atomic import atomic_write_text as _atomic_write_text
 from predictor.net.data import IRMTDataset, Labels
 from predictor.net.losses import Losses, LossWeights, total_loss
-from predictor.net.model import ConfigError, IRMTNet, NetConfig, NetError
+from predictor.net.model import ConfigError, IRMTNet, NetConfig, NetError, check_setting_types
 
 __all__ = [
     "CHECKPOINT_FORMAT",
@@ -161,6 +161,11 @@ class TrainConfig:
                 raise ConfigError(f"train.{name} = {getattr(self, name)} must be >= 0")
         if not self.lr > 0:
             raise ConfigError(f"train.lr = {self.lr} must be > 0")
+        for name in ("weight_decay", "max_minutes", "grad_clip"):
+            if not getattr(self, name) >= 0:
+                raise ConfigError(f"train.{name} = {getattr(self, name)} must be >= 0")
+        if len(self.betas) != 2 or not all(0.0 <= b < 1.0 for b in self.betas):
+            raise ConfigError(f"train.betas = {list(self.betas)} must be two values in [0, 1)")
         if self.precision not in PRECISIONS:
             raise ConfigError(
                 f"train.precision = {self.precision!r}; use one of {list(PRECISIONS)}"
@@ -213,6 +218,7 @@ def _build(cls: type, data: dict[str, Any], section: str) -> Any:
     unknown = sorted(set(data) - known)
     if unknown:
         raise ConfigError(f"unknown [{section}] settings {unknown}; known: {sorted(known)}")
+    check_setting_types(cls, data, section)
     return cls(**data)
 
 
