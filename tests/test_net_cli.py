@@ -310,3 +310,12 @@ def test_predict_detect_options_out_of_range(tmp_path: Path) -> None:
         res = runner.invoke(app, [*args, *extra])
         assert res.exit_code == 2 and needle in " ".join(res.output.split()), res.output
     assert not (tmp_path / "out").exists()
+
+
+def test_evaluate_threads_below_zero(trained: tuple[Path, Path]) -> None:
+    """--threads -1: before, an internal error (torch: set_num_threads expects a positive
+    integer)."""
+    data, out = trained
+    args = ["evaluate", "--checkpoint", str(out / "checkpoint.pt"), "--data", str(data)]
+    res = runner.invoke(app, [*args, "--threads", "-1"])
+    assert res.exit_code == 2 and "--threads -1: give a positive number" in res.output, res.output

@@ -176,6 +176,8 @@ def register(app: typer.Typer) -> None:
         bad = [v for v in chosen if v not in ALL_VARIANTS]
         if bad or not chosen:
             fail(f"--variants {variants!r}: use some of {list(ALL_VARIANTS)}, comma separated")
+        if threads is not None and threads < 0:  # torch: "expects a positive integer"
+            fail(f"--threads {threads}: give a positive number of threads (0: torch's default)")
         if threads:
             torch.set_num_threads(threads)
         try:
