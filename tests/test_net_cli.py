@@ -319,3 +319,18 @@ def test_evaluate_threads_below_zero(trained: tuple[Path, Path]) -> None:
     args = ["evaluate", "--checkpoint", str(out / "checkpoint.pt"), "--data", str(data)]
     res = runner.invoke(app, [*args, "--threads", "-1"])
     assert res.exit_code == 2 and "--threads -1: give a positive number" in res.output, res.output
+
+
+def test_evaluate_json_target_refused_before_scoring(
+    trained: tuple[Path, Path], tmp_path: Path
+) -> None:
+    """--json naming a folder: before, the whole evaluation ran and printed its tables, then
+    failed on the temporary file's rename; now refused first, naming --json."""
+    data, out = trained
+    folder = tmp_path / "figures"
+    folder.mkdir()
+    args = ["evaluate", "--checkpoint", str(out / "checkpoint.pt"), "--data", str(data)]
+    res = runner.invoke(app, [*args, "--json", str(folder)])
+    text = " ".join(res.output.split())
+    assert res.exit_code == 2 and f"--json {str(folder)!r} exists and is a folder" in text, text
+    assert "object accuracy" not in text and list(folder.iterdir()) == []

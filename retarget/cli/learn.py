@@ -178,6 +178,10 @@ def register(app: typer.Typer) -> None:
             fail(f"--variants {variants!r}: use some of {list(ALL_VARIANTS)}, comma separated")
         if threads is not None and threads < 0:  # torch: "expects a positive integer"
             fail(f"--threads {threads}: give a positive number of threads (0: torch's default)")
+        if json_out is not None:  # refused now, not after the whole evaluation
+            from retarget.export import check_output_file
+
+            check_output_file(json_out, what="--json")
         if threads:
             torch.set_num_threads(threads)
         try:
