@@ -1448,6 +1448,10 @@ def generate_sample(
     )
 
 
+MAX_NOISE = 1.0
+"""[m] The largest trajectory perturbation scale of :func:`generate_dataset`."""
+
+
 def generate_dataset(
     folder: str | os.PathLike[str],
     n_samples: int,
@@ -1486,6 +1490,10 @@ def generate_dataset(
         raise DatasetError(f"n_samples must be >= 0, got {n_samples}")
     if not 0.0 <= test_fraction <= 1.0:
         raise DatasetError(f"test_fraction must be in [0, 1], got {test_fraction}")
+    if not 0.0 <= noise <= MAX_NOISE:  # NaN too; checked before the folder is created
+        raise DatasetError(
+            f"noise must be a trajectory perturbation scale within 0..{MAX_NOISE:g} m, got {noise}"
+        )
     if motions is not None:
         bad = [m for m in motions if m not in MOTIONS]
         if bad:

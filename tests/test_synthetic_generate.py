@@ -225,3 +225,17 @@ def test_mean_trajectory_baseline_by_hand(tmp_path):
     scores = mean_trajectory_rms(root)
     assert scores["pull open"] == pytest.approx(0.5 * math.sqrt(0.1))
     assert scores["average"] == pytest.approx(0.5 * math.sqrt(0.1))
+
+
+@pytest.mark.parametrize("noise", ["nan", "-1", "1e300"])
+def test_synth_noise_out_of_range_writes_nothing(tmp_path, noise):
+    # before: nan and -1 were internal errors (exit 3) after an empty data set folder was made;
+    # 1e300 wrote trajectories 1e300 m long as a success
+    from retarget.cli import run
+
+    out = tmp_path / "syn"
+    assert run(["data", "synth", "--out", str(out), "-n", "2", "--noise", noise]) == 2
+    assert not out.exists()
+    with pytest.raises(DatasetError, match="noise must be a trajectory perturbation scale"):
+        generate_dataset(out, 1, seed=0, noise=float(noise))
+    assert not out.exists()
