@@ -1450,6 +1450,10 @@ def generate_sample(
 
 MAX_NOISE = 1.0
 """[m] The largest trajectory perturbation scale of :func:`generate_dataset`."""
+MAX_IMAGE_SIDE = 4096
+"""[px] The longest image side of :func:`generate_dataset` (a sample is drawn in memory)."""
+MAX_CLIP_BYTES = 1 << 30
+"""The largest clip (frames × H × W × 3 bytes) of :func:`generate_dataset`."""
 
 
 def generate_dataset(
@@ -1493,6 +1497,17 @@ def generate_dataset(
     if not 0.0 <= noise <= MAX_NOISE:  # NaN too; checked before the folder is created
         raise DatasetError(
             f"noise must be a trajectory perturbation scale within 0..{MAX_NOISE:g} m, got {noise}"
+        )
+    h, w = (int(v) for v in image_size)
+    if not (0 < h <= MAX_IMAGE_SIDE and 0 < w <= MAX_IMAGE_SIDE):
+        raise DatasetError(
+            f"image_size must be HxW with sides of 1..{MAX_IMAGE_SIDE} px, got {h}x{w}"
+            " (the network reads 64..448 px)"
+        )
+    if not isinstance(frames, int) or frames < 1 or frames * h * w * 3 > MAX_CLIP_BYTES:
+        raise DatasetError(
+            f"frames must be a positive integer whose clip ({frames} x {h}x{w} RGB) fits in"
+            f" {MAX_CLIP_BYTES >> 20} MiB, got {frames}"
         )
     if motions is not None:
         bad = [m for m in motions if m not in MOTIONS]

@@ -239,3 +239,21 @@ def test_synth_noise_out_of_range_writes_nothing(tmp_path, noise):
     with pytest.raises(DatasetError, match="noise must be a trajectory perturbation scale"):
         generate_dataset(out, 1, seed=0, noise=float(noise))
     assert not out.exists()
+
+
+@pytest.mark.parametrize(
+    "args, needle",
+    [
+        (["--image-size", "100000x100000"], "sides of 1..4096 px, got 100000x100000"),
+        (["--image-size", "4096", "--frames", "64"], "fits in 1024 MiB, got 64"),
+    ],
+)
+def test_synth_sizes_that_cannot_fit_in_memory(tmp_path, capsys, args, needle):
+    # before: 100000x100000 drew a 30 GB frame (the process was killed by the OOM killer,
+    # after the data set folder was made)
+    from retarget.cli import run
+
+    out = tmp_path / "syn"
+    assert run(["data", "synth", "--out", str(out), "-n", "1", *args]) == 2
+    assert needle in " ".join(capsys.readouterr().err.split())
+    assert not out.exists()
