@@ -448,6 +448,15 @@ class Scene:
             raise SceneError(f"Scene.standard distance={distance!r} m must be positive.")
         if not all(math.isfinite(v) for v in (height, bearing, camera_back, camera_height)):
             raise SceneError("Scene.standard height, bearing and camera placement must be finite.")
+        from predictor.prediction import MAX_TRAJECTORY_EXTENT
+
+        far = max(distance, abs(height), abs(camera_back), abs(camera_height))
+        if far > MAX_TRAJECTORY_EXTENT:  # the camera's look-at lost every digit: "parallel to up"
+            raise SceneError(
+                f"Scene.standard distance={distance:g} m, height={height:g} m: more than"
+                f" {MAX_TRAJECTORY_EXTENT:g} m from the base, out of any arm's reach; check the"
+                " units, metres"
+            )
         cam = intrinsics if intrinsics is not None else Intrinsics.standard()
         c, s = math.cos(bearing), math.sin(bearing)
         forward, lateral = np.array([c, s, 0.0]), np.array([-s, c, 0.0])

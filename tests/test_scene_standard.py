@@ -9,7 +9,7 @@ import pytest
 from predictor.camera import Intrinsics
 from predictor.errors import EmptyHeatmapError
 from predictor.region import square_crop
-from retarget.errors import NoDepthAtStartError
+from retarget.errors import NoDepthAtStartError, SceneError
 from retarget.scene import STANDARD_HEIGHT, Scene, locate_start, look_at, start_point
 
 
@@ -114,3 +114,18 @@ def test_look_at():
     pose = look_at([0.0, 0.0, 1.0], [1.0, 0.0, 1.0])
     # Looking along base +x with z up: image right is base −y, image down is base −z.
     np.testing.assert_allclose(pose.rotation, [[0, 0, 1], [-1, 0, 0], [0, -1, 0]], atol=1e-15)
+
+
+def test_standard_scene_beyond_1000_m(tmp_path, capsys):
+    # before: irmt demo --distance 1e300 failed with "look_at: the optical axis is parallel to
+    # `up`; pick another up" (and a numpy overflow warning), naming neither distance nor unit
+    from retarget.cli import run
+
+    with pytest.raises(SceneError, match="distance=1e\\+300 m, .*more than 1000 m"):
+        Scene.standard(1e300)
+    with pytest.raises(SceneError, match="height=-5000 m: more than 1000 m"):
+        Scene.standard(0.6, height=-5000.0)
+    out = tmp_path / "demo"
+    assert run(["demo", "--out", str(out), "--distance", "1e300"]) == 2
+    err = " ".join(capsys.readouterr().err.split())
+    assert "distance=1e+300 m" in err and "parallel" not in err and not out.exists()
