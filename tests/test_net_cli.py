@@ -211,3 +211,126 @@ def test_predict_then_plan_end_to_end(trained: tuple[Path, Path], tmp_path: Path
     np.testing.assert_allclose(pos[1:] - pos[0], traj, atol=1e-9)
     assert plan["prediction"]["source"].startswith("irmt-net:")
     assert plan["success"] == (res.exit_code == 0)
+
+
+def test_damaged_checkpoints_are_named(trained: tuple[Path, Path], tmp_path: Path) -> None:
+    """A checkpoint of the right format whose parts are missing, of the wrong type, do not fit
+    its configuration or hold NaN: exit 2 naming the file (before: KeyError, RuntimeError of
+    load_state_dict, ValueError: internal errors; NaN weights: 'trajectory holds NaN')."""
+    import copy
+
+    _, out = trained
+    raw = torch.load(out / "checkpoint.pt", weights_only=True)
+    cases = {}
+
+    def damaged(name: str, change) -> None:
+        ckpt = copy.deepcopy(raw)
+        change(ckpt)
+        torch.save(ckpt, tmp_path / name)
+        cases[name] = tmp_path / name
+
+    damaged("noconfig.pt", lambda c: c.pop("config"))
+    damaged("wide.pt", lambda c: c["config"]["model"].update(transformer_ff=256))
+    damaged("missing.pt", lambda c: c["model"].pop("position"))
+    damaged("vocab.pt", lambda c: c.update(vocab={"x": 1}))
+    damaged("epoch.pt", lambda c: c.update(epoch="abc"))
+    damaged("nan.pt", lambda c: c["model"]["position"].fill_(float("nan")))
+    needles = {
+        "noconfig.pt": "is damaged: its 'config' is NoneType",
+        "wide.pt": "its weights do not fit its model configuration",
+        "missing.pt": "its weights do not fit its model configuration",
+        "vocab.pt": "is damaged (no 'actions')",
+        "epoch.pt": "is damaged (ValueError",
+        "nan.pt": "hold NaN or inf (position, ...)",
+    }
+    image = tmp_path / "x.png"
+    Image.fromarray(np.zeros((8, 8, 3), np.uint8)).save(image)
+    for name, path in cases.items():
+        dest = tmp_path / f"out_{name}"
+        args = ["--image", str(image), "--command", "pull open drawer", "--out", str(dest)]
+        res = runner.invoke(app, ["predict", *args, "--checkpoint", str(path)])
+        text = " ".join(res.output.split())
+        assert res.exit_code == 2, (name, text)
+        assert f"checkpoint {path}" in text and needles[name] in text, (name, text)
+        assert not dest.exists()
+
+
+def test_predict_crop_far_larger_than_the_image(trained: tuple[Path, Path], tmp_path: Path) -> None:
+    """--crop 0,0,1e300,1e300 on a 64×64 image: before, an internal error (ValueError:
+    Maximum allowed dimension exceeded) — and 0,0,1e5,1e5 a 30 GB padded crop."""
+    _, out = trained
+    image = tmp_path / "x.png"
+    Image.fromarray(np.zeros((64, 64, 3), np.uint8)).save(image)
+    dest = tmp_path / "out"
+    args = ["predict", "--image", str(image), "--command", "pull open drawer", "--out", str(dest)]
+    res = runner.invoke(
+        app, [*args, "--checkpoint", str(out / "checkpoint.pt"), "--crop", "0,0,1e300,1e300"]
+    )
+    text = " ".join(res.output.split())
+    assert res.exit_code == 2 and "--crop '0,0,1e300,1e300'" in text, text
+    assert "more than twice the 64×64 image" in text and not dest.exists()
+
+
+def test_predict_image_past_the_pixel_limit(trained: tuple[Path, Path], tmp_path: Path) -> None:
+    """A PNG whose header says 30000×30000: before, an internal error (DecompressionBombError)."""
+    import struct
+    import zlib
+
+    def chunk(kind: bytes, data: bytes) -> bytes:
+        return (
+            struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
+        )
+
+    image = tmp_path / "huge.png"
+    ihdr = struct.pack(">IIBBBBB", 30000, 30000, 8, 0, 0, 0, 0)
+    body = chunk(b"IHDR", ihdr) + chunk(b"IDAT", zlib.compress(bytes(30001)))
+    image.write_bytes(b"\x89PNG\r\n\x1a\n" + body + chunk(b"IEND", b""))
+    _, out = trained
+    dest = tmp_path / "out"
+    args = ["predict", "--image", str(image), "--command", "pull open drawer", "--out", str(dest)]
+    res = runner.invoke(app, [*args, "--checkpoint", str(out / "checkpoint.pt")])
+    text = " ".join(res.output.split())
+    assert res.exit_code == 2 and f"--image {image}" in text and "900000000 pixels" in text, text
+    assert not dest.exists()
+
+
+def test_predict_detect_options_out_of_range(tmp_path: Path) -> None:
+    """--threshold nan (every score compared False: 'nothing detected', exit 1), --max-objects 0,
+    --detector-classes 1: before, accepted (or reported as missing detector weights)."""
+    image = tmp_path / "x.png"
+    Image.fromarray(np.zeros((8, 8, 3), np.uint8)).save(image)
+    args = ["predict", "--image", str(image), "--command", "pull open drawer", "--detect"]
+    args += ["--checkpoint", str(tmp_path / "none.pt"), "--out", str(tmp_path / "out")]
+    for extra, needle in (
+        (["--threshold", "nan"], "--threshold nan: a detection score threshold within 0..1"),
+        (["--threshold", "1.5"], "--threshold 1.5: a detection score threshold within 0..1"),
+        (["--max-objects", "0"], "--max-objects 0: keep at least 1 detection"),
+        (["--detector-classes", "1"], "--detector-classes 1: the background and at least one"),
+    ):
+        res = runner.invoke(app, [*args, *extra])
+        assert res.exit_code == 2 and needle in " ".join(res.output.split()), res.output
+    assert not (tmp_path / "out").exists()
+
+
+def test_evaluate_threads_below_zero(trained: tuple[Path, Path]) -> None:
+    """--threads -1: before, an internal error (torch: set_num_threads expects a positive
+    integer)."""
+    data, out = trained
+    args = ["evaluate", "--checkpoint", str(out / "checkpoint.pt"), "--data", str(data)]
+    res = runner.invoke(app, [*args, "--threads", "-1"])
+    assert res.exit_code == 2 and "--threads -1: give a positive number" in res.output, res.output
+
+
+def test_evaluate_json_target_refused_before_scoring(
+    trained: tuple[Path, Path], tmp_path: Path
+) -> None:
+    """--json naming a folder: before, the whole evaluation ran and printed its tables, then
+    failed on the temporary file's rename; now refused first, naming --json."""
+    data, out = trained
+    folder = tmp_path / "figures"
+    folder.mkdir()
+    args = ["evaluate", "--checkpoint", str(out / "checkpoint.pt"), "--data", str(data)]
+    res = runner.invoke(app, [*args, "--json", str(folder)])
+    text = " ".join(res.output.split())
+    assert res.exit_code == 2 and f"--json {str(folder)!r} exists and is a folder" in text, text
+    assert "object accuracy" not in text and list(folder.iterdir()) == []

@@ -97,6 +97,52 @@ def test_run_cap_and_max_runs(tmp_path, capsys):
     assert not (tmp_path / "results.csv").exists()
 
 
+@pytest.mark.parametrize("text", ["1e300", "361", "0,7rad", "-720:0:90"])
+def test_bearings_beyond_a_full_turn_are_refused(tmp_path, capsys, text):
+    # as irmt plan --bearing: 1e300 deg planned with every digit of the angle lost
+    base = ["reach", "--robot", "panda", "--command", "pull open drawer", "--out", str(tmp_path)]
+    assert run([*base, "--distances", "0.6", "--points", "4", "--bearings", text]) == 2
+    err = " ".join(capsys.readouterr().err.split())
+    assert f"--bearings {text!r}" in err and "full turn" in err
+    assert not (tmp_path / "results.csv").exists()
+    with pytest.raises(ReachSpecError, match="--bearings 1e\\+300 rad: more than a full turn"):
+        StudyGrid.build(["panda"], ["pull open drawer"], [0.6], bearings=[1e300])
+
+
+def test_distances_and_heights_beyond_1000_m_are_refused(tmp_path, capsys):
+    # each run was an error row ("more than 1000 m from the base") and the study exited 0
+    base = ["reach", "--robot", "panda", "--command", "pull open drawer", "--out", str(tmp_path)]
+    for flag, value in (("--distances", "0.6,1e300"), ("--heights", "1e300")):
+        args = ["--distances", "0.6", "--points", "4", flag, value]
+        assert run([*base, *args]) == EXIT_BAD_INPUT
+        err = " ".join(capsys.readouterr().err.split())
+        assert f"{flag} 1e+300: more than 1000 m" in err
+        assert not (tmp_path / "results.csv").exists()
+    with pytest.raises(ReachSpecError, match="--heights -2000: more than 1000 m"):
+        StudyGrid.build(["panda"], ["pull open drawer"], [0.6], heights=[-2000.0])
+
+
+def test_runs_sharing_an_id_name_the_axis(tmp_path, capsys):
+    # before: "two runs of the grid share an id; check the axes for duplicates", no axis named
+    from urdf_factory import write_urdf
+
+    for sub in ("a", "b"):
+        (tmp_path / sub).mkdir()
+        write_urdf(tmp_path / sub / "arm.urdf")
+    a, b = str(tmp_path / "a" / "arm.urdf"), str(tmp_path / "b" / "arm.urdf")
+    out = tmp_path / "out"
+    base = ["reach", "--command", "pull open drawer", "--points", "4", "--out", str(out)]
+    for args, needle in (
+        (["--robot", a, "--robot", b], f"--robot {a!r} and {b!r}"),
+        (["--robot", "panda", "--distances", "0.6,0.60000001"], "--distances 0.6 and 0.60000001"),
+        (["--robot", "panda", "--heights", "0.1,0.10000001"], "--heights 0.1 and 0.10000001"),
+    ):
+        assert run([*base, "--backend", "serial", "--no-maps", *args]) == EXIT_BAD_INPUT
+        err = " ".join(capsys.readouterr().err.split())
+        assert needle in err and "same run in results.csv" in err, err
+    assert not out.exists()
+
+
 # ---------------------------------------------------------------------- lock and resume
 
 

@@ -176,6 +176,12 @@ def register(app: typer.Typer) -> None:
         bad = [v for v in chosen if v not in ALL_VARIANTS]
         if bad or not chosen:
             fail(f"--variants {variants!r}: use some of {list(ALL_VARIANTS)}, comma separated")
+        if threads is not None and threads < 0:  # torch: "expects a positive integer"
+            fail(f"--threads {threads}: give a positive number of threads (0: torch's default)")
+        if json_out is not None:  # refused now, not after the whole evaluation
+            from retarget.export import check_output_file
+
+            check_output_file(json_out, what="--json")
         if threads:
             torch.set_num_threads(threads)
         try:
@@ -268,9 +274,20 @@ def register(app: typer.Typer) -> None:
             fail(f"--variant {variant!r} is not known; use 'v+c' or 'v'")
         if detect and crop is not None:
             fail("--detect finds the boxes itself: drop --crop (or drop --detect)")
+        if not 0.0 <= threshold <= 1.0:  # NaN too: every score compared False, "nothing found"
+            fail(f"--threshold {threshold}: a detection score threshold within 0..1")
+        if max_objects < 1:
+            fail(f"--max-objects {max_objects}: keep at least 1 detection")
+        if detector_classes < 2:
+            fail(
+                f"--detector-classes {detector_classes}: the background and at least one object"
+                " class (COCO weights: 91)"
+            )
         try:
             with Image.open(image) as im:
                 rgb = np.asarray(im.convert("RGB"), dtype=np.uint8).copy()
+        except Image.DecompressionBombError as exc:
+            fail(f"--image {image}: {str(exc).rstrip('.')}; give a smaller image")
         except (OSError, UnidentifiedImageError) as exc:
             fail(f"--image {image} cannot be read as an image ({exc})")
         try:
@@ -281,6 +298,12 @@ def register(app: typer.Typer) -> None:
                 except ValueError:
                     fail(f"--crop {crop!r} must be four numbers x1,y1,x2,y2 [px]")
                 box = square_crop(values, (rgb.shape[1], rgb.shape[0]))
+                if box.width > 2 * max(rgb.shape[:2]):  # the padded crop would fill memory
+                    fail(
+                        f"--crop {crop!r}: a {box.width:g} px box, more than twice the"
+                        f" {rgb.shape[1]}×{rgb.shape[0]} image; give the object's box in"
+                        " IMAGE pixels"
+                    )
             cmd = Command.parse(command)
             if detect:
                 _predict_detected(

@@ -26,11 +26,22 @@ def _read_image(path: Path):
 
         try:
             with Image.open(path) as im:
+                im.draft("RGB", (1024, 1024))  # a JPEG decodes at a fraction of its size
+                im.thumbnail((1024, 1024))  # the viewer shows it at most 256 px wide
                 img = np.asarray(im.convert("RGB"))
+        except Image.DecompressionBombError as exc:
+            fail(
+                f"--image {path}: {str(exc).rstrip('.')}; give a smaller image (the viewer"
+                " shows 256 px)"
+            )
         except (OSError, UnidentifiedImageError) as exc:
             fail(f"--image {path}: not an image file ({exc}); give a PNG/JPEG or an .npy array")
-    if img.dtype != np.uint8 or img.ndim not in (2, 3):
-        fail(f"--image {path}: expected an (H, W[, 3]) uint8 image, got {img.dtype} {img.shape}")
+    shape_ok = img.ndim == 2 or (img.ndim == 3 and img.shape[2] in (3, 4))
+    if img.dtype != np.uint8 or not shape_ok or 0 in img.shape:
+        fail(
+            f"--image {path}: expected an (H, W), (H, W, 3) or (H, W, 4) uint8 image of at"
+            f" least 1x1 pixel, got {img.dtype} {img.shape}"
+        )
     return img
 
 
@@ -79,6 +90,8 @@ def register(app: typer.Typer) -> None:
         node per (command, point count) that the viewer's scene tree toggles. Several are
         shown side by side, each robot in its own lane.
         """
+        import math
+
         from retarget.viz import PlanInputError, PlanRobotError, VizError
         from retarget.viz.planio import load_plan_robot, read_plan
         from retarget.viz.study import (
@@ -88,8 +101,13 @@ def register(app: typer.Typer) -> None:
             read_study,
         )
 
-        if mesh_resolution < 0:
-            fail(f"--mesh-resolution {mesh_resolution}: must be >= 0 [m]")
+        if not (math.isfinite(mesh_resolution) and mesh_resolution >= 0):
+            fail(
+                f"--mesh-resolution {mesh_resolution}: must be a finite number >= 0 [m]"
+                " (0 keeps every triangle)"
+            )
+        if serve_seconds is not None and not serve_seconds >= 0:  # NaN: time.sleep raised
+            fail(f"--serve-seconds {serve_seconds}: must be a number of seconds >= 0")
         if html is not None:  # a device, pipe, symlink or folder there is refused, not replaced
             from retarget.export import check_output_file
 
