@@ -169,14 +169,17 @@ SESSION5 = (
 )
 
 
-#: Session 6 (the lead): no change to the planner's speed (callgrind 183.4M instructions per
-#: shelf plan, as session 5's 181-185M); a new machine (AMD EPYC, 2 cores), whose speed
+#: Session 6 (the lead): no change to the planner's speed (callgrind 183.4M -> 181.3M
+#: instructions per shelf plan, session 5's 181-185M); a new machine (AMD EPYC, 2 cores), whose speed
 #: swung between two levels over the session: this script's calibration row read 0.6 ms in
 #: the first hour and 0.8 ms later (session 5's quiet sittings: 0.8-0.9 ms). Medians of 20.
 SESSION6 = (
     ("calibration 0.6 ms: whole plan, shelf + box", "20.1 / 21.2 / 21.6"),
     ("calibration 0.6 ms: whole plan, free", "17.4 / 18.1 / 18.1"),
     ("calibration 0.6 ms: RRT-Connect transit", "3.2 / 3.2 / 3.3"),
+    # two more at the session's end (calibration 0.6-0.7 ms, load 0.4), this tree
+    ("calibration 0.6-0.7 ms: whole plan, shelf + box", "22.3 / 22.1"),
+    ("calibration 0.6-0.7 ms: whole plan, free", "18.3 / 18.2"),
     ("calibration 0.8 ms: whole plan, shelf + box", "30.1 / 29.6 / 28.4"),
     ("calibration 0.8 ms: whole plan, free", "26.2 / 25.7 / 25.0"),
     ("calibration 0.8 ms: RRT-Connect transit", "4.6 / 4.5 / 4.4"),

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from collections.abc import Iterable
 from difflib import get_close_matches
 
@@ -45,6 +46,10 @@ class UrdfNotFoundError(RobotError, FileNotFoundError):
         self.path = path
         names = ", ".join(sorted(builtin_names))
         hint = f" Built-in robots: {names}." if names else ""
+        if os.path.isdir(os.path.expanduser(str(path))):  # a folder named where its URDF goes
+            what = "is a folder, not a URDF file. Give the path of the .urdf file inside it"
+            super().__init__(f"URDF not found: {path!r} {what}, or a built-in name.{hint}")
+            return
         super().__init__(
             f"URDF not found: {path!r} is neither an existing file nor a built-in robot name."
             f" Give the path of a .urdf file, or one of the built-in names.{hint}"

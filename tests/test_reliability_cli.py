@@ -411,3 +411,20 @@ def test_bearing_of_a_full_turn_is_accepted(tmp_path):
 
     assert parse_angle("360") == pytest.approx(2 * np.pi)
     assert parse_angle("-6.28rad") == pytest.approx(-6.28)
+
+
+def test_robot_given_as_a_folder_says_so(tmp_path, capsys):
+    """Was "is neither an existing file nor a built-in robot name" for a folder that exists."""
+    assert run(["robots", "inspect", str(tmp_path)]) == EXIT_BAD_INPUT
+    err = _flat(capsys.readouterr().err)
+    assert "is a folder, not a URDF file" in err and ".urdf file inside it" in err, err
+    assert run(_plan_args(tmp_path / "o", "--robot", str(tmp_path))) == EXIT_BAD_INPUT
+    assert "is a folder, not a URDF file" in _flat(capsys.readouterr().err)
+
+
+def test_motions_folder_that_is_a_file_exits_2(tmp_path, capsys):
+    """irmt motions --folder FILE listed the built-in motions as if the folder were empty."""
+    f = tmp_path / "motions.txt"
+    f.write_text("x")
+    assert run(["motions", "--folder", str(f)]) == EXIT_BAD_INPUT
+    assert f"--folder '{f}' is a file" in _flat(capsys.readouterr().err)

@@ -273,6 +273,8 @@ def register(app: typer.Typer) -> None:
         from predictor.errors import PredictionError
         from predictor.vocabulary import default_vocabulary, load_user_motions
 
+        if folder is not None and folder.exists() and not folder.is_dir():
+            fail(f"--folder {str(folder)!r} is a file; give the folder of user motions")
         try:
             vocab = default_vocabulary(user_motions=False)
             user = load_user_motions(folder, strict=False)
