@@ -305,6 +305,21 @@ def _shape_volume(shape: Any) -> float:
     return float(4.0 / 3.0 * math.pi * s[0] ** 3)
 
 
+def _primitive(geom: Any, kind: str, size: Sequence[float]) -> None:
+    """Make ``geom`` a box (full sides [m]), cylinder (radius, length) or sphere (radius), in
+    MuJoCo's half sizes."""
+    mujoco = import_mujoco()
+    if kind == "box":
+        geom.type = mujoco.mjtGeom.mjGEOM_BOX
+        geom.size = np.asarray(size, float) / 2
+    elif kind == "cylinder":
+        geom.type = mujoco.mjtGeom.mjGEOM_CYLINDER
+        geom.size = [float(size[0]), float(size[1]) / 2, 0.0]
+    else:
+        geom.type = mujoco.mjtGeom.mjGEOM_SPHERE
+        geom.size = [float(size[0]), 0.0, 0.0]
+
+
 def _add_fixture(spec: Any, fixture: Any, mount_pose: np.ndarray, opts: SimOptions) -> None:
     mujoco = import_mujoco()
     mount = spec.worldbody.add_body(name="fx_mount")
@@ -349,15 +364,7 @@ def _add_fixture(spec: Any, fixture: Any, mount_pose: np.ndarray, opts: SimOptio
         free = b.role == "free" or j.kind == "free"
         for s in b.shapes:
             g = el.add_geom(name=f"fx_{b.name}__{s.name}")
-            if s.kind == "box":
-                g.type = mujoco.mjtGeom.mjGEOM_BOX
-                g.size = np.asarray(s.size, float) / 2
-            elif s.kind == "cylinder":
-                g.type = mujoco.mjtGeom.mjGEOM_CYLINDER
-                g.size = [float(s.size[0]), float(s.size[1]) / 2, 0.0]
-            else:
-                g.type = mujoco.mjtGeom.mjGEOM_SPHERE
-                g.size = [float(s.size[0]), 0.0, 0.0]
+            _primitive(g, s.kind if s.kind in ("box", "cylinder") else "sphere", s.size)
             g.pos = np.asarray(s.origin)[:3, 3]
             g.quat = _quat(np.asarray(s.origin)[:3, :3])
             g.friction = [float(b.friction) * opts.friction_scale, 0.005, 0.0001]
@@ -405,15 +412,8 @@ def _add_obstacles(spec: Any, obstacles: Sequence[Any], opts: SimOptions) -> Non
         el.pos = pose[:3, 3]
         el.quat = _quat(pose[:3, :3])
         g = el.add_geom(name=f"{OBSTACLE_PREFIX}{ob.name}")
-        if ob.kind == "box":
-            g.type = mujoco.mjtGeom.mjGEOM_BOX
-            g.size = np.asarray(ob.size, float) / 2
-        elif ob.kind == "cylinder":
-            g.type = mujoco.mjtGeom.mjGEOM_CYLINDER
-            g.size = [float(ob.size[0]), float(ob.size[1]) / 2, 0.0]
-        elif ob.kind == "sphere":
-            g.type = mujoco.mjtGeom.mjGEOM_SPHERE
-            g.size = [float(ob.size[0]), 0.0, 0.0]
+        if ob.kind != "mesh":
+            _primitive(g, ob.kind, ob.size)
         else:
             mesh = spec.add_mesh(name=f"{OBSTACLE_PREFIX}{ob.name}_mesh")
             mesh.file = str(mujoco_mesh(Path(ob.mesh), f"obstacle {ob.name}"))

@@ -14,6 +14,8 @@ from typing import Any
 import meshcat.geometry as mg
 import numpy as np
 
+from .fixture import _Y_TO_Z  # meshcat's cylinders run along y, an obstacle's along z
+
 __all__ = ["OBSTACLE_COLOR", "OBSTACLE_OPACITY", "draw_obstacles", "plan_obstacles"]
 
 log = logging.getLogger(__name__)
@@ -21,9 +23,6 @@ log = logging.getLogger(__name__)
 OBSTACLE_COLOR = 0x7F8C99
 """A slate grey, apart from the fixture's woods and the support's grey."""
 OBSTACLE_OPACITY = 0.55
-
-_Y_TO_Z = np.array([[1, 0, 0, 0], [0, 0, -1, 0], [0, 1, 0, 0], [0, 0, 0, 1]], float)
-"""meshcat's cylinders run along their y axis; an obstacle's along z."""
 
 
 def plan_obstacles(plan: Mapping[str, Any]) -> list[Any]:
