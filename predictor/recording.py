@@ -76,6 +76,16 @@ _COLOUR_DIRS = ("color", "colour", "rgb")
 def as_pose_matrix(pose: Any, what: str = "camera_pose") -> np.ndarray:
     """A 4×4 homogeneous matrix (new array) from a ``pinocchio.SE3``, a 4×4 array or a JSON dict
     (``position`` + ``quaternion`` (x, y, z, w), or ``matrix``); the rotation is checked."""
+    try:
+        return _pose_matrix(pose, what)
+    except (TypeError, ValueError) as exc:  # text, None or ragged lists where numbers belong
+        raise RecordingError(
+            f"{what}: not numbers ({exc}); give position [x, y, z] [m] and quaternion "
+            "[x, y, z, w], or a 4×4 matrix"
+        ) from exc
+
+
+def _pose_matrix(pose: Any, what: str) -> np.ndarray:
     if isinstance(pose, Mapping):
         if "matrix" in pose:
             m = np.asarray(pose["matrix"], dtype=float)

@@ -182,3 +182,16 @@ def test_a_registered_detector(monkeypatch):
         detect_hands(_rec(np.random.default_rng(3), color=False), det)
     with pytest.raises(HandDetectorUnavailableError, match="no hand detector 'x'"):
         get_detector("x")
+
+
+@pytest.mark.parametrize(
+    "pose",
+    ['"x"', '{"matrix": "abc"}', '{"matrix": [[1, 0, 0, 0], [0, 1, 0]]}', "null"],
+)
+def test_a_camera_pose_that_is_not_numbers_names_the_file(tmp_path, pose):
+    """camera_pose.json holding text or ragged lists: a RecordingError naming the file (was a
+    bare ValueError from numpy: exit code 3)."""
+    folder = save_recording(_rec(np.random.default_rng(1)), tmp_path / "r")
+    (folder / "camera_pose.json").write_text(pose)
+    with pytest.raises(RecordingError, match=r"camera_pose\.json"):
+        load_recording(folder)

@@ -152,7 +152,10 @@ def register(app: typer.Typer) -> None:
             rec = load_recording(recording, cam)
             pose = None
             if camera_pose is not None:
-                pose = as_pose_matrix(json.loads(Path(camera_pose).read_text(encoding="utf-8")))
+                pose = as_pose_matrix(
+                    json.loads(Path(camera_pose).read_text(encoding="utf-8")),
+                    f"--camera-pose {camera_pose}",
+                )
             hand = load_hand_boxes(boxes)
             opts = ExtractionOptions(
                 depth_window=depth_window,
