@@ -256,9 +256,23 @@ def _intrinsics_from(data: Any, where: str) -> tuple[Intrinsics, float | None]:
     scale = data.get("depth_scale")
     fields = {k: v for k, v in data.items() if k != "depth_scale"}
     try:
-        return Intrinsics.from_json(fields), None if scale is None else float(scale)
+        intrinsics = Intrinsics.from_json(fields)
     except PredictionError as exc:
         raise RecordingError(f"{where}: {exc}") from exc
+    return intrinsics, None if scale is None else _scalar(scale, where, "depth_scale")
+
+
+def _scalar(value: Any, where: str, key: str) -> float:
+    """One number (a JSON number or a 0-d / 1-element array), else a RecordingError."""
+    try:
+        arr = np.asarray(value, dtype=float)
+        if arr.size != 1 or isinstance(value, bool):
+            raise ValueError(f"{arr.size} values")
+        return float(arr.reshape(()))
+    except (TypeError, ValueError) as exc:
+        raise RecordingError(
+            f"{where}: {key} {value!r} is not one number [m per raw depth unit] ({exc})"[:400]
+        ) from exc
 
 
 def _read_png(path: Path) -> np.ndarray:
@@ -359,7 +373,12 @@ def _load_npz(path: Path, intrinsics: Intrinsics | None) -> Recording:
             )
         intrinsics, scale = _intrinsics_from(str(arrays["intrinsics"]), str(path))
     if "depth_scale" in arrays:
-        scale = float(arrays["depth_scale"])
+        scale = _scalar(arrays["depth_scale"], str(path), "depth_scale")
+    for key in ("timestamps", "camera_pose", "color"):
+        if key in arrays and not np.issubdtype(arrays[key].dtype, np.number):
+            raise RecordingError(
+                f"{str(path)!r}: {key!r} has dtype {arrays[key].dtype}; it must hold numbers"
+            )
     if scale is None:
         scale = DEFAULT_DEPTH_SCALE if np.issubdtype(depth.dtype, np.integer) else 1.0
     return Recording(

@@ -195,3 +195,25 @@ def test_a_camera_pose_that_is_not_numbers_names_the_file(tmp_path, pose):
     (folder / "camera_pose.json").write_text(pose)
     with pytest.raises(RecordingError, match=r"camera_pose\.json"):
         load_recording(folder)
+
+
+def test_a_depth_scale_or_timestamps_that_are_not_numbers_name_the_file(tmp_path):
+    """depth_scale "abc" in intrinsics.json, an .npz depth_scale of 2 values or of text, .npz
+    timestamps of text: a RecordingError naming the file (was ValueError / TypeError: exit 3)."""
+    rec = _rec(np.random.default_rng(1))
+    folder = save_recording(rec, tmp_path / "r")
+    data = json.loads((folder / "intrinsics.json").read_text())
+    (folder / "intrinsics.json").write_text(json.dumps(dict(data, depth_scale="abc")))
+    with pytest.raises(RecordingError, match=r"intrinsics\.json: depth_scale 'abc'"):
+        load_recording(folder)
+    npz = save_recording(rec, tmp_path / "r.npz")
+    arrays = dict(np.load(npz))
+    for key, value in (
+        ("depth_scale", np.array([0.001, 0.002])),
+        ("depth_scale", np.array("abc")),
+        ("timestamps", np.array(["a"] * 4)),
+    ):
+        bad = tmp_path / "bad.npz"
+        np.savez(bad, **dict(arrays, **{key: value}))
+        with pytest.raises(RecordingError, match=rf"bad\.npz.*{key}"):
+            load_recording(bad)
