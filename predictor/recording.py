@@ -72,6 +72,14 @@ DEFAULT_DEPTH_SCALE = 0.001
 
 _COLOUR_DIRS = ("color", "colour", "rgb")
 
+MAX_RECORDING_BYTES = 2 << 30
+"""Largest recording read [bytes of raw frames, depth and colour together]: checked from the
+image headers / the .npz array headers before anything is decoded (a recording of 30 s at
+30 fps, 1280×720 depth, is 1.7 GB). Split or downsample longer ones."""
+
+MAX_IMAGE_SIDE = 16384
+"""Largest side [px] of a recorded frame."""
+
 
 def as_pose_matrix(pose: Any, what: str = "camera_pose") -> np.ndarray:
     """A 4×4 homogeneous matrix (new array) from a ``pinocchio.SE3``, a 4×4 array or a JSON dict
@@ -227,10 +235,16 @@ def load_recording(path: str | os.PathLike[str], intrinsics: Intrinsics | None =
     ``intrinsics`` overrides the recording's own (then ``intrinsics.json`` may be absent).
     """
     p = Path(path)
-    if p.is_dir():
-        return _load_folder(p, intrinsics)
-    if p.suffix == ".npz" and p.is_file():
-        return _load_npz(p, intrinsics)
+    try:
+        if p.is_dir():
+            return _load_folder(p, intrinsics)
+        if p.suffix == ".npz" and p.is_file():
+            return _load_npz(p, intrinsics)
+    except MemoryError as exc:
+        raise RecordingError(
+            f"recording {str(p)!r} does not fit in memory ({exc}); split it into shorter "
+            "recordings or downsample its frames"
+        ) from exc
     if not p.exists():
         raise RecordingError(f"recording {str(p)!r} does not exist")
     raise RecordingError(
@@ -280,11 +294,42 @@ def _read_png(path: Path) -> np.ndarray:
 
     try:
         with Image.open(path) as im:
+            _check_side(path, im.size)
             if im.mode in ("I;16", "I;16B", "I;16L", "I"):
                 return np.array(im).astype(np.uint16)
             return np.array(im.convert("RGB"))
-    except OSError as exc:
+    except (OSError, Image.DecompressionBombError) as exc:
         raise RecordingError(f"cannot read image {str(path)!r}: {exc}") from exc
+
+
+def _check_side(path: Path, size: tuple[int, int]) -> None:
+    w, h = size
+    if not (0 < w <= MAX_IMAGE_SIDE and 0 < h <= MAX_IMAGE_SIDE):
+        raise RecordingError(
+            f"image {str(path)!r} declares {w}×{h} px; a recorded frame has sides of 1.."
+            f"{MAX_IMAGE_SIDE} px"
+        )
+
+
+def _image_pixels(path: Path) -> int:
+    """Pixels of an image file from its header (nothing decoded)."""
+    from PIL import Image
+
+    try:
+        with Image.open(path) as im:
+            _check_side(path, im.size)
+            return int(im.size[0]) * int(im.size[1])
+    except (OSError, Image.DecompressionBombError) as exc:
+        raise RecordingError(f"cannot read image {str(path)!r}: {exc}") from exc
+
+
+def _check_budget(where: str, nbytes: int) -> None:
+    if nbytes > MAX_RECORDING_BYTES:
+        raise RecordingError(
+            f"recording {where!r} holds {nbytes / 2**30:.3g} GiB of raw frames, more than the "
+            f"{MAX_RECORDING_BYTES >> 30} GiB irmt extract reads at once; split it into shorter "
+            "recordings or downsample its frames"
+        )
 
 
 def _load_folder(root: Path, intrinsics: Intrinsics | None) -> Recording:
@@ -306,6 +351,13 @@ def _load_folder(root: Path, intrinsics: Intrinsics | None) -> Recording:
         intrinsics, scale = _intrinsics_from(_read_json(ipath), str(ipath))
     elif (root / "intrinsics.json").is_file():
         _, scale = _intrinsics_from(_read_json(root / "intrinsics.json"), str(root))
+    colour_files: list[Path] = []
+    for name in _COLOUR_DIRS:
+        if (root / name).is_dir():
+            colour_files = sorted((root / name).glob("*.png")) + sorted((root / name).glob("*.jpg"))
+            break
+    px = _image_pixels(depth_files[0])
+    _check_budget(str(root), px * (2 * len(depth_files) + 3 * len(colour_files)))
     frames = []
     for f in depth_files:
         img = _read_png(f)
@@ -354,11 +406,42 @@ def _load_folder(root: Path, intrinsics: Intrinsics | None) -> Recording:
     )
 
 
+def _npz_sizes(path: Path) -> dict[str, int]:
+    """Bytes of each array of an .npz, from the array headers (nothing decompressed)."""
+    import zipfile
+
+    sizes: dict[str, int] = {}
+    with zipfile.ZipFile(path) as z:
+        for info in z.infolist():
+            if not info.filename.endswith(".npy"):
+                continue
+            with z.open(info) as f:
+                version = np.lib.format.read_magic(f)
+                read = (
+                    np.lib.format.read_array_header_1_0
+                    if version == (1, 0)
+                    else np.lib.format.read_array_header_2_0
+                )
+                shape, _, dtype = read(f)
+            sizes[info.filename[:-4]] = int(np.prod(shape, dtype=object)) * dtype.itemsize
+    return sizes
+
+
 def _load_npz(path: Path, intrinsics: Intrinsics | None) -> Recording:
+    import zipfile
+    import zlib
+
+    if not zipfile.is_zipfile(path):
+        raise RecordingError(
+            f"cannot read recording {str(path)!r}: not an .npz (a zip of .npy arrays, "
+            "numpy.savez); truncated, or another format"
+        )
     try:
+        sizes = _npz_sizes(path)
+        _check_budget(str(path), sum(sizes.values()))
         with np.load(path, allow_pickle=False) as data:
             arrays = {k: data[k] for k in data.files}
-    except (OSError, ValueError) as exc:
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile, zlib.error) as exc:
         raise RecordingError(f"cannot read recording {str(path)!r}: {exc}") from exc
     if "depth" not in arrays:
         raise RecordingError(

@@ -217,3 +217,45 @@ def test_a_depth_scale_or_timestamps_that_are_not_numbers_name_the_file(tmp_path
         np.savez(bad, **dict(arrays, **{key: value}))
         with pytest.raises(RecordingError, match=rf"bad\.npz.*{key}"):
             load_recording(bad)
+
+
+def _png_header_only(path, width, height):
+    """A 16-bit grey PNG that declares width × height px but holds (almost) no data."""
+    import struct
+    import zlib
+
+    def chunk(tag, data):
+        crc = zlib.crc32(tag + data) & 0xFFFFFFFF
+        return struct.pack(">I", len(data)) + tag + data + struct.pack(">I", crc)
+
+    ihdr = struct.pack(">IIBBBBB", width, height, 16, 0, 0, 0, 0)
+    body = chunk(b"IHDR", ihdr) + chunk(b"IDAT", zlib.compress(b"\0" * 10)) + chunk(b"IEND", b"")
+    path.write_bytes(b"\x89PNG\r\n\x1a\n" + body)
+
+
+def test_truncated_or_huge_recordings_are_refused_before_decoding(tmp_path):
+    """A truncated .npz or a text file named .npz (was BadZipFile: exit 3, or numpy's 'pickled
+    data' message); an .npz declaring a 10¹³-value depth array (was MemoryError: exit 3); a
+    depth PNG declaring 100000×100000 px (was DecompressionBombError: exit 3). Each now a
+    RecordingError naming the file, raised before anything big is allocated."""
+    import io
+    import zipfile
+
+    rec = _rec(np.random.default_rng(1))
+    npz = save_recording(rec, tmp_path / "r.npz")
+    (tmp_path / "half.npz").write_bytes(npz.read_bytes()[: npz.stat().st_size // 2])
+    (tmp_path / "text.npz").write_text("hello")
+    for name in ("half.npz", "text.npz"):
+        with pytest.raises(RecordingError, match=rf"{name}.*not an \.npz"):
+            load_recording(tmp_path / name)
+    buf = io.BytesIO()
+    header = {"descr": "<u2", "fortran_order": False, "shape": (100000, 10000, 10000)}
+    np.lib.format.write_array_header_1_0(buf, header)
+    with zipfile.ZipFile(tmp_path / "huge.npz", "w") as z:
+        z.writestr("depth.npy", buf.getvalue())
+    with pytest.raises(RecordingError, match=r"huge\.npz.* GiB of raw frames"):
+        load_recording(tmp_path / "huge.npz", CAM)
+    folder = save_recording(rec, tmp_path / "r")
+    _png_header_only(folder / "depth" / "000002.png", 100000, 100000)
+    with pytest.raises(RecordingError, match=r"000002\.png.*(pixels|px)"):
+        load_recording(folder)
