@@ -189,3 +189,28 @@ def test_extracted_prediction_feeds_plan(extracted, tmp_path):
     assert res.exit_code == 0, res.output
     plan = _check_plan_follows(tmp_path / "p", np.array(json.loads(pred.read_text())["trajectory"]))
     assert plan["success"] and plan["fraction"] == 1.0
+
+
+def test_a_failing_plot_or_prediction_appends_nothing(recorded, extracted, tmp_path, monkeypatch):
+    """--plot FOLDER, or a --prediction whose write fails: before, the sample was appended
+    first and the command then failed (exit 2 with the data set changed); now nothing is
+    appended, the plot written is removed again and the message names the path."""
+    from predictor.prediction import Prediction
+
+    root, _ = recorded
+    ds = _copy(extracted[0], tmp_path)
+    before = _samples_text(ds)
+    files_before = sorted(p.relative_to(ds) for p in ds.rglob("*"))
+    (tmp_path / "adir").mkdir()
+    res = _extract(root, ds, "--plot", str(tmp_path / "adir"))
+    assert res.exit_code == 2 and "adir" in res.output and "folder" in res.output
+    assert _samples_text(ds) == before
+
+    def refuse(self, path):
+        raise OSError(f"{path}: disk full")
+
+    monkeypatch.setattr(Prediction, "save", refuse)
+    res = _extract(root, ds, "--prediction", str(tmp_path / "p.json"))
+    assert res.exit_code == 2 and "p.json: disk full" in res.output
+    assert _samples_text(ds) == before
+    assert sorted(p.relative_to(ds) for p in ds.rglob("*")) == files_before

@@ -145,6 +145,11 @@ def register(app: typer.Typer) -> None:
         from predictor.vocabulary import default_vocabulary
 
         name, act, obj, _known = _labels(motion, action, object_)
+        for flag, target in (("--plot", plot), ("--prediction", prediction)):
+            if target is not None and target.is_dir():
+                fail(f"{flag} {str(target)!r} is a folder; give a file path")
+            if target is not None and any(p.exists() and not p.is_dir() for p in target.parents):
+                fail(f"{flag} {str(target)!r}: a parent of it is a file, not a folder")
         try:
             cam = None
             if intrinsics is not None:
@@ -225,26 +230,45 @@ def register(app: typer.Typer) -> None:
                 pred = Prediction(
                     trajectory=ex.trajectory, command=command, source=f"extraction:{recording}"
                 )
-            if not ds_exists:
-                vocab = default_vocabulary()
-                create_dataset(
-                    out,
-                    image_size=rec.depth.shape[1:],
-                    actions=tuple(dict.fromkeys((*vocab.actions, act))),
-                    objects=tuple(dict.fromkeys((*vocab.objects, obj))),
-                    motions=tuple(dict.fromkeys((*vocab.motion_names, name))),
-                    name=out.name,
-                    description="demonstrations extracted by irmt extract (Section IV.B)",
-                    exist_ok=True,
-                )
-            stored = append_sample(out, sample, trajectory=ex.trajectory)
+            # The plot and the prediction first, then the sample: if anything fails, the
+            # files written are put back as they were and nothing is appended.
+            plot_path = plot if plot is not None else out / "plots" / f"{sid}.png"
+            outputs: list[tuple[Path, Any]] = [
+                (plot_path, lambda: write_bytes_atomic(plot_path, png))
+            ]
+            if pred is not None:
+                outputs.append((Path(prediction), lambda: pred.save(prediction)))
+            previous: list[tuple[Path, bytes | None]] = []
+            try:
+                for path, write in outputs:
+                    old = path.read_bytes() if path.is_file() else None
+                    write()
+                    previous.append((path, old))
+                if not ds_exists:
+                    vocab = default_vocabulary()
+                    create_dataset(
+                        out,
+                        image_size=rec.depth.shape[1:],
+                        actions=tuple(dict.fromkeys((*vocab.actions, act))),
+                        objects=tuple(dict.fromkeys((*vocab.objects, obj))),
+                        motions=tuple(dict.fromkeys((*vocab.motion_names, name))),
+                        name=out.name,
+                        description="demonstrations extracted by irmt extract (Section IV.B)",
+                        exist_ok=True,
+                    )
+                stored = append_sample(out, sample, trajectory=ex.trajectory)
+            except BaseException:
+                for path, old in reversed(previous):
+                    if old is None:
+                        path.unlink(missing_ok=True)
+                    else:
+                        write_bytes_atomic(path, old)
+                raise
         except (PredictionError, OSError, json.JSONDecodeError) as exc:
             fail(str(exc))
-        plot_path = plot if plot is not None else out / "plots" / f"{stored.id}.png"
-        write_bytes_atomic(plot_path, png)
         files = [out / stored.trajectory, plot_path]
         if pred is not None:
-            files.append(pred.save(prediction))
+            files.append(Path(prediction))
         _summary_extract(ex, stored, files)
 
     motions = typer.Typer(
