@@ -214,3 +214,13 @@ def test_a_failing_plot_or_prediction_appends_nothing(recorded, extracted, tmp_p
     assert res.exit_code == 2 and "p.json: disk full" in res.output
     assert _samples_text(ds) == before
     assert sorted(p.relative_to(ds) for p in ds.rglob("*")) == files_before
+
+
+@pytest.mark.parametrize("value", ["nan", "-1"])
+def test_a_nan_or_negative_max_depth_change_is_refused(recorded, tmp_path, value):
+    """--max-depth-change nan / -1: before, taken silently as 0 (the step off) and a
+    trajectory appended; now exit 2 naming the flag, nothing written."""
+    root, _ = recorded
+    res = _extract(root, tmp_path / "ds", "--max-depth-change", value)
+    assert res.exit_code == 2 and "--max-depth-change" in res.output
+    assert not (tmp_path / "ds").exists()

@@ -145,6 +145,11 @@ def register(app: typer.Typer) -> None:
         from predictor.vocabulary import default_vocabulary
 
         name, act, obj, _known = _labels(motion, action, object_)
+        if not max_depth_change >= 0:  # NaN too
+            fail(
+                f"--max-depth-change {max_depth_change} must be a relative change >= 0 (the "
+                "paper: 0.1; 0 turns the step off)"
+            )
         for flag, target in (("--plot", plot), ("--prediction", prediction)):
             if target is not None and target.is_dir():
                 fail(f"{flag} {str(target)!r} is a folder; give a file path")
