@@ -143,3 +143,39 @@ def test_imported_data_trains_and_evaluates(tmp_path: Path) -> None:
     assert got["table_ii"]["Center bias"]["count"] == 2
     assert got["table_iii"]["IRMT-Net"]["count"] == 3
     assert np.isfinite(got["table_iii"]["IRMT-Net"]["rms_p_m"])
+
+
+@pytest.mark.parametrize(
+    "flag,value",
+    [
+        ("--sample-rate", "0"),
+        ("--sample-rate", "-3"),
+        ("--expand", "nan"),
+        ("--expand", "-5"),
+        ("--expand", "inf"),
+        ("--frames", "100000000"),
+        ("--max-clips", "-1"),
+        ("--seed", "-1"),
+    ],
+)
+def test_import_bad_option_writes_nothing(tmp_path: Path, flag: str, value: str) -> None:
+    """Before: --sample-rate 0, --expand inf, --frames 1e8 and --seed -1 were internal errors
+    (exit 3) after OUT was created; --sample-rate -3 reported every clip as missing frames,
+    --expand nan / -5 were taken as 0 and --max-clips -1 dropped the last clip, all as a
+    success. Now exit 2 naming the option, and no OUT."""
+    root = make_hotspots_layout(tmp_path / "epic")
+    out = tmp_path / "data"
+    res = runner.invoke(app, ["data", "import", str(root), "--out", str(out), flag, value])
+    assert res.exit_code == 2, res.output
+    assert flag[2:].replace("-", "_") in res.output
+    assert not out.exists()
+
+
+def test_import_failure_leaves_no_folder(tmp_path: Path) -> None:
+    """--strict stopping at an entry: before, OUT was left holding dataset.json and the
+    samples imported so far (and a rerun said 'already exists'); now OUT is not created."""
+    root = make_hotspots_layout(tmp_path / "epic")
+    out = tmp_path / "data"
+    res = runner.invoke(app, ["data", "import", str(root), "--out", str(out), "--strict"])
+    assert res.exit_code == 2 and "train_clips[4]" in res.output
+    assert not out.exists() and [p.name for p in tmp_path.iterdir()] == ["epic"]

@@ -80,6 +80,11 @@ ANNOTATIONS_FILE = "annotations.json"
 REPORT_FILE = "import_report.json"
 KERNEL_RATIO = 3.0  # data/epic.py: generate_heatmaps(annots, kernel_size=3.0, ...)
 SAMPLE_RATE = 10  # data/epic.py: every 10th frame, 6 fps
+MAX_FRAMES = 1024
+"""Largest T (frames per stored clip) an import writes (the paper: 16)."""
+MAX_CLIP_FRAMES = 100_000
+"""Largest number of frames a clip may read (``(stop - start) // sample_rate + 1``): EPIC's
+longest actions, every frame read, stay far below; more is a broken start / stop."""
 _TOP_KEYS = (
     "verbs",
     "nouns",
@@ -473,7 +478,8 @@ def import_hotspots(
 
     Args:
         root: the folder of the layout (frames, detection images, images, annotations.json).
-        out: the data set folder to create (must not hold one).
+        out: the data set folder to create (absent or an empty folder); it is written in a
+            hidden folder beside it and renamed at the end, so a failure leaves none.
         demonstrations: trajectories by motion to attach (``None``: samples without
             trajectories, each counted under ``no_demonstration``).
         annotations: the annotations file if not ``<root>/annotations.json``.
@@ -491,14 +497,108 @@ def import_hotspots(
 
     Raises:
         AnnotationFormatError: the annotations are of another layout.
+        DatasetError: an option out of range, or ``out`` holds files.
         MissingFramesError: (``strict``) a clip's frames are missing; lists them.
         DatasetError: (``strict``) an entry without a motion, or unreadable.
     """
+    import shutil
+    import tempfile
+
+    _check_options(
+        frames=frames, seed=seed, sample_rate=sample_rate, expand=expand, max_clips=max_clips
+    )
+    base = Path(root)
+    ann = read_annotations(annotations if annotations is not None else base)
+    for key in ("train_clips", "test_clips"):
+        for i, e in enumerate(getattr(ann, key)):
+            n = (int(e["stop"]) - int(e["start"])) // int(sample_rate) + 1
+            if n > MAX_CLIP_FRAMES:
+                raise AnnotationFormatError(
+                    f"{ann.path}: {key}[{i}] (start {e['start']}, stop {e['stop']}) reads {n} "
+                    f"frames at sample rate {sample_rate}, more than {MAX_CLIP_FRAMES}; check "
+                    "its start and stop"
+                )
+    target = Path(out)
+    if (target / "dataset.json").exists():
+        raise DatasetError(f"{target / 'dataset.json'} already exists; pick a new --out folder")
+    if target.exists() and (not target.is_dir() or any(target.iterdir())):
+        raise DatasetError(
+            f"{target} exists and is not an empty folder; the import writes a new data set "
+            "folder: pick another --out"
+        )
+    target.parent.mkdir(parents=True, exist_ok=True)
+    # Everything goes to a hidden folder beside OUT, renamed to OUT at the end: a failure
+    # (strict, a bad entry, Ctrl-C) leaves no half-written data set.
+    stage = Path(tempfile.mkdtemp(dir=target.parent, prefix=f".tmp-{target.name}-"))
+    try:
+        report = _import(
+            base,
+            stage,
+            ann,
+            demonstrations=demonstrations,
+            frames=frames,
+            seed=seed,
+            sample_rate=sample_rate,
+            expand=expand,
+            strict=strict,
+            max_clips=max_clips,
+            name=name,
+            out_name=str(out),
+        )
+        if target.exists():
+            target.rmdir()
+        os.replace(stage, target)
+    except BaseException:
+        shutil.rmtree(stage, ignore_errors=True)
+        raise
+    return report
+
+
+def _check_options(
+    *, frames: Any, seed: Any, sample_rate: Any, expand: Any, max_clips: Any
+) -> None:
+    def whole(value: Any) -> bool:
+        return isinstance(value, (int, np.integer)) and not isinstance(value, bool)
+
+    if not (whole(frames) and 1 <= frames <= MAX_FRAMES):
+        raise DatasetError(f"frames={frames!r} must be a whole number within 1..{MAX_FRAMES}")
+    if not (whole(sample_rate) and sample_rate >= 1):
+        raise DatasetError(
+            f"sample_rate={sample_rate!r} must be a whole number >= 1 (read every n-th clip "
+            f"frame; Hotspots: {SAMPLE_RATE})"
+        )
+    if not (whole(seed) and seed >= 0):
+        raise DatasetError(f"seed={seed!r} must be a whole number >= 0")
+    if not (whole(max_clips) and max_clips >= 0):
+        raise DatasetError(f"max_clips={max_clips!r} must be a whole number >= 0 (0: all)")
+    try:
+        ok = math.isfinite(float(expand)) and float(expand) >= 0
+    except (TypeError, ValueError):
+        ok = False
+    if not ok:
+        raise DatasetError(
+            f"expand={expand!r} must be a finite box fraction >= 0 (0: the box itself)"
+        )
+
+
+def _import(
+    base: Path,
+    out: Path,
+    ann: HotspotsAnnotations,
+    *,
+    demonstrations: Demonstrations | None,
+    frames: int,
+    seed: int,
+    sample_rate: int,
+    expand: float,
+    strict: bool,
+    max_clips: int,
+    name: str,
+    out_name: str,
+) -> ImportReport:
     from predictor import dataset as ds
     from predictor.vocabulary import ACTIONS, MOTIONS, motion_for
 
-    base = Path(root)
-    ann = read_annotations(annotations if annotations is not None else base)
     demos = demonstrations or Demonstrations({}, source="none")
     actions = tuple(dict.fromkeys((*ann.verbs, *ACTIONS)))
     ds.create_dataset(
@@ -687,7 +787,7 @@ def import_hotspots(
                 imported[key] += 1
                 with_traj[key] += traj is not None
     report = ImportReport(
-        out=str(out),
+        out=out_name,
         imported=imported,
         with_trajectory={k: int(v) for k, v in with_traj.items()},
         no_motion=no_motion,
