@@ -294,3 +294,40 @@ def test_demonstrations_from_json_and_csv(tmp_path: Path) -> None:
     j.write_text(json.dumps({"take": [shifted.tolist()]}))
     with pytest.raises(ds.DatasetFormatError, match="not at the origin"):
         load_demonstrations(j)
+
+
+@pytest.mark.parametrize(
+    "where,field,value,match",
+    [
+        ("inactive", "box", ["a", 2, 3, 4], "box"),
+        ("inactive", "box", [float("nan"), 2, 3, 4], "box"),
+        ("inactive", "f_id", "x", "f_id"),
+        ("image", "points", [[1]], "points"),
+        ("image", "points", "x", "points"),
+        ("image", "shape", [100000, 100000], "shape"),
+        ("image", "shape", [30], "shape"),
+        ("image", "image", [], "image"),
+        ("image", "image", "../../annotations.json", "image"),
+        ("clip", "v_id", "../../../etc", "v_id"),
+        ("clip", "stop", 10**12, "more than 100000"),
+        ("clip", "stop", 5, "0 <= start <= stop"),
+    ],
+)
+def test_broken_entry_fields_name_the_entry(tmp_path, where, field, value, match) -> None:
+    """Entries whose fields have the right keys but wrong values: before, ValueError /
+    IndexError / MemoryError (74.5 GiB heatmap, 10^11 clip frames) as exit 3 after OUT was
+    made, or paths read outside ROOT ('..' in v_id / image); now an AnnotationFormatError
+    naming the file, the entry and the field, and no OUT."""
+    root = make_hotspots_layout(tmp_path / "epic")
+    ann = json.loads((root / "annotations.json").read_text())
+    entry = {
+        "inactive": ann["inactive_images"]["drawer"][0],
+        "image": ann["train_images"][0],
+        "clip": ann["train_clips"][0],
+    }[where]
+    entry[field] = value
+    (root / "annotations.json").write_text(json.dumps(ann))
+    with pytest.raises(AnnotationFormatError, match=match) as err:
+        import_hotspots(root, tmp_path / "out")
+    assert "annotations.json" in str(err.value)
+    assert not (tmp_path / "out").exists()

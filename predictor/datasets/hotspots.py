@@ -230,6 +230,30 @@ def _entries(data: Mapping[str, Any], key: str, need: tuple[str, ...], where: st
     return out
 
 
+def _int(value: Any) -> bool:
+    return isinstance(value, (int, np.integer)) and not isinstance(value, bool)
+
+
+def _number(value: Any) -> bool:
+    return (
+        isinstance(value, (int, float, np.integer, np.floating))
+        and not isinstance(value, bool)
+        and math.isfinite(float(value))
+    )
+
+
+def _safe_name(value: Any) -> bool:
+    """A relative path inside the layout: no absolute path, no '..' part, no empty name."""
+    if not isinstance(value, str) or not value.strip():
+        return False
+    parts = value.replace("\\", "/").split("/")
+    return not value.startswith(("/", "\\")) and ".." not in parts and ":" not in value
+
+
+MAX_HEATMAP_SIDE = 4096
+"""Largest side of a region image's annotated ``shape`` (EPIC: 456 x 256)."""
+
+
 def read_annotations(path: str | os.PathLike[str]) -> HotspotsAnnotations:
     """Read and check an interaction-hotspots ``annotations.json`` (a file or its folder).
 
@@ -259,8 +283,12 @@ def read_annotations(path: str | os.PathLike[str]) -> HotspotsAnnotations:
             f"{where}: missing key {missing[0]!r} (missing: {missing}); an interaction-hotspots "
             f"annotations.json has {list(_TOP_KEYS)}"
         )
-    verbs = tuple(str(v) for v in data["verbs"])
-    nouns = tuple(str(n) for n in data["nouns"])
+    for key in ("verbs", "nouns"):
+        names = data[key]
+        if not (isinstance(names, list) and all(isinstance(n, str) and n for n in names)):
+            raise AnnotationFormatError(f"{where}: {key!r} must be a list of names (strings)")
+    verbs = tuple(data["verbs"])
+    nouns = tuple(data["nouns"])
     clips: dict[str, tuple[Mapping[str, Any], ...]] = {}
     for key in ("train_clips", "test_clips"):
         entries = _entries(data, key, _CLIP_KEYS, where)
@@ -270,6 +298,15 @@ def read_annotations(path: str | os.PathLike[str]) -> HotspotsAnnotations:
             e["noun_name"] = _name(e["noun"], nouns, w, "noun")
             if not (isinstance(e["start"], int) and isinstance(e["stop"], int)):
                 raise AnnotationFormatError(f"{w}: start and stop must be frame numbers")
+            if not 0 <= e["start"] <= e["stop"]:
+                raise AnnotationFormatError(
+                    f"{w}: start {e['start']} and stop {e['stop']} must be frame numbers with "
+                    "0 <= start <= stop"
+                )
+            if not _safe_name(e["v_id"]):
+                raise AnnotationFormatError(
+                    f"{w}: v_id {e['v_id']!r} must be a video name like 'P01_01' (no path)"
+                )
         clips[key] = tuple(entries)
     inactive_raw = data["inactive_images"]
     if not isinstance(inactive_raw, Mapping):
@@ -279,9 +316,16 @@ def read_annotations(path: str | os.PathLike[str]) -> HotspotsAnnotations:
         entries = _entries({noun: items}, noun, _INACTIVE_KEYS, f"{where}: inactive_images")
         for i, e in enumerate(entries):
             box = e["box"]
-            if not (isinstance(box, (list, tuple)) and len(box) == 4):
+            w = f"{where}: inactive_images[{noun!r}][{i}]"
+            if not (isinstance(box, (list, tuple)) and len(box) == 4 and all(map(_number, box))):
                 raise AnnotationFormatError(
-                    f"{where}: inactive_images[{noun!r}][{i}] box must be [x1, y1, x2, y2]"
+                    f"{w} box {box!r} must be [x1, y1, x2, y2], four finite numbers [px]"[:400]
+                )
+            if not (_int(e["f_id"]) and e["f_id"] >= 0):
+                raise AnnotationFormatError(f"{w}: f_id {e['f_id']!r} must be a frame number")
+            if not _safe_name(e["v_id"]):
+                raise AnnotationFormatError(
+                    f"{w}: v_id {e['v_id']!r} must be a video name like 'P01_01' (no path)"
                 )
         inactive[str(noun)] = tuple(entries)
     images: dict[str, tuple[Mapping[str, Any], ...]] = {}
@@ -290,6 +334,31 @@ def read_annotations(path: str | os.PathLike[str]) -> HotspotsAnnotations:
         for i, e in enumerate(entries):
             w = f"{where}: {key}[{i}]"
             e["verb_name"] = _name(e["verb"], verbs, w, "verb")
+            image = e["image"]
+            first = image[0] if isinstance(image, list) and image else image
+            if not _safe_name(first):
+                raise AnnotationFormatError(
+                    f"{w}: image {image!r} must be a file name under images/ (or a list whose "
+                    "first item is one), without '..' or an absolute path"[:400]
+                )
+            pts = e["points"]
+            if not (
+                isinstance(pts, list)
+                and all(isinstance(q, list) and len(q) == 2 and all(map(_number, q)) for q in pts)
+            ):
+                raise AnnotationFormatError(
+                    f"{w}: points {pts!r} must be a list of [x, y] finite numbers [px]"[:400]
+                )
+            shape = e["shape"]
+            if not (
+                isinstance(shape, list)
+                and len(shape) == 2
+                and all(_number(v) and v == int(v) and 1 <= v <= MAX_HEATMAP_SIDE for v in shape)
+            ):
+                raise AnnotationFormatError(
+                    f"{w}: shape {shape!r} must be [width, height], whole numbers of "
+                    f"1..{MAX_HEATMAP_SIDE} px"[:400]
+                )
             if e.get("noun") is not None:
                 e["noun_name"] = _name(e["noun"], nouns, w, "noun")
         images[key] = tuple(entries)
