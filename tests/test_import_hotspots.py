@@ -331,3 +331,16 @@ def test_broken_entry_fields_name_the_entry(tmp_path, where, field, value, match
         import_hotspots(root, tmp_path / "out")
     assert "annotations.json" in str(err.value)
     assert not (tmp_path / "out").exists()
+
+
+def test_an_unreadable_clip_frame_is_reported_not_stored(tmp_path) -> None:
+    """A zero-byte clip frame: before, copied into the data set as a success (the import
+    counted the clip, verify_dataset then failed on it); now the clip is reported under
+    'unreadable' naming the frame, and the data set verifies."""
+    root = make_hotspots_layout(tmp_path / "epic")
+    (root / "frames_rgb_flow/rgb/train/P01/P01_01/frame_0000000010.jpg").write_bytes(b"")
+    out = tmp_path / "out"
+    report = import_hotspots(root, out, demonstrations=Demonstrations(DEMOS), frames=4)
+    bad = [u for u in report.unreadable if u["entry"] == "train_clips[0]"]
+    assert bad and "frame_0000000010.jpg" in bad[0]["reason"]
+    assert ds.verify_dataset(out) == report.total

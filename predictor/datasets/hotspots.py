@@ -478,6 +478,20 @@ def _open_rgb(path: Path) -> np.ndarray:
         return np.asarray(im.convert("RGB"), dtype=np.uint8).copy()
 
 
+def _unreadable_frame(paths: Sequence[Path]) -> str | None:
+    """Why the first of ``paths`` that is not an image file is not (its header is read, not
+    its pixels: the frames are copied as they are); ``None`` when all are."""
+    from PIL import Image
+
+    for f in dict.fromkeys(paths):
+        try:
+            with Image.open(f) as im:
+                im.size  # noqa: B018 - the header is parsed by open; size proves it
+        except (OSError, Image.DecompressionBombError) as exc:
+            return f"clip frame {f.name} is not a readable image ({exc})"
+    return None
+
+
 def _crop(root: Path, entry: Mapping[str, Any], expand: float) -> np.ndarray:
     """The box crop of an inactive image (``expand``: fraction of the box added around it,
     split evenly, clipped to the image, as Hotspots' ``expand_box``; 0: the box itself)."""
@@ -744,6 +758,11 @@ def _import(
                     )
                     continue
                 chosen = [paths[k] for k in frame_indices(len(paths), frames)]
+                bad_frame = _unreadable_frame(chosen)
+                if bad_frame is not None:
+                    unreadable.append({"entry": label, "reason": bad_frame})
+                    problem("read", f"{label}: {bad_frame}")
+                    continue
                 rng = np.random.default_rng([int(seed), counter])
                 positive = negative = neg_noun = None
                 pos_ref: Any = None
