@@ -255,7 +255,7 @@ def load_recording(path: str | os.PathLike[str], intrinsics: Intrinsics | None =
 def _read_json(path: Path) -> Any:
     try:
         return json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, json.JSONDecodeError) as exc:
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise RecordingError(f"cannot read {str(path)!r}: {exc}") from exc
 
 

@@ -224,3 +224,23 @@ def test_a_nan_or_negative_max_depth_change_is_refused(recorded, tmp_path, value
     res = _extract(root, tmp_path / "ds", "--max-depth-change", value)
     assert res.exit_code == 2 and "--max-depth-change" in res.output
     assert not (tmp_path / "ds").exists()
+
+
+@pytest.mark.parametrize("flag", ["--intrinsics", "--camera-pose", None])
+def test_a_file_not_in_utf8_is_named(recorded, tmp_path, flag):
+    """--intrinsics / --camera-pose / the recording's camera_pose.json in another encoding:
+    before, 'UnicodeDecodeError: ... check the input file's format' naming no file; now the
+    message names the flag and the file."""
+    root, _ = recorded
+    bad = tmp_path / "latin1.json"
+    bad.write_bytes(b"\xff\xfe{")
+    if flag is None:
+        rec = Path(shutil.copytree(root / "rec", tmp_path / "rec"))
+        (rec / "camera_pose.json").write_bytes(bad.read_bytes())
+        args = ["extract", str(rec), "--boxes", str(root / "boxes.csv")]
+        res = runner.invoke(app, [*args, "--motion", "pull open", "--out", str(tmp_path / "d")])
+        assert res.exit_code == 2 and "camera_pose.json" in res.output
+    else:
+        res = _extract(root, tmp_path / "d", flag, str(bad))
+        assert res.exit_code == 2 and f"{flag} '{bad}'" in " ".join(res.output.split())
+    assert not (tmp_path / "d").exists()

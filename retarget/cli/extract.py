@@ -51,6 +51,14 @@ def _unique_id(existing: set[str], base: str) -> str:
     return f"{base}-{k}"
 
 
+def _read_text(flag: str, path: Path) -> str:
+    try:
+        return Path(path).read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
+        fail(f"{flag} {str(path)!r}: cannot read it ({reason}); give a UTF-8 JSON file")
+
+
 def _jsonable(value: Any) -> Any:
     import numpy as np
 
@@ -158,14 +166,16 @@ def register(app: typer.Typer) -> None:
         try:
             cam = None
             if intrinsics is not None:
-                cam = Intrinsics.from_json(Path(intrinsics).read_text(encoding="utf-8"))
+                cam = Intrinsics.from_json(_read_text("--intrinsics", intrinsics))
             rec = load_recording(recording, cam)
             pose = None
             if camera_pose is not None:
-                pose = as_pose_matrix(
-                    json.loads(Path(camera_pose).read_text(encoding="utf-8")),
-                    f"--camera-pose {camera_pose}",
-                )
+                text = _read_text("--camera-pose", camera_pose)
+                try:
+                    data = json.loads(text)
+                except json.JSONDecodeError as exc:
+                    fail(f"--camera-pose {str(camera_pose)!r}: not valid JSON ({exc})")
+                pose = as_pose_matrix(data, f"--camera-pose {camera_pose}")
             hand = load_hand_boxes(boxes)
             opts = ExtractionOptions(
                 depth_window=depth_window,
