@@ -189,3 +189,58 @@ def test_extracted_prediction_feeds_plan(extracted, tmp_path):
     assert res.exit_code == 0, res.output
     plan = _check_plan_follows(tmp_path / "p", np.array(json.loads(pred.read_text())["trajectory"]))
     assert plan["success"] and plan["fraction"] == 1.0
+
+
+def test_a_failing_plot_or_prediction_appends_nothing(recorded, extracted, tmp_path, monkeypatch):
+    """--plot FOLDER, or a --prediction whose write fails: before, the sample was appended
+    first and the command then failed (exit 2 with the data set changed); now nothing is
+    appended, the plot written is removed again and the message names the path."""
+    from predictor.prediction import Prediction
+
+    root, _ = recorded
+    ds = _copy(extracted[0], tmp_path)
+    before = _samples_text(ds)
+    files_before = sorted(p.relative_to(ds) for p in ds.rglob("*"))
+    (tmp_path / "adir").mkdir()
+    res = _extract(root, ds, "--plot", str(tmp_path / "adir"))
+    assert res.exit_code == 2 and "adir" in res.output and "folder" in res.output
+    assert _samples_text(ds) == before
+
+    def refuse(self, path):
+        raise OSError(f"{path}: disk full")
+
+    monkeypatch.setattr(Prediction, "save", refuse)
+    res = _extract(root, ds, "--prediction", str(tmp_path / "p.json"))
+    assert res.exit_code == 2 and "p.json: disk full" in res.output
+    assert _samples_text(ds) == before
+    assert sorted(p.relative_to(ds) for p in ds.rglob("*")) == files_before
+
+
+@pytest.mark.parametrize("value", ["nan", "-1"])
+def test_a_nan_or_negative_max_depth_change_is_refused(recorded, tmp_path, value):
+    """--max-depth-change nan / -1: before, taken silently as 0 (the step off) and a
+    trajectory appended; now exit 2 naming the flag, nothing written."""
+    root, _ = recorded
+    res = _extract(root, tmp_path / "ds", "--max-depth-change", value)
+    assert res.exit_code == 2 and "--max-depth-change" in res.output
+    assert not (tmp_path / "ds").exists()
+
+
+@pytest.mark.parametrize("flag", ["--intrinsics", "--camera-pose", None])
+def test_a_file_not_in_utf8_is_named(recorded, tmp_path, flag):
+    """--intrinsics / --camera-pose / the recording's camera_pose.json in another encoding:
+    before, 'UnicodeDecodeError: ... check the input file's format' naming no file; now the
+    message names the flag and the file."""
+    root, _ = recorded
+    bad = tmp_path / "latin1.json"
+    bad.write_bytes(b"\xff\xfe{")
+    if flag is None:
+        rec = Path(shutil.copytree(root / "rec", tmp_path / "rec"))
+        (rec / "camera_pose.json").write_bytes(bad.read_bytes())
+        args = ["extract", str(rec), "--boxes", str(root / "boxes.csv")]
+        res = runner.invoke(app, [*args, "--motion", "pull open", "--out", str(tmp_path / "d")])
+        assert res.exit_code == 2 and "camera_pose.json" in res.output
+    else:
+        res = _extract(root, tmp_path / "d", flag, str(bad))
+        assert res.exit_code == 2 and f"{flag} '{bad}'" in " ".join(res.output.split())
+    assert not (tmp_path / "d").exists()

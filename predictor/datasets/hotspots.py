@@ -80,6 +80,11 @@ ANNOTATIONS_FILE = "annotations.json"
 REPORT_FILE = "import_report.json"
 KERNEL_RATIO = 3.0  # data/epic.py: generate_heatmaps(annots, kernel_size=3.0, ...)
 SAMPLE_RATE = 10  # data/epic.py: every 10th frame, 6 fps
+MAX_FRAMES = 1024
+"""Largest T (frames per stored clip) an import writes (the paper: 16)."""
+MAX_CLIP_FRAMES = 100_000
+"""Largest number of frames a clip may read (``(stop - start) // sample_rate + 1``): EPIC's
+longest actions, every frame read, stay far below; more is a broken start / stop."""
 _TOP_KEYS = (
     "verbs",
     "nouns",
@@ -225,6 +230,30 @@ def _entries(data: Mapping[str, Any], key: str, need: tuple[str, ...], where: st
     return out
 
 
+def _int(value: Any) -> bool:
+    return isinstance(value, (int, np.integer)) and not isinstance(value, bool)
+
+
+def _number(value: Any) -> bool:
+    return (
+        isinstance(value, (int, float, np.integer, np.floating))
+        and not isinstance(value, bool)
+        and math.isfinite(float(value))
+    )
+
+
+def _safe_name(value: Any) -> bool:
+    """A relative path inside the layout: no absolute path, no '..' part, no empty name."""
+    if not isinstance(value, str) or not value.strip():
+        return False
+    parts = value.replace("\\", "/").split("/")
+    return not value.startswith(("/", "\\")) and ".." not in parts and ":" not in value
+
+
+MAX_HEATMAP_SIDE = 4096
+"""Largest side of a region image's annotated ``shape`` (EPIC: 456 x 256)."""
+
+
 def read_annotations(path: str | os.PathLike[str]) -> HotspotsAnnotations:
     """Read and check an interaction-hotspots ``annotations.json`` (a file or its folder).
 
@@ -254,8 +283,12 @@ def read_annotations(path: str | os.PathLike[str]) -> HotspotsAnnotations:
             f"{where}: missing key {missing[0]!r} (missing: {missing}); an interaction-hotspots "
             f"annotations.json has {list(_TOP_KEYS)}"
         )
-    verbs = tuple(str(v) for v in data["verbs"])
-    nouns = tuple(str(n) for n in data["nouns"])
+    for key in ("verbs", "nouns"):
+        names = data[key]
+        if not (isinstance(names, list) and all(isinstance(n, str) and n for n in names)):
+            raise AnnotationFormatError(f"{where}: {key!r} must be a list of names (strings)")
+    verbs = tuple(data["verbs"])
+    nouns = tuple(data["nouns"])
     clips: dict[str, tuple[Mapping[str, Any], ...]] = {}
     for key in ("train_clips", "test_clips"):
         entries = _entries(data, key, _CLIP_KEYS, where)
@@ -265,6 +298,15 @@ def read_annotations(path: str | os.PathLike[str]) -> HotspotsAnnotations:
             e["noun_name"] = _name(e["noun"], nouns, w, "noun")
             if not (isinstance(e["start"], int) and isinstance(e["stop"], int)):
                 raise AnnotationFormatError(f"{w}: start and stop must be frame numbers")
+            if not 0 <= e["start"] <= e["stop"]:
+                raise AnnotationFormatError(
+                    f"{w}: start {e['start']} and stop {e['stop']} must be frame numbers with "
+                    "0 <= start <= stop"
+                )
+            if not _safe_name(e["v_id"]):
+                raise AnnotationFormatError(
+                    f"{w}: v_id {e['v_id']!r} must be a video name like 'P01_01' (no path)"
+                )
         clips[key] = tuple(entries)
     inactive_raw = data["inactive_images"]
     if not isinstance(inactive_raw, Mapping):
@@ -274,9 +316,16 @@ def read_annotations(path: str | os.PathLike[str]) -> HotspotsAnnotations:
         entries = _entries({noun: items}, noun, _INACTIVE_KEYS, f"{where}: inactive_images")
         for i, e in enumerate(entries):
             box = e["box"]
-            if not (isinstance(box, (list, tuple)) and len(box) == 4):
+            w = f"{where}: inactive_images[{noun!r}][{i}]"
+            if not (isinstance(box, (list, tuple)) and len(box) == 4 and all(map(_number, box))):
                 raise AnnotationFormatError(
-                    f"{where}: inactive_images[{noun!r}][{i}] box must be [x1, y1, x2, y2]"
+                    f"{w} box {box!r} must be [x1, y1, x2, y2], four finite numbers [px]"[:400]
+                )
+            if not (_int(e["f_id"]) and e["f_id"] >= 0):
+                raise AnnotationFormatError(f"{w}: f_id {e['f_id']!r} must be a frame number")
+            if not _safe_name(e["v_id"]):
+                raise AnnotationFormatError(
+                    f"{w}: v_id {e['v_id']!r} must be a video name like 'P01_01' (no path)"
                 )
         inactive[str(noun)] = tuple(entries)
     images: dict[str, tuple[Mapping[str, Any], ...]] = {}
@@ -285,6 +334,31 @@ def read_annotations(path: str | os.PathLike[str]) -> HotspotsAnnotations:
         for i, e in enumerate(entries):
             w = f"{where}: {key}[{i}]"
             e["verb_name"] = _name(e["verb"], verbs, w, "verb")
+            image = e["image"]
+            first = image[0] if isinstance(image, list) and image else image
+            if not _safe_name(first):
+                raise AnnotationFormatError(
+                    f"{w}: image {image!r} must be a file name under images/ (or a list whose "
+                    "first item is one), without '..' or an absolute path"[:400]
+                )
+            pts = e["points"]
+            if not (
+                isinstance(pts, list)
+                and all(isinstance(q, list) and len(q) == 2 and all(map(_number, q)) for q in pts)
+            ):
+                raise AnnotationFormatError(
+                    f"{w}: points {pts!r} must be a list of [x, y] finite numbers [px]"[:400]
+                )
+            shape = e["shape"]
+            if not (
+                isinstance(shape, list)
+                and len(shape) == 2
+                and all(_number(v) and v == int(v) and 1 <= v <= MAX_HEATMAP_SIDE for v in shape)
+            ):
+                raise AnnotationFormatError(
+                    f"{w}: shape {shape!r} must be [width, height], whole numbers of "
+                    f"1..{MAX_HEATMAP_SIDE} px"[:400]
+                )
             if e.get("noun") is not None:
                 e["noun_name"] = _name(e["noun"], nouns, w, "noun")
         images[key] = tuple(entries)
@@ -404,6 +478,20 @@ def _open_rgb(path: Path) -> np.ndarray:
         return np.asarray(im.convert("RGB"), dtype=np.uint8).copy()
 
 
+def _unreadable_frame(paths: Sequence[Path]) -> str | None:
+    """Why the first of ``paths`` that is not an image file is not (its header is read, not
+    its pixels: the frames are copied as they are); ``None`` when all are."""
+    from PIL import Image
+
+    for f in dict.fromkeys(paths):
+        try:
+            with Image.open(f) as im:
+                im.size  # noqa: B018 - the header is parsed by open; size proves it
+        except (OSError, Image.DecompressionBombError) as exc:
+            return f"clip frame {f.name} is not a readable image ({exc})"
+    return None
+
+
 def _crop(root: Path, entry: Mapping[str, Any], expand: float) -> np.ndarray:
     """The box crop of an inactive image (``expand``: fraction of the box added around it,
     split evenly, clipped to the image, as Hotspots' ``expand_box``; 0: the box itself)."""
@@ -473,7 +561,8 @@ def import_hotspots(
 
     Args:
         root: the folder of the layout (frames, detection images, images, annotations.json).
-        out: the data set folder to create (must not hold one).
+        out: the data set folder to create (absent or an empty folder); it is written in a
+            hidden folder beside it and renamed at the end, so a failure leaves none.
         demonstrations: trajectories by motion to attach (``None``: samples without
             trajectories, each counted under ``no_demonstration``).
         annotations: the annotations file if not ``<root>/annotations.json``.
@@ -491,14 +580,108 @@ def import_hotspots(
 
     Raises:
         AnnotationFormatError: the annotations are of another layout.
+        DatasetError: an option out of range, or ``out`` holds files.
         MissingFramesError: (``strict``) a clip's frames are missing; lists them.
         DatasetError: (``strict``) an entry without a motion, or unreadable.
     """
+    import shutil
+    import tempfile
+
+    _check_options(
+        frames=frames, seed=seed, sample_rate=sample_rate, expand=expand, max_clips=max_clips
+    )
+    base = Path(root)
+    ann = read_annotations(annotations if annotations is not None else base)
+    for key in ("train_clips", "test_clips"):
+        for i, e in enumerate(getattr(ann, key)):
+            n = (int(e["stop"]) - int(e["start"])) // int(sample_rate) + 1
+            if n > MAX_CLIP_FRAMES:
+                raise AnnotationFormatError(
+                    f"{ann.path}: {key}[{i}] (start {e['start']}, stop {e['stop']}) reads {n} "
+                    f"frames at sample rate {sample_rate}, more than {MAX_CLIP_FRAMES}; check "
+                    "its start and stop"
+                )
+    target = Path(out)
+    if (target / "dataset.json").exists():
+        raise DatasetError(f"{target / 'dataset.json'} already exists; pick a new --out folder")
+    if target.exists() and (not target.is_dir() or any(target.iterdir())):
+        raise DatasetError(
+            f"{target} exists and is not an empty folder; the import writes a new data set "
+            "folder: pick another --out"
+        )
+    target.parent.mkdir(parents=True, exist_ok=True)
+    # Everything goes to a hidden folder beside OUT, renamed to OUT at the end: a failure
+    # (strict, a bad entry, Ctrl-C) leaves no half-written data set.
+    stage = Path(tempfile.mkdtemp(dir=target.parent, prefix=f".tmp-{target.name}-"))
+    try:
+        report = _import(
+            base,
+            stage,
+            ann,
+            demonstrations=demonstrations,
+            frames=frames,
+            seed=seed,
+            sample_rate=sample_rate,
+            expand=expand,
+            strict=strict,
+            max_clips=max_clips,
+            name=name,
+            out_name=str(out),
+        )
+        if target.exists():
+            target.rmdir()
+        os.replace(stage, target)
+    except BaseException:
+        shutil.rmtree(stage, ignore_errors=True)
+        raise
+    return report
+
+
+def _check_options(
+    *, frames: Any, seed: Any, sample_rate: Any, expand: Any, max_clips: Any
+) -> None:
+    def whole(value: Any) -> bool:
+        return isinstance(value, (int, np.integer)) and not isinstance(value, bool)
+
+    if not (whole(frames) and 1 <= frames <= MAX_FRAMES):
+        raise DatasetError(f"frames={frames!r} must be a whole number within 1..{MAX_FRAMES}")
+    if not (whole(sample_rate) and sample_rate >= 1):
+        raise DatasetError(
+            f"sample_rate={sample_rate!r} must be a whole number >= 1 (read every n-th clip "
+            f"frame; Hotspots: {SAMPLE_RATE})"
+        )
+    if not (whole(seed) and seed >= 0):
+        raise DatasetError(f"seed={seed!r} must be a whole number >= 0")
+    if not (whole(max_clips) and max_clips >= 0):
+        raise DatasetError(f"max_clips={max_clips!r} must be a whole number >= 0 (0: all)")
+    try:
+        ok = math.isfinite(float(expand)) and float(expand) >= 0
+    except (TypeError, ValueError):
+        ok = False
+    if not ok:
+        raise DatasetError(
+            f"expand={expand!r} must be a finite box fraction >= 0 (0: the box itself)"
+        )
+
+
+def _import(
+    base: Path,
+    out: Path,
+    ann: HotspotsAnnotations,
+    *,
+    demonstrations: Demonstrations | None,
+    frames: int,
+    seed: int,
+    sample_rate: int,
+    expand: float,
+    strict: bool,
+    max_clips: int,
+    name: str,
+    out_name: str,
+) -> ImportReport:
     from predictor import dataset as ds
     from predictor.vocabulary import ACTIONS, MOTIONS, motion_for
 
-    base = Path(root)
-    ann = read_annotations(annotations if annotations is not None else base)
     demos = demonstrations or Demonstrations({}, source="none")
     actions = tuple(dict.fromkeys((*ann.verbs, *ACTIONS)))
     ds.create_dataset(
@@ -575,6 +758,11 @@ def import_hotspots(
                     )
                     continue
                 chosen = [paths[k] for k in frame_indices(len(paths), frames)]
+                bad_frame = _unreadable_frame(chosen)
+                if bad_frame is not None:
+                    unreadable.append({"entry": label, "reason": bad_frame})
+                    problem("read", f"{label}: {bad_frame}")
+                    continue
                 rng = np.random.default_rng([int(seed), counter])
                 positive = negative = neg_noun = None
                 pos_ref: Any = None
@@ -687,7 +875,7 @@ def import_hotspots(
                 imported[key] += 1
                 with_traj[key] += traj is not None
     report = ImportReport(
-        out=str(out),
+        out=out_name,
         imported=imported,
         with_trajectory={k: int(v) for k, v in with_traj.items()},
         no_motion=no_motion,

@@ -51,6 +51,14 @@ def _unique_id(existing: set[str], base: str) -> str:
     return f"{base}-{k}"
 
 
+def _read_text(flag: str, path: Path) -> str:
+    try:
+        return Path(path).read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
+        fail(f"{flag} {str(path)!r}: cannot read it ({reason}); give a UTF-8 JSON file")
+
+
 def _jsonable(value: Any) -> Any:
     import numpy as np
 
@@ -145,14 +153,29 @@ def register(app: typer.Typer) -> None:
         from predictor.vocabulary import default_vocabulary
 
         name, act, obj, _known = _labels(motion, action, object_)
+        if not max_depth_change >= 0:  # NaN too
+            fail(
+                f"--max-depth-change {max_depth_change} must be a relative change >= 0 (the "
+                "paper: 0.1; 0 turns the step off)"
+            )
+        for flag, target in (("--plot", plot), ("--prediction", prediction)):
+            if target is not None and target.is_dir():
+                fail(f"{flag} {str(target)!r} is a folder; give a file path")
+            if target is not None and any(p.exists() and not p.is_dir() for p in target.parents):
+                fail(f"{flag} {str(target)!r}: a parent of it is a file, not a folder")
         try:
             cam = None
             if intrinsics is not None:
-                cam = Intrinsics.from_json(Path(intrinsics).read_text(encoding="utf-8"))
+                cam = Intrinsics.from_json(_read_text("--intrinsics", intrinsics))
             rec = load_recording(recording, cam)
             pose = None
             if camera_pose is not None:
-                pose = as_pose_matrix(json.loads(Path(camera_pose).read_text(encoding="utf-8")))
+                text = _read_text("--camera-pose", camera_pose)
+                try:
+                    data = json.loads(text)
+                except json.JSONDecodeError as exc:
+                    fail(f"--camera-pose {str(camera_pose)!r}: not valid JSON ({exc})")
+                pose = as_pose_matrix(data, f"--camera-pose {camera_pose}")
             hand = load_hand_boxes(boxes)
             opts = ExtractionOptions(
                 depth_window=depth_window,
@@ -222,26 +245,45 @@ def register(app: typer.Typer) -> None:
                 pred = Prediction(
                     trajectory=ex.trajectory, command=command, source=f"extraction:{recording}"
                 )
-            if not ds_exists:
-                vocab = default_vocabulary()
-                create_dataset(
-                    out,
-                    image_size=rec.depth.shape[1:],
-                    actions=tuple(dict.fromkeys((*vocab.actions, act))),
-                    objects=tuple(dict.fromkeys((*vocab.objects, obj))),
-                    motions=tuple(dict.fromkeys((*vocab.motion_names, name))),
-                    name=out.name,
-                    description="demonstrations extracted by irmt extract (Section IV.B)",
-                    exist_ok=True,
-                )
-            stored = append_sample(out, sample, trajectory=ex.trajectory)
+            # The plot and the prediction first, then the sample: if anything fails, the
+            # files written are put back as they were and nothing is appended.
+            plot_path = plot if plot is not None else out / "plots" / f"{sid}.png"
+            outputs: list[tuple[Path, Any]] = [
+                (plot_path, lambda: write_bytes_atomic(plot_path, png))
+            ]
+            if pred is not None:
+                outputs.append((Path(prediction), lambda: pred.save(prediction)))
+            previous: list[tuple[Path, bytes | None]] = []
+            try:
+                for path, write in outputs:
+                    old = path.read_bytes() if path.is_file() else None
+                    write()
+                    previous.append((path, old))
+                if not ds_exists:
+                    vocab = default_vocabulary()
+                    create_dataset(
+                        out,
+                        image_size=rec.depth.shape[1:],
+                        actions=tuple(dict.fromkeys((*vocab.actions, act))),
+                        objects=tuple(dict.fromkeys((*vocab.objects, obj))),
+                        motions=tuple(dict.fromkeys((*vocab.motion_names, name))),
+                        name=out.name,
+                        description="demonstrations extracted by irmt extract (Section IV.B)",
+                        exist_ok=True,
+                    )
+                stored = append_sample(out, sample, trajectory=ex.trajectory)
+            except BaseException:
+                for path, old in reversed(previous):
+                    if old is None:
+                        path.unlink(missing_ok=True)
+                    else:
+                        write_bytes_atomic(path, old)
+                raise
         except (PredictionError, OSError, json.JSONDecodeError) as exc:
             fail(str(exc))
-        plot_path = plot if plot is not None else out / "plots" / f"{stored.id}.png"
-        write_bytes_atomic(plot_path, png)
         files = [out / stored.trajectory, plot_path]
         if pred is not None:
-            files.append(pred.save(prediction))
+            files.append(Path(prediction))
         _summary_extract(ex, stored, files)
 
     motions = typer.Typer(
