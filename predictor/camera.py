@@ -125,6 +125,11 @@ def _as_float(name: str, value: Any) -> float:
     return out
 
 
+#: The largest focal length an Intrinsics takes, as a multiple of the image's longer side
+#: (a field of view of 0.057°; long telephoto lenses stay below 100).
+MAX_FOCAL_RATIO = 1000.0
+
+
 @dataclass(frozen=True)
 class Intrinsics:
     """Pinhole intrinsics with lens distortion, as OpenCV's plumb-bob writes them.
@@ -171,6 +176,16 @@ class Intrinsics:
                     f"Intrinsics {name}={value!r} is not a positive whole number of pixels."
                 )
             object.__setattr__(self, name, int(value))
+        side = max(self.width, self.height)
+        for name in ("fx", "fy"):  # fx = 1e300 "works", every ray then leaves along the axis
+            value = getattr(self, name)
+            if value > MAX_FOCAL_RATIO * side:
+                fov = math.degrees(2 * math.atan(0.5 / MAX_FOCAL_RATIO))
+                raise InvalidIntrinsicsError(
+                    f"Intrinsics {name}={value!r} px on a {self.width}×{self.height} image: a"
+                    f" field of view under {fov:.2g}° (more than {MAX_FOCAL_RATIO:g} × the"
+                    " image side); check the units, pixels"
+                )
         model = self.distortion_model
         if model not in DISTORTION_MODELS:
             raise InvalidIntrinsicsError(

@@ -30,6 +30,19 @@ def test_non_positive_focal_length_names_the_value(name, value):
     assert isinstance(info.value, PredictionError)
 
 
+@pytest.mark.parametrize("name,value", [("fx", 1e300), ("fy", 640_001.0)])
+def test_absurd_focal_length_names_the_value(name, value):
+    """fx = 1e300 was taken (every ray along the optical axis, a trajectory extracted from a
+    meaningless camera, exit 0); above 1000 x the image's longer side it is refused."""
+    kwargs = dict(fx=600.0, fy=600.0, cx=320.0, cy=240.0, width=640, height=480)
+    kwargs[name] = value
+    with pytest.raises(InvalidIntrinsicsError) as info:
+        Intrinsics(**kwargs)
+    assert f"{name}={value!r}" in str(info.value) and "check the units" in str(info.value)
+    kwargs[name] = 640_000.0  # exactly 1000 x 640: still a camera (a 0.057° field of view)
+    assert Intrinsics(**kwargs).fx > 0
+
+
 @pytest.mark.parametrize(
     "model,coeffs",
     [
