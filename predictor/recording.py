@@ -23,6 +23,13 @@ read by :func:`load_recording`:
 (T, H, W, 3) uint8, ``intrinsics`` (the JSON text), optional ``depth_scale``, ``camera_pose``
 (4×4) and ``timestamps`` (T,).
 
+**A rosbag2 bag** (sqlite3 or MCAP storage; see :mod:`predictor.rosbag`): a bag folder (with
+``metadata.yaml``) or a single ``.mcap`` file, holding a depth topic (``sensor_msgs/msg/Image``,
+``16UC1`` / ``mono16`` millimetres or ``32FC1`` metres; picked automatically when it is the
+only one), optionally a colour topic (``rgb8`` / ``bgr8``) and a ``sensor_msgs/msg/CameraInfo``
+topic (the intrinsics). Frame ``i`` is the ``i``-th depth message in recording order;
+timestamps are the header stamps; a ``camera_pose.json`` in the bag folder is read too.
+
 Hand boxes (:func:`load_hand_boxes`) are ``(frame, x1, y1, x2, y2, score)`` rows in pixel edge
 coordinates (a detector's convention: the top-left corner of pixel (0, 0) is (0, 0)), from a
 CSV file with that header (``score`` optional, default 1) or a JSON file holding a list of
@@ -229,13 +236,34 @@ class Recording:
 # ------------------------------------------------------------------------- reading and writing
 
 
-def load_recording(path: str | os.PathLike[str], intrinsics: Intrinsics | None = None) -> Recording:
-    """Read a recording folder or ``.npz`` (see the module docstring).
+def load_recording(
+    path: str | os.PathLike[str],
+    intrinsics: Intrinsics | None = None,
+    *,
+    depth_topic: str | None = None,
+    color_topic: str | None = None,
+    info_topic: str | None = None,
+) -> Recording:
+    """Read a recording folder, ``.npz`` or rosbag2 bag (see the module docstring).
 
-    ``intrinsics`` overrides the recording's own (then ``intrinsics.json`` may be absent).
+    ``intrinsics`` overrides the recording's own (then ``intrinsics.json`` may be absent, or a
+    bag need not hold a CameraInfo topic). ``depth_topic``, ``color_topic`` and ``info_topic``
+    choose a bag's topics (:mod:`predictor.rosbag`); they apply to bags only.
     """
+    from predictor.rosbag import is_rosbag, load_rosbag
+
     p = Path(path)
+    topics = {"depth_topic": depth_topic, "color_topic": color_topic, "info_topic": info_topic}
     try:
+        if is_rosbag(p):
+            return load_rosbag(p, intrinsics, **topics)
+        given = [k for k, v in topics.items() if v is not None]
+        if given:
+            flags = ", ".join("--" + k.replace("_", "-") for k in given)
+            raise RecordingError(
+                f"recording {str(p)!r} is not a rosbag2 bag (a folder with metadata.yaml, or "
+                f"an .mcap file); {flags} apply to bags only: leave them out"
+            )
         if p.is_dir():
             return _load_folder(p, intrinsics)
         if p.suffix == ".npz" and p.is_file():
@@ -247,8 +275,14 @@ def load_recording(path: str | os.PathLike[str], intrinsics: Intrinsics | None =
         ) from exc
     if not p.exists():
         raise RecordingError(f"recording {str(p)!r} does not exist")
+    if p.suffix.lower() == ".db3" and (p.parent / "metadata.yaml").is_file():
+        raise RecordingError(
+            f"recording {str(p)!r} is one file of a rosbag2 bag; give the bag folder "
+            f"{str(p.parent)!r} (with its metadata.yaml)"
+        )
     raise RecordingError(
-        f"recording {str(p)!r} is neither a folder (depth/*.png + intrinsics.json) nor a .npz"
+        f"recording {str(p)!r} is neither a folder (depth/*.png + intrinsics.json), a .npz nor "
+        "a rosbag2 bag (a folder with metadata.yaml, or an .mcap file)"
     )
 
 
