@@ -80,7 +80,10 @@ def register(app: typer.Typer) -> None:
             Path,
             typer.Argument(
                 metavar="RECORDING",
-                help="A recording folder (depth/*.png, intrinsics.json) or .npz.",
+                help="A recording folder (depth/*.png, intrinsics.json), a .npz, or a rosbag2 "
+                "bag (a folder with metadata.yaml, sqlite3 or MCAP, or one .mcap file): its "
+                "sensor_msgs/Image depth topic (16UC1/mono16 mm or 32FC1 m), CameraInfo "
+                "intrinsics and header stamps; frame i = the i-th depth message.",
             ),
         ],
         boxes: Annotated[
@@ -104,6 +107,27 @@ def register(app: typer.Typer) -> None:
         ] = None,
         depth_scale: Annotated[
             float | None, typer.Option(help="Depth scale [m/unit] (default: the recording's).")
+        ] = None,
+        depth_topic: Annotated[
+            str | None,
+            typer.Option(
+                help="rosbag2 only: the depth Image topic (default: the only one with a depth "
+                "encoding, 16UC1, mono16 or 32FC1)."
+            ),
+        ] = None,
+        color_topic: Annotated[
+            str | None,
+            typer.Option(
+                help="rosbag2 only: a colour Image topic (rgb8/bgr8) registered to the depth, "
+                "paired by index (default: none read)."
+            ),
+        ] = None,
+        info_topic: Annotated[
+            str | None,
+            typer.Option(
+                help="rosbag2 only: the CameraInfo topic of the depth stream (default: the only "
+                "one, or the camera_info beside the depth topic); ignored with --intrinsics."
+            ),
         ] = None,
         depth_window: Annotated[int, typer.Option(help="Depth median window [px].")] = 5,
         min_depth: Annotated[float, typer.Option(help="Nearest valid depth [m].")] = 0.1,
@@ -134,7 +158,12 @@ def register(app: typer.Typer) -> None:
     ) -> None:
         """Extract the hand trajectory of a demonstration (Section IV.B) and append it, with its
         motion label, to a data set; writes a PNG of the raw centres, the kept ones and the
-        final trajectory. Nothing is appended when anything fails (exit code 2)."""
+        final trajectory. Nothing is appended when anything fails (exit code 2).
+
+        RECORDING may be a rosbag2 bag (e.g. from realsense-ros): the depth topic is found by
+        its encoding (or --depth-topic), the intrinsics come from its CameraInfo topic (or
+        --intrinsics), the times from the header stamps; the camera pose from camera_pose.json
+        in the bag folder or --camera-pose."""
         from predictor.camera import Intrinsics
         from predictor.command import Command
         from predictor.dataset import (
@@ -167,7 +196,13 @@ def register(app: typer.Typer) -> None:
             cam = None
             if intrinsics is not None:
                 cam = Intrinsics.from_json(_read_text("--intrinsics", intrinsics))
-            rec = load_recording(recording, cam)
+            rec = load_recording(
+                recording,
+                cam,
+                depth_topic=depth_topic,
+                color_topic=color_topic,
+                info_topic=info_topic,
+            )
             pose = None
             if camera_pose is not None:
                 text = _read_text("--camera-pose", camera_pose)
