@@ -85,7 +85,8 @@ def load_rosbag(
         reader.open()
     except Exception as exc:  # AnyReaderError, sqlite / mcap / yaml errors of a damaged bag
         raise RecordingError(
-            f"cannot read rosbag2 bag {bag!r}: {exc}; it is truncated or not a rosbag2 bag "
+            f"cannot read rosbag2 bag {bag!r}: {str(exc).rstrip('.')}; it is truncated or not "
+            "a rosbag2 bag "
             "(re-record or re-copy it; a sqlite3 bag missing its metadata can be repaired with "
             "'ros2 bag reindex')"
         ) from exc
@@ -97,7 +98,8 @@ def load_rosbag(
         raise RecordingError(f"rosbag2 bag {bag!r}: {exc}") from exc
     except Exception as exc:  # a message that does not deserialize, a chunk that does not read
         raise RecordingError(
-            f"cannot read rosbag2 bag {bag!r}: {type(exc).__name__}: {exc}; the bag is "
+            f"cannot read rosbag2 bag {bag!r}: {type(exc).__name__}: {str(exc).rstrip('.')}; "
+            "the bag is "
             "truncated or damaged (re-record or re-copy it)"
         ) from exc
     finally:
