@@ -130,18 +130,16 @@ def _count(reader: Any, topic: str) -> int:
 def _pick_depth(reader: Any, bag: str, depth_topic: str | None) -> tuple[str, Any]:
     topics = reader.topics
     if depth_topic is not None:
-        if depth_topic not in topics:
-            raise RecordingError(
-                f"rosbag2 bag {bag!r} has no topic {depth_topic!r} (--depth-topic); its topics: "
-                f"{_topics_text(topics)}"
-            )
-        first = _check_image_topic(reader, bag, depth_topic, "--depth-topic")
-        if first.encoding not in DEPTH_ENCODINGS:
-            raise RecordingError(
-                f"rosbag2 bag {bag!r}: depth topic {depth_topic!r} has encoding "
-                f"{first.encoding!r}; irmt reads depth as {', '.join(DEPTH_ENCODINGS)} (16UC1 and "
-                "mono16 in millimetres, 32FC1 in metres); choose the depth topic with --depth-topic"
-            )
+        first = _named_image_topic(
+            reader,
+            bag,
+            depth_topic,
+            "--depth-topic",
+            "depth",
+            DEPTH_ENCODINGS,
+            " (16UC1 and mono16 in millimetres, 32FC1 in metres); choose the depth topic with"
+            " --depth-topic",
+        )
         return depth_topic, first
     images = [t for t, info in sorted(topics.items()) if info.msgtype == IMAGE]
     described, candidates = [], []
@@ -170,6 +168,32 @@ def _pick_depth(reader: Any, bag: str, depth_topic: str | None) -> tuple[str, An
     raise RecordingError(
         f"rosbag2 bag {bag!r} has several depth topics: {names}; choose one with --depth-topic"
     )
+
+
+def _named_image_topic(
+    reader: Any,
+    bag: str,
+    topic: str,
+    flag: str,
+    kind: str,
+    encodings: tuple[str, ...],
+    hint: str,
+) -> Any:
+    """The first message of the Image ``topic`` the user named with ``flag``, checked: the
+    topic is in the bag, an Image with messages, and its encoding one of ``encodings`` (else
+    RecordingError naming the bag, the topic, the ``kind`` of stream and ``hint``)."""
+    if topic not in reader.topics:
+        raise RecordingError(
+            f"rosbag2 bag {bag!r} has no topic {topic!r} ({flag}); its topics: "
+            f"{_topics_text(reader.topics)}"
+        )
+    first = _check_image_topic(reader, bag, topic, flag)
+    if first.encoding not in encodings:
+        raise RecordingError(
+            f"rosbag2 bag {bag!r}: {kind} topic {topic!r} has encoding {first.encoding!r}; irmt"
+            f" reads {kind} as {', '.join(encodings)}{hint}"
+        )
+    return first
 
 
 def _check_image_topic(reader: Any, bag: str, topic: str, flag: str) -> Any:
@@ -334,17 +358,9 @@ def _read(
 
     ctopic, ccount = None, 0
     if color_topic is not None:
-        if color_topic not in reader.topics:
-            raise RecordingError(
-                f"rosbag2 bag {bag!r} has no topic {color_topic!r} (--color-topic); its topics: "
-                f"{_topics_text(reader.topics)}"
-            )
-        cfirst = _check_image_topic(reader, bag, color_topic, "--color-topic")
-        if cfirst.encoding not in COLOR_ENCODINGS:
-            raise RecordingError(
-                f"rosbag2 bag {bag!r}: colour topic {color_topic!r} has encoding "
-                f"{cfirst.encoding!r}; irmt reads colour as {', '.join(COLOR_ENCODINGS)}"
-            )
+        cfirst = _named_image_topic(
+            reader, bag, color_topic, "--color-topic", "colour", COLOR_ENCODINGS, ""
+        )
         ch, cw = _check_size(bag, color_topic, 0, cfirst)
         ccount = _count(reader, color_topic)
         if (ch, cw) != (h, w) or ccount != count:
