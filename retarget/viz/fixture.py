@@ -70,14 +70,38 @@ def plan_fixture(plan: Mapping[str, Any]) -> Any:
         return None
 
 
+def primitive_object(kind: str, size: Any) -> tuple[Any, np.ndarray]:
+    """The meshcat geometry of a box (full sides [m]), cylinder (radius, length, along z) or
+    sphere (radius), and the transform (4, 4) that puts it in the shape's own frame."""
+    size = [float(v) for v in size]
+    if kind == "box":
+        return mg.Box(size), np.eye(4)
+    if kind == "cylinder":
+        return mg.Cylinder(size[1], size[0]), _Y_TO_Z
+    return mg.Sphere(size[0]), np.eye(4)
+
+
+def primitive_half(kind: str, size: Any) -> np.ndarray:
+    """(3,) [m] the half extents of such a shape's bounding box in its own frame."""
+    size = np.asarray(size, float)
+    if kind == "box":
+        return size / 2
+    if kind == "cylinder":
+        return np.array([size[0], size[0], size[1] / 2])
+    return np.full(3, size[0])
+
+
+def box_corners(half: np.ndarray, pose: np.ndarray, centre: Any = (0.0, 0.0, 0.0)) -> np.ndarray:
+    """(8, 3) the corners of the box of ``half`` extents about ``centre`` (its frame), placed
+    by ``pose`` (4, 4)."""
+    c = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * half
+    return (c + np.asarray(centre, float)) @ pose[:3, :3].T + pose[:3, 3]
+
+
 def _shape_object(shape: Any) -> tuple[Any, np.ndarray]:
     """The meshcat geometry of a fixture shape and its transform in the body frame."""
-    size = [float(v) for v in shape.size]
-    if shape.kind == "box":
-        return mg.Box(size), shape.origin
-    if shape.kind == "cylinder":
-        return mg.Cylinder(size[1], size[0]), np.asarray(shape.origin) @ _Y_TO_Z
-    return mg.Sphere(size[0]), shape.origin
+    geom, inner = primitive_object(shape.kind, shape.size)
+    return geom, np.asarray(shape.origin, float) @ inner
 
 
 def _color(body: Any, shape: Any, support: bool) -> int:
@@ -91,15 +115,7 @@ def _color(body: Any, shape: Any, support: bool) -> int:
 
 
 def _corners(shape: Any, pose: np.ndarray) -> np.ndarray:
-    size = np.asarray(shape.size, float)
-    if shape.kind == "box":
-        half = size / 2
-    elif shape.kind == "cylinder":
-        half = np.array([size[0], size[0], size[1] / 2])
-    else:
-        half = np.full(3, size[0])
-    c = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * half
-    return c @ pose[:3, :3].T + pose[:3, 3]
+    return box_corners(primitive_half(shape.kind, shape.size), pose)
 
 
 def draw_fixture(node: Any, fixture: Any, q: Mapping[str, Any] | None = None) -> np.ndarray:

@@ -14,7 +14,7 @@ from typing import Any
 import meshcat.geometry as mg
 import numpy as np
 
-from .fixture import _Y_TO_Z  # meshcat's cylinders run along y, an obstacle's along z
+from .fixture import box_corners, primitive_half, primitive_object
 
 __all__ = ["OBSTACLE_COLOR", "OBSTACLE_OPACITY", "draw_obstacles", "plan_obstacles"]
 
@@ -61,22 +61,16 @@ def draw_obstacles(node: Any, obstacles: Sequence[Any], resolution: float = 0.00
         child = node["obstacles"][ob.name]
         child.set_object(geom, material)
         child.set_transform(pose @ inner)
-        box = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], float)
-        corners.append((centre + box * half) @ pose[:3, :3].T + pose[:3, 3])
+        corners.append(box_corners(half, pose, centre))
     return np.vstack(corners) if corners else np.zeros((0, 3))
 
 
 def _geometry(ob: Any, resolution: float):
     """(meshcat geometry, its transform in the obstacle frame, the half extents and centre of
     its bounding box in that frame), or None for an unreadable mesh."""
-    s = [float(v) for v in ob.size]
-    if ob.kind == "box":
-        half = np.asarray(s) / 2
-        return mg.Box(s), np.eye(4), half, np.zeros(3)
-    if ob.kind == "cylinder":
-        return mg.Cylinder(s[1], s[0]), _Y_TO_Z, np.array([s[0], s[0], s[1] / 2]), np.zeros(3)
-    if ob.kind == "sphere":
-        return mg.Sphere(s[0]), np.eye(4), np.full(3, s[0]), np.zeros(3)
+    if ob.kind != "mesh":
+        geom, inner = primitive_object(ob.kind, ob.size)
+        return geom, inner, primitive_half(ob.kind, ob.size), np.zeros(3)
     from .meshes import CompactMesh, _compact
 
     scale = tuple(float(v) for v in ob.scale)
