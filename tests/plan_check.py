@@ -69,18 +69,6 @@ def tool_poses(plan: Mapping[str, Any], q_rows: np.ndarray) -> list[pin.SE3]:
     return out
 
 
-def _dense(t: np.ndarray, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
-    """Cubic Hermite points between the samples (the samples themselves included)."""
-    s = np.linspace(0.0, 1.0, SUB_STEPS, endpoint=False)
-    h00, h10 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s
-    h01, h11 = -2 * s**3 + 3 * s**2, s**3 - s**2
-    dt = np.diff(t)[:, None, None]
-    a, b, va, vb = q[:-1, None], q[1:, None], qd[:-1, None], qd[1:, None]
-    pts = h00[None, :, None] * a + h10[None, :, None] * dt * va
-    pts = pts + h01[None, :, None] * b + h11[None, :, None] * dt * vb
-    return np.vstack([pts.reshape(-1, q.shape[1]), q[-1:]])
-
-
 def _hermite_at(t: np.ndarray, q: np.ndarray, qd: np.ndarray, T: np.ndarray) -> np.ndarray:
     """The cubic Hermite through the samples (t, q, qd), at the times ``T``."""
     i = np.clip(np.searchsorted(t, T, side="right") - 1, 0, len(t) - 2)
@@ -89,6 +77,13 @@ def _hermite_at(t: np.ndarray, q: np.ndarray, qd: np.ndarray, T: np.ndarray) -> 
     h00, h10 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s
     h01, h11 = -2 * s**3 + 3 * s**2, s**3 - s**2
     return h00 * q[i] + h10 * h * qd[i] + h01 * q[i + 1] + h11 * h * qd[i + 1]
+
+
+def _dense(t: np.ndarray, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+    """Cubic Hermite points between the samples (the samples themselves included)."""
+    s = np.linspace(0.0, 1.0, SUB_STEPS, endpoint=False)
+    T = (t[:-1, None] + s[None, :] * np.diff(t)[:, None]).ravel()
+    return np.vstack([_hermite_at(t, q, qd, T), q[-1:]])
 
 
 def _polyline_distance(points: np.ndarray, corners: np.ndarray) -> np.ndarray:
