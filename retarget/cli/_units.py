@@ -47,12 +47,7 @@ def parse_angle(text: str, option: str = "--bearing") -> float:
         ) from None
     if not math.isfinite(value):
         raise AngleInputError(f"{option} {text!r}: the angle must be finite")
-    if abs(value * scale) > MAX_ANGLE:  # 1e300 "works", every digit lost in the cosine
-        raise AngleInputError(
-            f"{option} {text!r}: more than a full turn; give an angle within -360..360 deg"
-            " (-6.28..6.28 rad)"
-        )
-    return value * scale
+    return _within_a_turn((value * scale,), text, option)[0]
 
 
 def parse_angles(text: str, option: str = "--bearings") -> tuple[float, ...]:
@@ -67,9 +62,16 @@ def parse_angles(text: str, option: str = "--bearings") -> tuple[float, ...]:
         raise AngleInputError(
             f"{option} {text!r}: {exc}; angles are degrees (-30:30:15, 30deg) or radians (0.5rad)"
         ) from None
-    if any(abs(v) > MAX_ANGLE for v in values):  # as parse_angle: the cosine loses every digit
+    return _within_a_turn(values, text, option)
+
+
+def _within_a_turn(values: tuple[float, ...], text: str, option: str) -> tuple[float, ...]:
+    """``values`` [rad], each within one turn either way (1e300 "works", every digit lost in
+    the cosine); else AngleInputError naming ``option`` and its ``text``."""
+    if any(abs(v) > MAX_ANGLE for v in values):
+        many = "angles" if len(values) > 1 else "an angle"
         raise AngleInputError(
-            f"{option} {text!r}: more than a full turn; give angles within -360..360 deg"
+            f"{option} {text!r}: more than a full turn; give {many} within -360..360 deg"
             " (-6.28..6.28 rad)"
         )
     return values
