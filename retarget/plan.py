@@ -207,8 +207,9 @@ class Plan:
     motion from the start posture (None: planned without ``start_q``); ``phases`` the labelled
     stretches of ``trajectory`` (None: the unphased approach + interaction of old);
     ``notes`` what was left out and why; ``obstacles`` the
-    :class:`retarget.world.Obstacle` s the plan was checked against (the scene's and the
-    caller's, base frame), so that plan.json describes the whole world.
+    :class:`retarget.world.Obstacle` s of the plan's world (the scene's and the caller's,
+    base frame; checked against unless ``options.collisions`` is off and there is no start
+    posture), so that plan.json describes the whole world.
     """
 
     robot: Robot
