@@ -30,12 +30,12 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 ARMS = ("panda", "ur3", "ur5", "ur10", "kinova", "xarm7", "z1", "so101")
 COMMANDS = (
     "pull open drawer",
-    "push close drawer",
     "revolute open cupboard",
+    "push close drawer",
     "revolute close cupboard",
-    "hold cup",
-    "shake bottle",
+    "take cup",
     "mix bowl",
+    "shake bottle",
 )
 DISTANCES = (0.6, 0.8)
 POINTS = (32, 16, 8, 4)
