@@ -47,7 +47,9 @@ _ROBOTS: dict = {}
 
 def _strip(obj):
     if isinstance(obj, dict):
-        return {k: _strip(v) for k, v in obj.items() if k not in WALL_CLOCK}
+        return {
+            k: _strip(v) for k, v in obj.items() if k not in WALL_CLOCK and not k.endswith("_ms")
+        }
     if isinstance(obj, list):
         return [_strip(v) for v in obj]
     return obj
