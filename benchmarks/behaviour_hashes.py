@@ -107,6 +107,15 @@ def cell(job: tuple[str, float, str, int, bool]) -> dict[str, str]:
     return out
 
 
+def arm_cells(jobs: list[tuple[str, float, str, int, bool]]) -> dict[str, str]:
+    """One arm's cells in a fixed order, in a fresh process: OMPL seeds its generator once per
+    process, so the transit searches are repeatable only in a repeatable sequence."""
+    out: dict[str, str] = {}
+    for job in jobs:
+        out.update(cell(job))
+    return out
+
+
 def compare(a_path: str, b_path: str) -> int:
     a = json.load(open(a_path))
     b = json.load(open(b_path))
@@ -114,7 +123,7 @@ def compare(a_path: str, b_path: str) -> int:
     differ = [k for k in keys if a.get(k) != b.get(k)]
     print(f"{len(keys)} fingerprints; {len(keys) - len(differ)} identical; {len(differ)} differ")
     for k in differ[:50]:
-        print(f"  {k}: {a.get(k, '-')[:12]} -> {b.get(k, '-')[:12]}")
+        print(f"  {k}: {a.get(k, '-')[:12]} -> {b.get(k, '-')[:12]}", flush=True)
     return 1 if differ else 0
 
 
@@ -128,20 +137,17 @@ def main() -> None:
     args = ap.parse_args()
     if args.compare:
         sys.exit(compare(*args.compare))
+    arms = args.robots.split(",")
     jobs = [
-        (r, d, c, p, args.physics)
-        for r in args.robots.split(",")
-        for d in DISTANCES
-        for c in COMMANDS
-        for p in POINTS
+        [(r, d, c, p, args.physics) for d in DISTANCES for c in COMMANDS for p in POINTS]
+        for r in arms
     ]
     t0 = time.perf_counter()
     result: dict[str, str] = {}
-    with get_context("spawn").Pool(args.workers) as pool:
-        for i, part in enumerate(pool.imap_unordered(cell, jobs, chunksize=2), 1):
+    with get_context("spawn").Pool(args.workers, maxtasksperchild=1) as pool:
+        for i, part in enumerate(pool.imap_unordered(arm_cells, jobs), 1):
             result.update(part)
-            if i % 16 == 0 or i == len(jobs):
-                print(f"{i}/{len(jobs)} cells, {time.perf_counter() - t0:.0f} s", flush=True)
+            print(f"{i}/{len(jobs)} arms, {time.perf_counter() - t0:.0f} s", flush=True)
     result = dict(sorted(result.items()))
     text = json.dumps(result, indent=1) + "\n"
     if args.out:
