@@ -10,7 +10,7 @@ from __future__ import annotations
 import importlib
 from typing import Any
 
-from .errors import PlanningError
+from retarget.errors import PlanningError
 
 _EXPORTS = {
     "Intrinsics": "predictor.camera",

@@ -29,7 +29,7 @@ from typing import Any
 
 from predictor.atomic import atomic_write_text  # re-exported: callers import it from here
 
-from .errors import PlanningError
+from retarget.errors import PlanningError
 
 __all__ = [
     "PLAN_SET_FILES",
@@ -309,7 +309,7 @@ def save_plan(plan_json: Any, out_dir: str | os.PathLike[str]) -> tuple[Path, Pa
     :class:`OutputPathError` for an output folder or file that cannot be written; either way
     nothing in ``out_dir`` changes.
     """
-    from .plan import PLAN_SCHEMA
+    from retarget.plan import PLAN_SCHEMA
 
     if hasattr(plan_json, "to_json") and not isinstance(plan_json, Mapping):
         plan_json = plan_json.to_json()
@@ -337,7 +337,7 @@ def load_plan(path: str | os.PathLike[str]) -> dict:
     """
     from predictor import jsonfile
 
-    from .plan import PLAN_SCHEMA
+    from retarget.plan import PLAN_SCHEMA
 
     if not isinstance(path, (str, os.PathLike)):
         raise PlanFileError(f"load_plan(path=...): expected a file or folder path, got {path!r}")

@@ -30,7 +30,7 @@ import math
 
 import numpy as np
 
-from .errors import TrajectoryLimitError
+from retarget.errors import TrajectoryLimitError
 
 __all__ = ["JERK_WINDOWS", "jerk_limited", "sampled_jerk"]
 
@@ -124,7 +124,7 @@ def jerk_limited(robot, profile, stretch, coords, names, o, v, a, waypoint_s, li
     doc. ``waypoint_s`` (W,) are the waypoints' path parameters, ``limits`` the (lo, hi)
     position limits (nv,). Raises :class:`TrajectoryLimitError` when the path is not C² or the
     result still breaks a limit at ``o.check_rate_hz``."""
-    from .timing import Trajectory, _clipper, _sample_times, check_limits
+    from retarget.timing import Trajectory, _clipper, _sample_times, check_limits
 
     path = profile.path
     cspl = getattr(path, "cspl", None)

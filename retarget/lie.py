@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from .identity_cache import IdentityCache
+from retarget.identity_cache import IdentityCache
 
 __all__ = [
     "bound_ops",

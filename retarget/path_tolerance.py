@@ -35,8 +35,8 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from .errors import PlanningError
-from .identity_cache import IdentityCache
+from retarget.errors import PlanningError
+from retarget.identity_cache import IdentityCache
 
 __all__ = [
     "OnPath",
@@ -508,7 +508,7 @@ def _configurations(robot, X: np.ndarray) -> np.ndarray:
     """(K, nv) joint coordinates to (K, nq) configurations."""
     if robot.model.nq == robot.model.nv:
         return np.asarray(X, float)
-    from .timing import _Coordinates, _layout
+    from retarget.timing import _Coordinates, _layout
 
     return _Coordinates(_layout(robot.model)).configurations(np.asarray(X, float))
 
@@ -517,7 +517,7 @@ def _margin_dips(robot, geo, ik_options, n_intervals: int) -> np.ndarray:
     """(n_intervals,) bool: the dense intervals where the cubic spline ``geo`` dips into the
     stated limit margin (``limit_margin_fraction`` of a joint's range; the IK's points keep
     a little more, ``retarget.ik.problem.SPLINE_SLACK``), exactly, per cubic piece."""
-    from .timing import cubic_piece_range
+    from retarget.timing import cubic_piece_range
 
     out = np.zeros(n_intervals, bool)
     frac = float(ik_options.limit_margin_fraction)
@@ -542,7 +542,7 @@ def _margin_dips(robot, geo, ik_options, n_intervals: int) -> np.ndarray:
 def _reference_targets(path, joint_path, ik_options) -> list[pin.SE3] | None:
     """The IK target of every reached dense row (the waypoints and the straight-line / slerp
     targets between them, as the tracker made them); None if they do not line up."""
-    from .ik.path import dense_targets
+    from retarget.ik.path import dense_targets
 
     seq = dense_targets(path.poses, ik_options.max_step_position, ik_options.max_step_rotation)
     n = len(joint_path.reached_dense())
@@ -562,7 +562,7 @@ def densify(robot, joint_path, targets, intervals, geo, ik_options, free_axes=No
     left out. Returns (new JointPath, new targets, rows added)."""
     from dataclasses import replace
 
-    from .ik.path import _solver_for
+    from retarget.ik.path import _solver_for
 
     o = ik_options
     Q = np.array(joint_path.reached_dense(), float)
@@ -687,9 +687,9 @@ def keep_on_path(
     trajectory it builds from the pieces, :func:`path_quality`)."""
     from dataclasses import replace
 
-    from .errors import TrajectoryLimitError
-    from .ik.options import IkOptions
-    from .timing import TimingOptions, time_parameterize
+    from retarget.errors import TrajectoryLimitError
+    from retarget.ik.options import IkOptions
+    from retarget.timing import TimingOptions, time_parameterize
 
     tol = tolerance if tolerance is not None else PathTolerance()
     if not isinstance(tol, PathTolerance):
@@ -744,7 +744,7 @@ def keep_on_path(
 
     pieces = None
     if split_at is not None and _splits(jp, split_at):
-        from .phases import PhasePiece, assemble_phases, time_pieces
+        from retarget.phases import PhasePiece, assemble_phases, time_pieces
 
         pieces = time_pieces(robot, jp, split_at, timer)
         parts = [PhasePiece(p.name, p.q, 0.0, p.trajectory, p.waypoint_times) for p in pieces]
@@ -843,7 +843,7 @@ def _curve_ratio(robot, path, jp, to, tol, io, split_at):
     (the whole path's spline, or with ``split_at`` the two pieces' own); and the curves by
     the piece they were built on ("whole", or "approach" and "interaction", as
     :func:`retarget.phases.time_pieces` names its pieces), for the timing to reuse."""
-    from .timing import geometric_path
+    from retarget.timing import geometric_path
 
     if split_at is None or not _splits(jp, split_at):
         geo = geometric_path(robot, jp, to)

@@ -23,9 +23,9 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-from .errors import PlanningError
-from .straight import time_straight
-from .timing import TimingOptions, Trajectory, time_parameterize
+from retarget.errors import PlanningError
+from retarget.straight import time_straight
+from retarget.timing import TimingOptions, Trajectory, time_parameterize
 
 __all__ = [
     "GRIPPER_COMMANDS",
@@ -182,7 +182,7 @@ def assemble_phases(
 
 def _rest(robot, q: np.ndarray, duration: float, o: TimingOptions) -> Trajectory:
     """The arm still at ``q`` for ``duration`` [s] (sampled at ``o.rate_hz``)."""
-    from .timing import _Coordinates, _layout, _sample_times
+    from retarget.timing import _Coordinates, _layout, _sample_times
 
     coords = _Coordinates(_layout(robot.model))
     x = coords.angles(np.asarray(q, float)[None, :])
@@ -209,7 +209,7 @@ def _rest(robot, q: np.ndarray, duration: float, o: TimingOptions) -> Trajectory
 def _join(
     robot, parts: list[tuple[str, Trajectory]], o: TimingOptions, waypoint_times=None
 ) -> PhasedTrajectory:
-    from .timing import _Coordinates, _layout, _sorted_unique
+    from retarget.timing import _Coordinates, _layout, _sorted_unique
 
     coords = _Coordinates(_layout(robot.model))
     ts, Xs, Xds, Xdds = [], [], [], []
@@ -435,8 +435,8 @@ def retreat_path(
     got farthest (2 cm or more). None when no direction gets that far."""
     import pinocchio as pin
 
-    from .ik import IkOptions
-    from .ik.path import _solver_for
+    from retarget.ik import IkOptions
+    from retarget.ik.path import _solver_for
 
     o = ik_options or IkOptions()
     solver = _solver_for(robot, o)
@@ -606,7 +606,7 @@ def resampled_collisions(plan, obstacles: Sequence = (), rate_hz: float = 1000.0
     the fixture with the hand; release and retreat see the world the interaction left).
 
     Returns None when no sample collides, else ``(time [s], phase, pairs)`` of the first."""
-    from .world import CollisionWorld, WorldState
+    from retarget.world import CollisionWorld, WorldState
 
     traj = plan.trajectory
     if traj is None:

@@ -23,16 +23,16 @@ from predictor.prediction import MAX_TRAJECTORY_EXTENT, Prediction
 from predictor.region import square_crop
 from robots import Robot
 
-from .errors import PlanningError
-from .grasp import GraspPreset, grasp_presets
-from .ik import IkOptions, JointPath, solve_path
-from .objects import ObjectSolid, object_solid, solid_from_fixture
-from .path_tolerance import PathQuality, PathTolerance, keep_on_path, path_quality
-from .phases import CollisionReport, Phase, PhaseOptions, grasp_waypoint
-from .scene import STANDARD_HEIGHT, Scene, locate_start
-from .timing import TimingOptions, Trajectory, check_rate, ensure_toppra, time_parameterize
-from .transit import Transit, TransitOptions
-from .waypoints import CartesianPath, build_waypoints
+from retarget.errors import PlanningError
+from retarget.grasp import GraspPreset, grasp_presets
+from retarget.ik import IkOptions, JointPath, solve_path
+from retarget.objects import ObjectSolid, object_solid, solid_from_fixture
+from retarget.path_tolerance import PathQuality, PathTolerance, keep_on_path, path_quality
+from retarget.phases import CollisionReport, Phase, PhaseOptions, grasp_waypoint
+from retarget.scene import STANDARD_HEIGHT, Scene, locate_start
+from retarget.timing import TimingOptions, Trajectory, check_rate, ensure_toppra, time_parameterize
+from retarget.transit import Transit, TransitOptions
+from retarget.waypoints import CartesianPath, build_waypoints
 
 __all__ = ["PLAN_SCHEMA", "Placement", "Plan", "PlanOptions", "plan_interaction"]
 
@@ -63,7 +63,7 @@ class Placement:
     anchor: str = "object"
 
     def __post_init__(self) -> None:
-        from .validate import check_placement
+        from retarget.validate import check_placement
 
         check_placement(self)  # types first: PlanningError naming the field
         vals = (self.distance, self.height, self.bearing)
@@ -134,7 +134,7 @@ class PlanOptions:
     fixture_overrides: Any = None
 
     def __post_init__(self) -> None:
-        from .validate import check_plan_options
+        from retarget.validate import check_plan_options
 
         check_plan_options(self)  # types first: PlanningError naming the field
         if self.points not in POINT_COUNTS:
@@ -464,7 +464,7 @@ def plan_interaction(
     that does not exist, limits that make TOPP-RA infeasible); an unreachable waypoint is not
     an error but a plan with ``success`` False.
     """
-    from .validate import check_plan_inputs
+    from retarget.validate import check_plan_inputs
 
     check_plan_inputs(robot, prediction, scene, options)  # types; a trajectory beyond reach
     options = options or PlanOptions()
@@ -500,7 +500,7 @@ def plan_interaction(
     t1 = time.perf_counter()
     q_start = None
     if start_q is not None:  # the posture the arm is in: the IK tries it first
-        from .transit import check_start, parse_start_q
+        from retarget.transit import check_start, parse_start_q
 
         q_start = parse_start_q(robot, start_q)
         check_start(robot, None, q_start)  # the limits now; contacts once the world is built
@@ -624,10 +624,10 @@ def _plan_world(
 ) -> dict:
     """The issue-11 stages after IK and timing: the fixture and collision world, the check
     along the motions, the transit from ``start_q`` and the phased trajectory."""
-    from .fixtures import build_fixture
-    from .phases import build_phases, check_path_collisions
-    from .transit import check_start, plan_transit
-    from .world import CollisionWorld
+    from retarget.fixtures import build_fixture
+    from retarget.phases import build_phases, check_path_collisions
+    from retarget.transit import check_start, plan_transit
+    from retarget.world import CollisionWorld
 
     out: dict[str, Any] = {}
     cmd = prediction.command

@@ -33,7 +33,7 @@ from typing import Any
 
 import numpy as np
 
-from .errors import PlanningError
+from retarget.errors import PlanningError
 
 __all__ = [
     "DEFAULT_TOPIC",
@@ -142,8 +142,8 @@ def _stamp(ns: int) -> dict[str, int]:
 def _check_fields(data: Any, origin: str) -> None:
     """The fields an export reads, by path (the viewer's checks: finite numbers, times that do
     not decrease, q rows as wide as the joint names), the success flag and the phases."""
-    from .viz.errors import PlanInputError
-    from .viz.planio import read_plan
+    from retarget.viz.errors import PlanInputError
+    from retarget.viz.planio import read_plan
 
     try:
         read_plan(data, origin=origin)
@@ -194,7 +194,7 @@ def ros_trajectory(
     """The :class:`RosTrajectory` of a plan (an ``irmt.plan/1`` dict, a ``Plan`` or a
     plan.json path). Raises :class:`ExportError` when the plan has no trajectory, or failed
     and ``partial`` is False."""
-    from .export import load_plan
+    from retarget.export import load_plan
 
     if isinstance(plan, (str, os.PathLike)):
         data = load_plan(plan)

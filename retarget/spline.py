@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .errors import InvalidTimingOptionError
+from retarget.errors import InvalidTimingOptionError
 
 __all__ = ["CubicSplinePath", "PiecewisePolynomial", "SplineInputError"]
 

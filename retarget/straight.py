@@ -26,16 +26,7 @@ import math
 import numpy as np
 import pinocchio as pin
 
-from .timing import (
-    TimingOptions,
-    Trajectory,
-    _at_rest,
-    _clipper,
-    _Coordinates,
-    _layout,
-    _sample_times,
-    require_limits,
-)
+from retarget.timing import TimingOptions, Trajectory, _at_rest, _clipper, _Coordinates, _layout, _sample_times, require_limits
 
 __all__ = ["StraightProfile", "straight_profile", "time_straight"]
 

@@ -37,9 +37,9 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from .errors import InvalidTimingOptionError, TimingInfeasibleError, TrajectoryLimitError
-from .identity_cache import IdentityCache
-from .spline import CubicSplinePath
+from retarget.errors import InvalidTimingOptionError, TimingInfeasibleError, TrajectoryLimitError
+from retarget.identity_cache import IdentityCache
+from retarget.spline import CubicSplinePath
 
 __all__ = [
     "MAX_RATE_HZ",
@@ -1036,7 +1036,7 @@ def time_parameterize(
     lo, hi = robot.angle_limits()
     wp_s = geo.row_s[_waypoint_rows(path, len(geo.row_s))]
     if o.jerk_limit:
-        from .jerk import jerk_limited
+        from retarget.jerk import jerk_limited
 
         return jerk_limited(robot, profile, stretch, coords, names, o, v, a, wp_s, (lo, hi))
     knots = np.searchsorted(grid, s)  # every knot is a grid point (exactly)

@@ -32,9 +32,9 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from .errors import PlanningError
-from .ik.options import IkOptions
-from .world import CollisionHit, CollisionWorld, WorldState
+from retarget.errors import PlanningError
+from retarget.ik.options import IkOptions
+from retarget.world import CollisionHit, CollisionWorld, WorldState
 
 __all__ = [
     "StartPostureError",

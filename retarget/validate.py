@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from .errors import PlanningError, WaypointError
+from retarget.errors import PlanningError, WaypointError
 
 __all__ = [
     "ApiArgumentError",
@@ -58,8 +58,8 @@ def check_placement(p: Any) -> None:
 
 def check_plan_options(o: Any) -> None:
     """Types of a :class:`~retarget.plan.PlanOptions`' fields (values are checked by it)."""
-    from .ik import IkOptions
-    from .timing import TimingOptions
+    from retarget.ik import IkOptions
+    from retarget.timing import TimingOptions
 
     if isinstance(o.points, bool) or not isinstance(o.points, numbers.Integral):
         raise ApiArgumentError(
@@ -122,8 +122,8 @@ def check_plan_inputs(robot: Any, prediction: Any, scene: Any, options: Any) -> 
     from predictor.prediction import Prediction
     from robots import Robot
 
-    from .plan import Placement, PlanOptions
-    from .scene import Scene
+    from retarget.plan import Placement, PlanOptions
+    from retarget.scene import Scene
 
     if not isinstance(robot, Robot):
         raise ApiArgumentError(

@@ -5,29 +5,10 @@ URDF into a :class:`Robot`: a Pinocchio model reduced to the arm's joints, its t
 limits and home posture. Importing this package never imports torch.
 """
 
-from .builtin import builtin_arms, erd_share
-from .errors import (
-    BadMeshError,
-    BadUrdfValueError,
-    InvalidUrdfError,
-    MeshNotFoundError,
-    MeshOutsideError,
-    NoMovableJointError,
-    NotUrdfError,
-    NotXmlError,
-    PinocchioRejectedError,
-    RobotArgumentError,
-    RobotError,
-    UnknownFrameError,
-    UnknownJointError,
-    UnknownRobotError,
-    UnsupportedJointError,
-    UrdfEncodingError,
-    UrdfNotFoundError,
-    UrdfTreeError,
-)
-from .loader import load_robot
-from .robot import Robot
+from robots.builtin import builtin_arms, erd_share
+from robots.errors import BadMeshError, BadUrdfValueError, InvalidUrdfError, MeshNotFoundError, MeshOutsideError, NoMovableJointError, NotUrdfError, NotXmlError, PinocchioRejectedError, RobotArgumentError, RobotError, UnknownFrameError, UnknownJointError, UnknownRobotError, UnsupportedJointError, UrdfEncodingError, UrdfNotFoundError, UrdfTreeError
+from robots.loader import load_robot
+from robots.robot import Robot
 
 __all__ = [
     "BadMeshError",

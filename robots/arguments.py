@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import RobotArgumentError
+from robots.errors import RobotArgumentError
 
 __all__ = ["LoadArguments", "check_load_arguments"]
 

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .reach import reach_bound
-from .robot import Robot
+from robots.reach import reach_bound
+from robots.robot import Robot
 
 __all__ = ["describe"]
 

@@ -183,7 +183,7 @@ class Robot:
 
     def frame_pose(self, name: str, q: np.ndarray) -> pin.SE3:
         """Any frame's pose in the base frame."""
-        from .errors import UnknownFrameError
+        from robots.errors import UnknownFrameError
 
         if not self.model.existFrame(name):
             raise UnknownFrameError(name, [f.name for f in self.model.frames], what="frame")

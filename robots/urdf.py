@@ -14,8 +14,8 @@ from pathlib import Path
 from types import SimpleNamespace
 from typing import TYPE_CHECKING
 
-from .errors import MeshNotFoundError, MeshOutsideError, NoMovableJointError, NotUrdfError
-from .urdf_checks import check_mesh_file, parse_urdf_file
+from robots.errors import MeshNotFoundError, MeshOutsideError, NoMovableJointError, NotUrdfError
+from robots.urdf_checks import check_mesh_file, parse_urdf_file
 
 __all__ = ["ChainGuess", "UrdfInfo", "discover_chain", "read_urdf", "resolve_mesh"]
 
@@ -396,7 +396,7 @@ def discover_chain(info: UrdfInfo, tool_link: str | None = None) -> ChainGuess:
 def default_package_dirs(urdf_path: str | Path, extra=()) -> tuple[str, ...]:
     """Folders searched for ``package://`` meshes: the given ones, ROS_PACKAGE_PATH,
     example-robot-data's share folder, and the URDF's own ancestors."""
-    from .builtin import erd_share
+    from robots.builtin import erd_share
 
     out: list[str] = [str(Path(d)) for d in extra]
     out += [p for p in os.environ.get("ROS_PACKAGE_PATH", "").split(os.pathsep) if p]

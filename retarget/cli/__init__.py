@@ -167,7 +167,7 @@ def _write_crash_log(exc: BaseException, argv: Sequence[str]) -> Path | None:
 
 def handle_error(exc: BaseException, argv: Sequence[str] = ()) -> int:
     """Print ``exc`` the irmt way and return its exit code (2 bad input, 3 internal)."""
-    from ._common import print_error
+    from retarget.cli._common import print_error
 
     if isinstance(exc, _irmt_errors()):
         print_error(str(exc))
@@ -196,7 +196,7 @@ def topic_commands(topic: str) -> dict[str, Any]:
     sub = typer.Typer(add_completion=False, pretty_exceptions_enable=False, rich_markup_mode=None)
     module.register(sub)
     commands = dict(typer.main.get_group(sub).commands)
-    from ._fastparse import install_fast_coercion
+    from retarget.cli._fastparse import install_fast_coercion
 
     install_fast_coercion(commands.values())
     return commands
@@ -245,7 +245,7 @@ class IrmtGroup(TyperGroup):
         self.commands = _LazyCommands(self.commands)
 
     def get_help_option(self, ctx: Any) -> Any:
-        from ._fastparse import fast_param
+        from retarget.cli._fastparse import fast_param
 
         opt = super().get_help_option(ctx)
         fast_param(opt)
@@ -289,7 +289,7 @@ class IrmtGroup(TyperGroup):
         except _PASS_THROUGH:
             raise
         except KeyboardInterrupt:
-            from ._common import err_console
+            from retarget.cli._common import err_console
 
             err_console.print("interrupted", highlight=False, markup=False)
             raise typer.Exit(EXIT_INTERRUPTED) from None

@@ -8,7 +8,7 @@ from typing import Annotated
 
 import typer
 
-from ._common import console, fail
+from retarget.cli._common import console, fail
 
 __all__ = ["register"]
 

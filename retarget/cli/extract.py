@@ -9,7 +9,7 @@ from typing import Annotated, Any
 
 import typer
 
-from ._common import console, fail
+from retarget.cli._common import console, fail
 
 
 def _slug(text: str) -> str:

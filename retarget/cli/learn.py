@@ -16,7 +16,7 @@ from typing import Annotated, Any
 
 import typer
 
-from ._common import console, fail
+from retarget.cli._common import console, fail
 
 __all__ = ["register"]
 

@@ -8,7 +8,7 @@ from typing import Annotated
 
 import typer
 
-from ._common import console, fail, package_dirs, safe
+from retarget.cli._common import console, fail, package_dirs, safe
 
 DEMO_ROBOT = "panda"
 DEMO_COMMAND = "pull open drawer"
@@ -262,7 +262,7 @@ def register(app: typer.Typer) -> None:
         from retarget.scene import STANDARD_HEIGHT, Scene
         from robots import RobotError, load_robot
 
-        from ._units import parse_angle
+        from retarget.cli._units import parse_angle
 
         if geometry not in ("full", "collision", "none"):
             fail(f"--geometry {geometry!r}: choose full, collision or none")

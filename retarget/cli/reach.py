@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from ._common import console, fail
+from retarget.cli._common import console, fail
 
 
 def register(app: typer.Typer) -> None:
@@ -112,7 +112,7 @@ def register(app: typer.Typer) -> None:
         from retarget.reach import Runner, StudyGrid, study
         from retarget.scene import STANDARD_HEIGHT
 
-        from ._units import parse_angles
+        from retarget.cli._units import parse_angles
 
         if threshold is not None and not (math.isfinite(threshold) and threshold > 0):
             fail(

@@ -8,7 +8,7 @@ from typing import Annotated
 
 import typer
 
-from ._common import console, fail, package_dirs, safe
+from retarget.cli._common import console, fail, package_dirs, safe
 
 
 def register(app: typer.Typer) -> None:

@@ -12,7 +12,7 @@ from typing import Annotated
 
 import typer
 
-from ._common import console, fail
+from retarget.cli._common import console, fail
 
 
 def register(app: typer.Typer) -> None:

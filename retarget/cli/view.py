@@ -10,7 +10,7 @@ from typing import Annotated
 
 import typer
 
-from ._common import console, err_console, fail, safe
+from retarget.cli._common import console, err_console, fail, safe
 
 
 def _read_image(path: Path):

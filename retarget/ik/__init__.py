@@ -7,12 +7,12 @@ convergence at every waypoint, warm-started along the path, from several starts 
 pose (:mod:`.path`); self-collision through Pinocchio's collision model (:mod:`.collision`).
 """
 
-from .collision import SelfCollisionChecker
-from .options import QP_SOLVERS, IkOptions
-from .path import PathSolver, dense_targets, solve_path
-from .problem import IkProblem, build_ik_problem, constrained_rows, task_error
-from .result import FailureReason, JointPath
-from .solver import DifferentialIk, PoseSolution, solve_pose
+from retarget.ik.collision import SelfCollisionChecker
+from retarget.ik.options import QP_SOLVERS, IkOptions
+from retarget.ik.path import PathSolver, dense_targets, solve_path
+from retarget.ik.problem import IkProblem, build_ik_problem, constrained_rows, task_error
+from retarget.ik.result import FailureReason, JointPath
+from retarget.ik.solver import DifferentialIk, PoseSolution, solve_pose
 
 __all__ = [
     "QP_SOLVERS",

@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from ..identity_cache import IdentityCache
+from retarget.identity_cache import IdentityCache
 
 __all__ = [
     "HULL_MARGIN",

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, fields
 
-from ..errors import InvalidIkOptionError
+from retarget.errors import InvalidIkOptionError
 
 __all__ = ["QP_SOLVERS", "IkOptions"]
 

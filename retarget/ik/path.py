@@ -35,12 +35,12 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
-from .. import lie as _lie
-from ..errors import IkInputError
-from .collision import SelfCollisionChecker
-from .options import IkOptions
-from .result import FailureReason, JointPath
-from .solver import DifferentialIk
+from retarget import lie as _lie
+from retarget.errors import IkInputError
+from retarget.ik.collision import SelfCollisionChecker
+from retarget.ik.options import IkOptions
+from retarget.ik.result import FailureReason, JointPath
+from retarget.ik.solver import DifferentialIk
 
 __all__ = ["PathSolver", "dense_targets", "solve_path"]
 

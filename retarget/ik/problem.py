@@ -49,9 +49,9 @@ from typing import TYPE_CHECKING
 import numpy as np
 import pinocchio as pin
 
-from .. import lie as _lie
-from ..errors import IkInputError
-from .options import IkOptions
+from retarget import lie as _lie
+from retarget.errors import IkInputError
+from retarget.ik.options import IkOptions
 
 __all__ = ["IkProblem", "build_ik_problem", "constrained_rows", "task_error"]
 

@@ -29,11 +29,11 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from .. import lie as _lie
-from ..errors import IkInputError, QpSolverError
-from .options import IkOptions
-from .problem import IkProblem
-from .result import FailureReason
+from retarget import lie as _lie
+from retarget.errors import IkInputError, QpSolverError
+from retarget.ik.options import IkOptions
+from retarget.ik.problem import IkProblem
+from retarget.ik.result import FailureReason
 
 __all__ = ["DifferentialIk", "PoseSolution", "solve_pose"]
 

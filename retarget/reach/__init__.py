@@ -28,37 +28,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from .backends import (
-    BACKENDS,
-    Backend,
-    BackendError,
-    PoolBackend,
-    RayBackend,
-    SerialBackend,
-    make_backend,
-    safe_run,
-)
-from .fidelity import Fidelity, fidelity_threshold, motion_size, path_fidelity
-from .results import (
-    COLUMN_TYPES,
-    COLUMNS,
-    ResultsError,
-    ResultsLog,
-    read_results,
-    summary_markdown,
-    write_atomic,
-)
-from .run import Runner, plan_row, run_spec
-from .spec import (
-    MAX_RUNS,
-    POINT_COUNTS,
-    TABLE_VII_COMMANDS,
-    ReachSpecError,
-    RunSpec,
-    StudyGrid,
-    parse_points,
-    parse_range,
-)
+from retarget.reach.backends import BACKENDS, Backend, BackendError, PoolBackend, RayBackend, SerialBackend, make_backend, safe_run
+from retarget.reach.fidelity import Fidelity, fidelity_threshold, motion_size, path_fidelity
+from retarget.reach.results import COLUMN_TYPES, COLUMNS, ResultsError, ResultsLog, read_results, summary_markdown, write_atomic
+from retarget.reach.run import Runner, plan_row, run_spec
+from retarget.reach.spec import MAX_RUNS, POINT_COUNTS, TABLE_VII_COMMANDS, ReachSpecError, RunSpec, StudyGrid, parse_points, parse_range
 
 __all__ = [
     "BACKENDS",
@@ -253,7 +227,7 @@ def study(
             write_atomic(out_dir / "summary.md", summary)
             written: list[Path] = []
             if maps and rows:
-                from .maps import write_maps
+                from retarget.reach.maps import write_maps
 
                 written = write_maps(rows + history, out_dir)
         rows.sort(key=lambda r: ids[r["id"]])
@@ -462,7 +436,7 @@ def _check_provenance(
 def _threshold_note(threshold: float | None) -> str:
     if threshold is not None:
         return f"fidelity ≤ {threshold:g} for every motion"
-    from .fidelity import ARTICULATED_THRESHOLD, FREE_THRESHOLD
+    from retarget.reach.fidelity import ARTICULATED_THRESHOLD, FREE_THRESHOLD
 
     return (
         f"fidelity ≤ {ARTICULATED_THRESHOLD:g} for motions of articulated objects (drawers, "

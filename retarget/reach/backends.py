@@ -37,8 +37,8 @@ from typing import Any
 
 from retarget.errors import PlanningError
 
-from .results import complete_row, error_row
-from .spec import RunSpec
+from retarget.reach.results import complete_row, error_row
+from retarget.reach.spec import RunSpec
 
 __all__ = [
     "BACKENDS",

@@ -73,7 +73,7 @@ from typing import Any
 from predictor.atomic import atomic_write_text
 from retarget.errors import PlanningError
 
-from .spec import RunSpec
+from retarget.reach.spec import RunSpec
 
 __all__ = [
     "COLUMNS",

@@ -18,8 +18,8 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from .fidelity import fidelity_threshold, motion_size, path_fidelity
-from .spec import RunSpec
+from retarget.reach.fidelity import fidelity_threshold, motion_size, path_fidelity
+from retarget.reach.spec import RunSpec
 
 __all__ = [
     "SCENE_MODES",

@@ -13,12 +13,12 @@ decisions (controller, timestep, contacts, grasp) and the task rules.
 
 from __future__ import annotations
 
-from .errors import MeshCompileError, SimError, SimInputError, SimUnavailableError
-from .execute import load_fixture, simulate
-from .model import SimModel, SimOptions, build_model
-from .phases import PHASES, plan_phases
-from .result import SIM_SCHEMA, SimResult, save_sim
-from .tasks import RULES, TaskOutcome, measure_task
+from retarget.sim.errors import MeshCompileError, SimError, SimInputError, SimUnavailableError
+from retarget.sim.execute import load_fixture, simulate
+from retarget.sim.model import SimModel, SimOptions, build_model
+from retarget.sim.phases import PHASES, plan_phases
+from retarget.sim.result import SIM_SCHEMA, SimResult, save_sim
+from retarget.sim.tasks import RULES, TaskOutcome, measure_task
 
 __all__ = [
     "PHASES",

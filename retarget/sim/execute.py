@@ -32,22 +32,11 @@ from typing import Any
 
 import numpy as np
 
-from .errors import SimInputError
-from .model import (
-    GEOM_ARM,
-    GEOM_FIXTURE,
-    GEOM_GRIPPER,
-    GEOM_HANDLE,
-    GEOM_OBSTACLE,
-    OBSTACLE_PREFIX,
-    SimModel,
-    SimOptions,
-    build_model,
-    import_mujoco,
-)
-from .phases import PHASES, plan_phases, reference
-from .result import SimResult
-from .tasks import measure_task
+from retarget.sim.errors import SimInputError
+from retarget.sim.model import GEOM_ARM, GEOM_FIXTURE, GEOM_GRIPPER, GEOM_HANDLE, GEOM_OBSTACLE, OBSTACLE_PREFIX, SimModel, SimOptions, build_model, import_mujoco
+from retarget.sim.phases import PHASES, plan_phases, reference
+from retarget.sim.result import SimResult
+from retarget.sim.tasks import measure_task
 
 __all__ = ["BINDING_ERROR", "load_fixture", "retreat_path", "simulate"]
 
@@ -571,7 +560,7 @@ def _finish(
     if outcome is not None:
         summary.update(outcome.to_json())
     else:
-        from .tasks import RULES, task_rule_for
+        from retarget.sim.tasks import RULES, task_rule_for
 
         rule = task_rule_for(fx, str((plan.get("command") or {}).get("motion", "")))
         summary.update(

@@ -15,7 +15,7 @@ import os
 from collections.abc import Sequence
 from pathlib import Path
 
-from .errors import MeshCompileError
+from retarget.sim.errors import MeshCompileError
 
 __all__ = ["MUJOCO_MESH_FORMATS", "cache_dir", "mujoco_mesh", "resolve_mesh"]
 

@@ -47,8 +47,8 @@ from typing import Any
 
 import numpy as np
 
-from .errors import MeshCompileError, SimError, SimInputError, SimUnavailableError
-from .meshes import mujoco_mesh, resolve_mesh
+from retarget.sim.errors import MeshCompileError, SimError, SimInputError, SimUnavailableError
+from retarget.sim.meshes import mujoco_mesh, resolve_mesh
 
 __all__ = [
     "GEOM_ARM",

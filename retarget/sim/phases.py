@@ -27,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from .errors import SimInputError
+from retarget.sim.errors import SimInputError
 
 __all__ = ["PHASES", "PlanPhases", "Reference", "plan_phases", "reference"]
 

@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from .result import SimResult
+from retarget.sim.result import SimResult
 
 __all__ = ["perturbed_fixture", "replay_html", "write_replay"]
 

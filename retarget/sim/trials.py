@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from .model import SimOptions
+from retarget.sim.model import SimOptions
 
 __all__ = [
     "FRICTION_SPREAD",
@@ -68,7 +68,7 @@ def run_trials(
     plan: Mapping[str, Any], trials: int = 3, seed: int = 0, base: SimOptions | None = None
 ) -> list[dict[str, Any]]:
     """Simulate ``plan`` ``trials`` times, perturbed; one summary (sim.json's top level) each."""
-    from .execute import load_fixture, simulate
+    from retarget.sim.execute import load_fixture, simulate
 
     fixture = load_fixture(plan)
     out = []

@@ -18,8 +18,8 @@ import os
 from pathlib import Path
 from typing import Any
 
-from .errors import PlanInputError, PlanRobotError, VizError
-from .study import StudyInputError
+from retarget.viz.errors import PlanInputError, PlanRobotError, VizError
+from retarget.viz.study import StudyInputError
 
 __all__ = [
     "PlanInputError",
@@ -34,7 +34,7 @@ __all__ = [
 def plan_page(plans: Any, **kwargs: Any) -> str:
     """The self-contained HTML page of one plan, or of several side by side (see
     :func:`retarget.viz.static.plans_html` for the options)."""
-    from .static import plans_html
+    from retarget.viz.static import plans_html
 
     return plans_html(plans, **kwargs)[0]
 
@@ -55,7 +55,7 @@ def write_plan_outputs(
     Raises :class:`PlanInputError` for a plan that is not ``irmt.plan/1`` and
     :class:`PlanRobotError` when its robot cannot be loaded; missing meshes only warn.
     """
-    from .planio import load_plan_robot, read_plan
+    from retarget.viz.planio import load_plan_robot, read_plan
 
     plan = read_plan(plan_json)
     out = Path(out_dir)
@@ -63,12 +63,12 @@ def write_plan_outputs(
     written: list[Path] = []
     view_robot = load_plan_robot(plan) if html or plots else None
     if html:
-        from .static import plans_html, write_text_atomic
+        from retarget.viz.static import plans_html, write_text_atomic
 
         page, _ = plans_html(plan, image=image, view_robots=[view_robot])
         written.append(write_text_atomic(out / "plan.html", page))
     if plots:
-        from .plots import plot_plan
+        from retarget.viz.plots import plot_plan
 
         for info in plot_plan(plan, out, robot=view_robot.robot, image=image).values():
             written.append(Path(info["path"]))

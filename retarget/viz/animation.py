@@ -17,7 +17,7 @@ import meshcat
 import pinocchio as pin
 from meshcat.animation import Animation
 
-from .scene import PlanScene
+from retarget.viz.scene import PlanScene
 
 __all__ = ["add_animation", "animation_duration", "plan_animation"]
 

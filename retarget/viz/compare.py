@@ -16,18 +16,10 @@ from typing import Any
 import meshcat
 import numpy as np
 
-from .animation import add_animation
-from .meshes import DEFAULT_RESOLUTION
-from .planio import ViewRobot, read_plan
-from .scene import (
-    PlanScene,
-    _scaled,
-    _translation,
-    add_plan,
-    label_scale,
-    set_camera,
-    text_sprite,
-)
+from retarget.viz.animation import add_animation
+from retarget.viz.meshes import DEFAULT_RESOLUTION
+from retarget.viz.planio import ViewRobot, read_plan
+from retarget.viz.scene import PlanScene, _scaled, _translation, add_plan, label_scale, set_camera, text_sprite
 
 __all__ = ["add_plans", "lane_label", "lane_offsets", "lane_widths", "plan_caption"]
 

@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from .errors import PlanInputError
+from retarget.viz.errors import PlanInputError
 
 __all__ = ["FingerRig", "contact_closure", "finger_rig", "gripper_closure", "sim_closure"]
 

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import meshcat
 from meshcat.visualizer import ViewerWindow
 
-from .errors import VizError
+from retarget.viz.errors import VizError
 
 __all__ = ["DEFAULT_PORT", "LiveViewer", "free_port", "port_is_free", "start_viewer"]
 

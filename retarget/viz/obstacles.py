@@ -14,7 +14,7 @@ from typing import Any
 import meshcat.geometry as mg
 import numpy as np
 
-from .fixture import box_corners, primitive_half, primitive_object
+from retarget.viz.fixture import box_corners, primitive_half, primitive_object
 
 __all__ = ["OBSTACLE_COLOR", "OBSTACLE_OPACITY", "draw_obstacles", "plan_obstacles"]
 
@@ -71,7 +71,7 @@ def _geometry(ob: Any, resolution: float):
     if ob.kind != "mesh":
         geom, inner = primitive_object(ob.kind, ob.size)
         return geom, inner, primitive_half(ob.kind, ob.size), np.zeros(3)
-    from .meshes import CompactMesh, _compact
+    from retarget.viz.meshes import CompactMesh, _compact
 
     scale = tuple(float(v) for v in ob.scale)
     got = _compact(str(ob.mesh), scale, float(resolution), (0.5, 0.55, 0.6))

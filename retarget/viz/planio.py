@@ -19,7 +19,7 @@ import numpy as np
 
 from predictor import jsonfile
 
-from .errors import PlanInputError, PlanRobotError
+from retarget.viz.errors import PlanInputError, PlanRobotError
 
 __all__ = [
     "PLAN_SCHEMA",

@@ -27,7 +27,7 @@ import numpy as np
 
 from predictor.atomic import atomic_write
 
-from .planio import read_plan
+from retarget.viz.planio import read_plan
 
 __all__ = ["plot_heatmap", "plot_joints", "plot_plan", "plot_title", "plot_waypoints"]
 

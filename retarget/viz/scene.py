@@ -38,8 +38,8 @@ import meshcat.geometry as mg
 import numpy as np
 import pinocchio as pin
 
-from .meshes import DEFAULT_RESOLUTION, CompactMeshcatVisualizer, load_robot_meshes
-from .planio import Motion, ViewRobot, load_plan_robot, plan_motion, read_plan
+from retarget.viz.meshes import DEFAULT_RESOLUTION, CompactMeshcatVisualizer, load_robot_meshes
+from retarget.viz.planio import Motion, ViewRobot, load_plan_robot, plan_motion, read_plan
 
 __all__ = [
     "COLORS",
@@ -298,7 +298,7 @@ def add_plan(
         q0 = robot.q_home.copy()
     viz.display(q0)
     pts = [_link_origins(robot, motion, q0)]
-    from .fixture import draw_fixture, fixture_frames, plan_fixture
+    from retarget.viz.fixture import draw_fixture, fixture_frames, plan_fixture
 
     fixture = plan_fixture(plan)
     rig, closure = _fingers(plan, robot, viz, motion, gripper, fixture)
@@ -311,7 +311,7 @@ def add_plan(
             pts.append(_draw_object(node, obj, image, solid=False))
     elif obj:
         pts.append(_draw_object(node, obj, image))
-    from .obstacles import draw_obstacles, plan_obstacles
+    from retarget.viz.obstacles import draw_obstacles, plan_obstacles
 
     obstacles = plan_obstacles(plan)
     if obstacles:
@@ -367,7 +367,7 @@ def add_plan(
         try:
             frames = fixture_frames(fixture, tool, times=motion.t, fixture_q=fixture_q)
         except ValueError as exc:
-            from .errors import PlanInputError
+            from retarget.viz.errors import PlanInputError
 
             raise PlanInputError(f"{plan.get('_origin', 'plan')}: {exc}") from exc
     if len(executed) > 1:
@@ -430,14 +430,14 @@ def _fingers(plan, robot, viz, motion: Motion | None, gripper: Any, fixture: Any
     """The finger rig of the drawn geometry and the closure per motion frame (or Nones).
     Derived from the phases, the closure stops where the fingers touch the fixture's
     grasped part (:func:`retarget.viz.gripper.contact_closure`); a given one is used as is."""
-    from .gripper import finger_rig, gripper_closure
+    from retarget.viz.gripper import finger_rig, gripper_closure
 
     if motion is None:
         return None, None
     if gripper is not None:
         times, values = (np.asarray(v, float).reshape(-1) for v in gripper)
         if len(times) != len(values) or not len(times):
-            from .errors import PlanInputError
+            from retarget.viz.errors import PlanInputError
 
             raise PlanInputError(
                 f"{plan.get('_origin', 'plan')}: gripper closure has {len(values)} values for"
@@ -459,7 +459,7 @@ def _fingers(plan, robot, viz, motion: Motion | None, gripper: Any, fixture: Any
 
 def _grip_stop(robot, motion: Motion, closure: np.ndarray, fixture: Any) -> float:
     """The closure at which the fingers touch the grasped part, the arm where it closes."""
-    from .gripper import contact_closure, finger_rig
+    from retarget.viz.gripper import contact_closure, finger_rig
 
     collision = robot.collision_model
     rig = finger_rig(robot, collision) if collision is not None else None

@@ -36,7 +36,7 @@ from typing import Any
 import meshcat
 import umsgpack
 
-from ._io import write_text_atomic
+from retarget.viz._io import write_text_atomic
 
 __all__ = [
     "RecordingWindow",
@@ -255,7 +255,7 @@ def static_html(
     cmds = ",\n".join(f'"{base64.b64encode(c).decode("ascii")}"' for c in window.commands())
     target = "null"
     if camera_target is not None:
-        from .scene import three_coords
+        from retarget.viz.scene import three_coords
 
         target = json.dumps(three_coords(camera_target))
     cap = ""
@@ -336,8 +336,8 @@ def plans_html(
     ``fixture_qs``: per plan, recorded fixture joint values per frame (a physics replay) or
     None (derived from the hand's path).
     """
-    from .compare import add_plans, plan_caption
-    from .meshes import DEFAULT_RESOLUTION
+    from retarget.viz.compare import add_plans, plan_caption
+    from retarget.viz.meshes import DEFAULT_RESOLUTION
 
     many = plans if isinstance(plans, (list, tuple)) else [plans]
     vis = recording_visualizer()

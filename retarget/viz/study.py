@@ -40,8 +40,8 @@ from typing import Any
 
 import numpy as np
 
-from .errors import PlanRobotError, VizError
-from .planio import ViewRobot, load_plan_robot
+from retarget.viz.errors import PlanRobotError, VizError
+from retarget.viz.planio import ViewRobot, load_plan_robot
 
 __all__ = [
     "OUTCOME_COLORS",
@@ -251,7 +251,7 @@ class StudyLane:
 
     def place(self, offset: Sequence[float]) -> None:
         """Move the lane (robot and spheres) to ``offset`` [m] in the scene."""
-        from .scene import _translation
+        from retarget.viz.scene import _translation
 
         self.offset = np.asarray(offset, float).reshape(3).copy()
         self.visualizer.viewer.set_transform(_translation(self.offset))
@@ -298,7 +298,7 @@ an arm at home a lane a few centimetres wide, and its meshes are wider."""
 
 
 def _draw_robot(node: Any, vr: ViewRobot, resolution: float) -> Any:
-    from .meshes import load_robot_meshes
+    from retarget.viz.meshes import load_robot_meshes
 
     viz = load_robot_meshes(node, vr, resolution)
     viz.display(vr.robot.q_home)
@@ -321,8 +321,8 @@ def add_study(
 
     from retarget.reach.maps import outcome
 
-    from .meshes import DEFAULT_RESOLUTION
-    from .scene import _link_origins, _translation
+    from retarget.viz.meshes import DEFAULT_RESOLUTION
+    from retarget.viz.scene import _link_origins, _translation
 
     st = study if isinstance(study, Study) else read_study(study)
     robots = dict(view_robots) if view_robots is not None else load_study_robots(st)
@@ -416,7 +416,7 @@ def _front_camera(vis: Any, bounds: np.ndarray, fov_deg: float = 75.0) -> np.nda
     above, so the placements stand before the robots and the lanes side by side (the first on
     the left); returns the target [m].
     (:func:`~retarget.viz.scene.set_camera` looks along the lanes, from the side.)"""
-    from .scene import draw_floor, three_coords
+    from retarget.viz.scene import draw_floor, three_coords
 
     draw_floor(vis, bounds)
     lo, hi = np.asarray(bounds, float)
@@ -454,19 +454,11 @@ def add_views(
     the lane's index. Returns the lanes (:class:`StudyLane` and
     :class:`~retarget.viz.scene.PlanScene`) and the camera target [m].
     """
-    from .animation import add_animation
-    from .compare import lane_label, lane_offsets, lane_widths
-    from .meshes import DEFAULT_RESOLUTION
-    from .planio import read_plan
-    from .scene import (
-        PlanScene,
-        _scaled,
-        _translation,
-        add_plan,
-        label_scale,
-        set_camera,
-        text_sprite,
-    )
+    from retarget.viz.animation import add_animation
+    from retarget.viz.compare import lane_label, lane_offsets, lane_widths
+    from retarget.viz.meshes import DEFAULT_RESOLUTION
+    from retarget.viz.planio import read_plan
+    from retarget.viz.scene import PlanScene, _scaled, _translation, add_plan, label_scale, set_camera, text_sprite
 
     if not items:
         raise ValueError("add_views needs at least one study or plan")
@@ -562,8 +554,8 @@ def study_caption(lane: StudyLane, max_groups: int = 8) -> str:
 
 def views_caption(lanes: Sequence[Any]) -> str:
     """The page's caption: a legend, then one entry per lane (plans: their outcome)."""
-    from .compare import plan_caption
-    from .scene import PlanScene
+    from retarget.viz.compare import plan_caption
+    from retarget.viz.scene import PlanScene
 
     studies = [s for s in lanes if isinstance(s, StudyLane)]
     lines: list[str] = []
@@ -598,7 +590,7 @@ def views_html(
 ) -> tuple[str, list[Any]]:
     """The self-contained page of studies and plans side by side: ``(html, lanes)`` (the
     arguments as :func:`add_views`; ``image`` is shown with the plans)."""
-    from .static import recording_visualizer, static_html
+    from retarget.viz.static import recording_visualizer, static_html
 
     many = list(items) if isinstance(items, (list, tuple)) else [items]
     vis = recording_visualizer()
@@ -616,7 +608,7 @@ def views_html(
 
 def write_views_html(path: str | os.PathLike[str], items: Any, **kwargs: Any) -> Path:
     """Write :func:`views_html` to ``path`` atomically; returns the path."""
-    from ._io import write_text_atomic
+    from retarget.viz._io import write_text_atomic
 
     text, _ = views_html(items, **kwargs)
     return write_text_atomic(path, text)

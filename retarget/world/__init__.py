@@ -2,15 +2,9 @@
 
 from __future__ import annotations
 
-from .motion import MotionBound, joint_reach_weights, substeps
-from .obstacles import (
-    OBSTACLE_KINDS,
-    Obstacle,
-    ObstacleError,
-    load_obstacles,
-    obstacles_from_json,
-)
-from .world import MAX_STEP, CollisionHit, CollisionWorld, WorldState
+from retarget.world.motion import MotionBound, joint_reach_weights, substeps
+from retarget.world.obstacles import OBSTACLE_KINDS, Obstacle, ObstacleError, load_obstacles, obstacles_from_json
+from retarget.world.world import MAX_STEP, CollisionHit, CollisionWorld, WorldState
 
 __all__ = [
     "MAX_STEP",

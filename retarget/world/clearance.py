@@ -43,9 +43,9 @@ from heapq import heappop, heappush
 import numpy as np
 import pinocchio as pin
 
-from ..identity_cache import IdentityCache
-from ..lie import difference
-from .motion import _chain_reach, _joint_offsets, _sphere
+from retarget.identity_cache import IdentityCache
+from retarget.lie import difference
+from retarget.world.motion import _chain_reach, _joint_offsets, _sphere
 
 __all__ = ["REFRESH", "ClearanceWalk"]
 

@@ -51,7 +51,7 @@ import math
 import numpy as np
 import pinocchio as pin
 
-from ..lie import difference, row_differences
+from retarget.lie import difference, row_differences
 
 __all__ = ["MotionBound", "joint_reach_weights", "substeps"]
 

@@ -28,7 +28,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import PlanningError
+from retarget.errors import PlanningError
 
 __all__ = ["OBSTACLE_KINDS", "Obstacle", "ObstacleError", "obstacles_from_json"]
 

@@ -56,21 +56,12 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from ..identity_cache import IdentityCache
-from ..ik.collision import (
-    HULL_MARGIN,
-    HullScreen,
-    build_screen_model,
-    convex_hull,
-    exact_check,
-    make_screen,
-    non_adjacent_pairs,
-    screen_pays,
-)
-from ..lie import interpolate
-from .clearance import ClearanceWalk
-from .motion import MotionBound
-from .obstacles import Obstacle
+from retarget.identity_cache import IdentityCache
+from retarget.ik.collision import HULL_MARGIN, HullScreen, build_screen_model, convex_hull, exact_check, make_screen, non_adjacent_pairs, screen_pays
+from retarget.lie import interpolate
+from retarget.world.clearance import ClearanceWalk
+from retarget.world.motion import MotionBound
+from retarget.world.obstacles import Obstacle
 
 __all__ = ["MAX_STEP", "CollisionHit", "CollisionWorld", "WorldState"]
 
@@ -787,7 +778,7 @@ def _layout(robot, fixture, obstacles: tuple[Obstacle, ...], support: bool) -> _
 def _scene_key(fixture, obstacles: tuple[Obstacle, ...], support: bool) -> bytes | None:
     """A digest of everything :func:`_build_layout` reads besides the robot, or None when a
     mesh obstacle's file cannot be read."""
-    from ..ik import collision as ik_collision
+    from retarget.ik import collision as ik_collision
 
     h = hashlib.blake2b(digest_size=20)
     flags = (support, _ARM_HULLS, ik_collision.TWO_STAGE, ik_collision.GROUP_BY_JOINT)
