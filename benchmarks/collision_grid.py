@@ -27,10 +27,10 @@ import numpy as np
 
 
 def main(argv: list[str]) -> int:
+    from irmt.reach import TABLE_VII_COMMANDS
     from predictor.templates import template_prediction
-    from retarget.phases import resampled_collisions
-    from retarget.plan import Placement, PlanOptions, plan_interaction
-    from retarget.reach import TABLE_VII_COMMANDS
+    from retarget.plan.phases import resampled_collisions
+    from retarget.plan.pipeline import Placement, PlanOptions, plan_interaction
     from robots import builtin_arms, load_robot
 
     phased = "--phased" in argv
@@ -39,7 +39,7 @@ def main(argv: list[str]) -> int:
 
         world_module._ARM_HULLS = True
     if "--mesh-only" in argv:  # the two-stage check off (measurement and comparison)
-        import retarget.ik.collision as ik_collision
+        import retarget.collision.engine as ik_collision
 
         ik_collision.TWO_STAGE = False
     skip = {argv[argv.index("--outcomes") + 1]} if "--outcomes" in argv else set()

@@ -10,7 +10,7 @@ For every built-in arm (or ``--robots``) × the 7 Table VII commands × 0.6 / 0.
 Both without the collision world unless ``--collisions`` (the arm alone, as in round 1).
 
 Each successful plan's tool deviation from the straight segments between its waypoints is
-measured by FK on the trajectory sampled at 1 kHz (``retarget.path_tolerance``), and its
+measured by FK on the trajectory sampled at 1 kHz (``retarget.path.tolerance``), and its
 smallest joint margin (fraction of the joint's range) at the same samples. Prints, per arm and
 planner: successes, the deviation distribution (median / 90 % / max [mm], max [deg]), plans
 over 2 mm and over 5 mm, the smallest margin, the median plan time and the sub-waypoints
@@ -37,11 +37,11 @@ from dataclasses import replace
 import numpy as np
 
 import robots
+from irmt.reach import TABLE_VII_COMMANDS
 from predictor.templates import template_prediction
 from retarget.ik import IkOptions
-from retarget.path_tolerance import joint_margins, path_deviation
-from retarget.plan import Placement, PlanOptions, plan_interaction
-from retarget.reach import TABLE_VII_COMMANDS
+from retarget.path.tolerance import joint_margins, path_deviation
+from retarget.plan.pipeline import Placement, PlanOptions, plan_interaction
 
 ARMS = ("panda", "ur3", "ur5", "ur10", "kinova", "xarm7", "z1", "so101")
 POINTS = (32, 16, 8, 4)
@@ -102,7 +102,7 @@ def run_arm(name: str, collisions: bool = False, phased: bool = False) -> dict[s
 
 
 def jerk_check() -> None:
-    from retarget.timing import check_limits
+    from retarget.timing.toppra import check_limits
 
     robot = robots.load_robot("panda")
     j = robot.jerk_limits()

@@ -1,7 +1,7 @@
 """IK along 32 waypoints and TOPP-RA timing: irmt beside pink, Drake and a plain DLS loop.
 
 For Panda and UR5 × "pull open drawer", "revolute open cupboard", "mix bowl" at 0.6 and 0.8 m
-(32 points, built by ``retarget.waypoints.build_waypoints`` from the motion templates and grasp
+(32 points, built by ``retarget.path.waypoints.build_waypoints`` from the motion templates and grasp
 presets, without the pre-grasp pose), every solver gets the same waypoints and starts from the
 robot's home posture:
 
@@ -45,12 +45,12 @@ import pinocchio as pin
 
 import robots
 from predictor.templates import motion_template
-from retarget.grasp import grasp_presets
 from retarget.ik import IkOptions, solve_path
 from retarget.ik.problem import IkProblem
 from retarget.ik.solver import DifferentialIk
-from retarget.timing import check_limits, time_parameterize
-from retarget.waypoints import build_waypoints
+from retarget.path.grasp import grasp_presets
+from retarget.path.waypoints import build_waypoints
+from retarget.timing.toppra import check_limits, time_parameterize
 
 MOTIONS = {
     "pull open drawer": "pull open",

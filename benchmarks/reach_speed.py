@@ -35,7 +35,7 @@ if str(ROOT) not in sys.path:
 
 
 def _grid(distances: str):
-    from retarget.reach import TABLE_VII_COMMANDS, StudyGrid, parse_range
+    from irmt.reach import TABLE_VII_COMMANDS, StudyGrid, parse_range
 
     return StudyGrid.build(["panda", "ur5"], TABLE_VII_COMMANDS, parse_range(distances))
 
@@ -62,7 +62,7 @@ def _cpu() -> tuple[float, float]:
 
 def _run(name: str, grid, workers: int, ray_warm: bool = False):
     """(result, ray.init seconds, load average, CPU seconds per worker or None)."""
-    from retarget.reach import study
+    from irmt.reach import study
 
     load = _load()
     if name == "ray":
@@ -89,9 +89,9 @@ def _run(name: str, grid, workers: int, ray_warm: bool = False):
 
 def _profile(grid, sample: int) -> list[tuple[str, float]]:
     """Mean ms per run of each part, over every ``len/sample``-th run, in this process."""
-    from retarget.reach import Runner
-    from retarget.reach.backends import set_blas_threads
-    from retarget.reach.run import plan_row
+    from irmt.reach import Runner
+    from irmt.reach.backends import set_blas_threads
+    from irmt.reach.run import plan_row
 
     set_blas_threads(1)  # as every backend runs
     runner = Runner()
@@ -116,7 +116,7 @@ def _profile(grid, sample: int) -> list[tuple[str, float]]:
     out = [(k, statistics.fmean(v)) for k, v in parts.items()]
 
     # one-time costs per worker
-    from retarget.scene import Scene
+    from retarget.place.scene import Scene
     from robots import load_robot
 
     Scene.standard(0.5, 0.3, 0.0)  # the first call pays one-time set-up
@@ -143,7 +143,7 @@ def main(argv: list[str] | None = None) -> int:
     grid = _grid(args.distances)
     # Import the planner once here: module imports are a process's start-up, not a run's cost
     # (the pool's forked workers inherit them; Ray's workers pay them, see "cold" below).
-    from retarget.reach import Runner
+    from irmt.reach import Runner
 
     Runner().prepare()
     print(
@@ -209,7 +209,7 @@ def main(argv: list[str] | None = None) -> int:
     task = sum(r["task_success"] for r in rows)
     print(f"\n{task} / {len(rows)} runs task-successful, {sum(r['success'] for r in rows)} planned")
     if args.summary is not None:
-        from retarget.reach import study
+        from irmt.reach import study
 
         res = study(grid, args.summary, backend="pool", workers=args.workers)
         print(f"outputs in {args.summary} ({len(res.maps)} maps)")

@@ -3,7 +3,7 @@
     python benchmarks/sim_speed.py [--repeat 5] [--robot panda] [--command "pull open drawer"]
 
 Prints, best of ``--repeat`` (the machine is shared): the model build (URDF compile + fixture),
-the full run (:func:`retarget.sim.simulate`: the 1 kHz loop in Python with set-points, contact
+the full run (:func:`irmt.sim.simulate`: the 1 kHz loop in Python with set-points, contact
 watch and recording), its real-time factor, and two floors beside it: MuJoCo's own stepping of
 the same model with constant controls (``mj_step`` with ``nstep``, no Python per step), and
 the Python loop with set-points only (no contact watch, no recording). Acceptance: the full run
@@ -30,10 +30,10 @@ def main() -> None:
     import mujoco
     import numpy as np
 
+    from irmt.sim import SimOptions, build_model, load_fixture, simulate
+    from irmt.sim.phases import plan_phases, reference
     from predictor.templates import template_prediction
     from retarget import Placement, PlanOptions, plan_interaction
-    from retarget.sim import SimOptions, build_model, load_fixture, simulate
-    from retarget.sim.phases import plan_phases, reference
     from robots import load_robot
 
     plan = plan_interaction(

@@ -5,7 +5,7 @@ for Panda (its own fingers) and UR5 (attachment), beside the paper's real-robot 
 
 Each cell is planned once (the motion template, Placement at the distance), then simulated
 three times with the object's pose (±1 cm, ±3°) and friction (±20 %) perturbed
-(retarget.sim.trials). A cell short of 3/3 gets the reasons of its failed trials. Prints the
+(irmt.sim.trials). A cell short of 3/3 gets the reasons of its failed trials. Prints the
 table (markdown) and the wall time; run it once, it is the slow one.
 """
 
@@ -21,7 +21,7 @@ from multiprocessing import get_context
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-from retarget.reach.spec import POINT_COUNTS, TABLE_VII_COMMANDS  # after the thread settings
+from irmt.reach.spec import POINT_COUNTS, TABLE_VII_COMMANDS  # after the thread settings
 
 COMMANDS = TABLE_VII_COMMANDS
 POINTS = POINT_COUNTS
@@ -33,9 +33,9 @@ def cell(job: tuple[str, float, str, int, bool]) -> dict:
     import logging
 
     logging.disable(logging.WARNING)
+    from irmt.sim.trials import run_trials
     from predictor.templates import template_prediction
     from retarget import Placement, PlanOptions, plan_interaction
-    from retarget.sim.trials import run_trials
     from robots import load_robot
 
     robot, dist, command, points, collisions = job
@@ -91,7 +91,7 @@ def main() -> None:
         "without (UR5: its flange sits on the handle it is welded to)",
     )
     args = ap.parse_args()
-    from retarget.sim.trials import PAPER_TABLE_VII
+    from irmt.sim.trials import PAPER_TABLE_VII
 
     robots = args.robots.split(",")
 

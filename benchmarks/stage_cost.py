@@ -58,11 +58,11 @@ def _record():
     """Plan the case and return {stage: zero-argument callable}."""
     from transit_speed import SHELF_AND_BOX
 
-    import retarget.path_tolerance as pt
-    import retarget.phases as ph
-    import retarget.plan as plan_mod
+    import retarget.path.tolerance as pt
+    import retarget.plan.phases as ph
+    import retarget.plan.pipeline as plan_mod
     from predictor.templates import template_prediction
-    from retarget.plan import Placement, PlanOptions, plan_interaction
+    from retarget.plan.pipeline import Placement, PlanOptions, plan_interaction
     from retarget.world import obstacles_from_json
     from robots import load_robot
 
@@ -106,7 +106,7 @@ def _record():
     _, _, curves = pt._curve_ratio(*ratio_args)
 
     def timer(Q, name="whole"):
-        from retarget.timing import time_parameterize
+        from retarget.timing.toppra import time_parameterize
 
         return time_parameterize(robot_, Q, to, geometric=curves.get(name))
 

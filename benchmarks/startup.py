@@ -1,6 +1,6 @@
 """Start-up time of the ``irmt`` command line, measured from outside the process.
 
-Each case is a whole process (``python -m retarget.cli ...`` through the venv's interpreter,
+Each case is a whole process (``python -m irmt.cli ...`` through the venv's interpreter,
 the same work the ``irmt`` console script does), timed with a wall clock from ``fork`` to
 exit, ``--repeat`` times, interleaved across cases. The table prints the median and the best;
 the issue-13 targets are ``irmt --help`` <= 0.2 s and ``irmt plan`` on a built-in arm <= 0.6 s
@@ -64,7 +64,7 @@ def _run(args: list[str], tree: Path = ROOT) -> tuple[float, float]:
     c0 = _cpu()
     t0 = time.perf_counter()
     proc = subprocess.run(
-        [sys.executable, *_PY_FLAGS, "-m", "retarget.cli", *args],
+        [sys.executable, *_PY_FLAGS, "-m", "irmt.cli", *args],
         cwd=tree,
         stdout=subprocess.DEVNULL,
         stderr=subprocess.PIPE,
@@ -82,7 +82,7 @@ WATCHED = ("scipy", "matplotlib", "yourdfpy", "trimesh", "torch", "mujoco", "pyd
 
 def _importtime(args: list[str], top: int = 10) -> tuple[list[tuple[float, str]], set[str]]:
     proc = subprocess.run(
-        [sys.executable, *_PY_FLAGS, "-X", "importtime", "-m", "retarget.cli", *args],
+        [sys.executable, *_PY_FLAGS, "-X", "importtime", "-m", "irmt.cli", *args],
         cwd=ROOT,
         env=_ENV,
         stdout=subprocess.DEVNULL,

@@ -147,9 +147,21 @@ def main() -> None:
                     private.append(f"{rel}:{node.lineno} {target}.{name}")
     cycles = sccs(graph)
     ruff = subprocess.run(
-        [sys.executable, "-m", "ruff", "check", "--select", "C901", "--output-format", "concise",
-         "--exit-zero", *[p for p in PACKAGES if (ROOT / p).exists()]],
-        cwd=ROOT, capture_output=True, text=True,
+        [
+            sys.executable,
+            "-m",
+            "ruff",
+            "check",
+            "--select",
+            "C901",
+            "--output-format",
+            "concise",
+            "--exit-zero",
+            *[p for p in PACKAGES if (ROOT / p).exists()],
+        ],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
     )
     c901 = sum(1 for ln in ruff.stdout.splitlines() if "C901" in ln)
     rows = [
@@ -168,7 +180,10 @@ def main() -> None:
     if args.list:
         for title, items in (
             ("files over the bound", [f"{n} {p}" for n, p in sorted(big_files, reverse=True)]),
-            ("functions over the bound", [f"{n} {p}" for n, p in sorted(big_functions, reverse=True)]),
+            (
+                "functions over the bound",
+                [f"{n} {p}" for n, p in sorted(big_functions, reverse=True)],
+            ),
             ("other imports inside functions", other_inner),
             ("import cycles", [" -> ".join(c) for c in cycles]),
             ("private cross-module imports", private),

@@ -66,7 +66,7 @@ ROUND2_SECOND_PASS = (
 #: Round 3 (H2: fewer, cheaper collision checks), medians [ms], two before/after pairs of
 #: ``transit_speed.py 10`` run alternately at load average 0.5-0.6 (calibration row 0.9 ms in
 #: pair 1, 1.2 ms in pair 2); the before runs on a copy of the tree with retarget/world and
-#: retarget/transit.py as committed. What changed: the motion bound from FK with velocity
+#: retarget/world/transit.py as committed. What changed: the motion bound from FK with velocity
 #: at a few points plus a certified second-order slack (1.2x the bounding spheres' true
 #: sweep, was 2-2.5x), one vectorised pass over a path's steps, one FK a sample shared by the
 #: fixture follower and the check, OMPL's resolution 0.05 -> 0.1 m. Postures checked: the
@@ -82,7 +82,7 @@ ROUND3_H2 = (
 )
 
 
-#: Round 4 (H3: the two-stage check, retarget.ik.collision.HullScreen: the arm's meshes as
+#: Round 4 (H3: the two-stage check, retarget.collision.engine.HullScreen: the arm's meshes as
 #: qhull convex hulls first, the meshes only where the hulls touch; the same answers, the
 #: same 448 + 448 Table VII plans bit for bit). Instructions counted by callgrind (repeatable
 #: under load), committed tree (a811ce3) / with H3, per check or per plan; whole plans 3 runs
@@ -202,9 +202,9 @@ def _cpu_model() -> str:
 
 def main(argv: list[str]) -> int:
     from predictor.templates import template_prediction
-    from retarget.plan import Placement, PlanOptions, plan_interaction
-    from retarget.transit import TransitOptions, plan_transit
+    from retarget.plan.pipeline import Placement, PlanOptions, plan_interaction
     from retarget.world import CollisionWorld, obstacles_from_json
+    from retarget.world.transit import TransitOptions, plan_transit
     from robots import load_robot
 
     n = int(argv[0]) if argv else 20
@@ -246,7 +246,7 @@ def main(argv: list[str]) -> int:
         return run
 
     def new_scene(_):  # the scene's layout (geometry, pairs, fixture hulls) built again
-        from retarget.ik import collision as ik_collision
+        from retarget.collision import engine as ik_collision
         from retarget.world import world as world_module
 
         world_module._LAYOUTS._entries.clear()
@@ -257,7 +257,7 @@ def main(argv: list[str]) -> int:
         p = plan_interaction(robot, pred, Placement(0.6), PlanOptions())
         return f"{p.collision.samples} postures checked"
 
-    from retarget.phases import check_path_collisions
+    from retarget.plan.phases import check_path_collisions
 
     def follow_check(_):
         rep = check_path_collisions(free, base.joint_path, base.path.labels)
@@ -273,7 +273,7 @@ def main(argv: list[str]) -> int:
         )
 
     try:  # the one-stage mesh check (a tree before the two-stage check: in_collision is it)
-        from retarget.ik.collision import exact_check
+        from retarget.collision.engine import exact_check
 
         mesh_check = exact_check(
             shelf.model, shelf.data, shelf.geometry, shelf.geometry_data, shelf._manager

@@ -87,7 +87,7 @@ class MotionSpec:
             ``rotation_axis`` per point, or ``None``.
         rotation_axis: Unit (3,) axis in the interaction frame, or ``None``.
         grasp: For a user motion, an optional grasp preset table (read by
-            :func:`retarget.grasp.grasp_presets`), or ``None``.
+            :func:`retarget.path.grasp.grasp_presets`), or ``None``.
         source: ``"table-i"`` or the path of the user file it came from.
     """
 

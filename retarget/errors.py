@@ -27,7 +27,7 @@ class PlanningError(Exception):
     """Base of every error raised by :mod:`retarget`."""
 
 
-# --- scenes (retarget.scene) -----------------------------------------------------------------
+# --- scenes (retarget.place.scene) -----------------------------------------------------------------
 
 
 class SceneError(PlanningError):
@@ -50,7 +50,7 @@ class NoDepthAtStartError(SceneError):
     """The scene has no valid depth at the region centre (or no depth image)."""
 
 
-# --- grasp presets and waypoints (retarget.grasp, retarget.waypoints) ------------------------
+# --- grasp presets and waypoints (retarget.path.grasp, retarget.path.waypoints) ------------------------
 
 
 class GraspPresetError(PlanningError):
@@ -69,7 +69,7 @@ class WaypointError(PlanningError):
     """Waypoints cannot be built from the inputs given (start, trajectory, point count)."""
 
 
-# --- IK along the path and time-parameterization (retarget.ik, retarget.timing) --------------
+# --- IK along the path and time-parameterization (retarget.ik, retarget.timing.toppra) --------------
 
 
 class InvalidIkOptionError(PlanningError, ValueError):
@@ -90,7 +90,7 @@ class QpSolverError(PlanningError):
 
 
 class TimingError(PlanningError):
-    """Base of the time-parameterization errors (``retarget.timing``)."""
+    """Base of the time-parameterization errors (``retarget.timing.toppra``)."""
 
 
 class InvalidTimingOptionError(TimingError, ValueError):

@@ -6,7 +6,26 @@ limits and home posture. Importing this package never imports torch.
 """
 
 from robots.builtin import builtin_arms, erd_share
-from robots.errors import BadMeshError, BadUrdfValueError, InvalidUrdfError, MeshNotFoundError, MeshOutsideError, NoMovableJointError, NotUrdfError, NotXmlError, PinocchioRejectedError, RobotArgumentError, RobotError, UnknownFrameError, UnknownJointError, UnknownRobotError, UnsupportedJointError, UrdfEncodingError, UrdfNotFoundError, UrdfTreeError
+from robots.errors import (
+    BadMeshError,
+    BadUrdfValueError,
+    InvalidUrdfError,
+    MeshNotFoundError,
+    MeshOutsideError,
+    NoMovableJointError,
+    NotUrdfError,
+    NotXmlError,
+    PinocchioRejectedError,
+    RobotArgumentError,
+    RobotError,
+    UnknownFrameError,
+    UnknownJointError,
+    UnknownRobotError,
+    UnsupportedJointError,
+    UrdfEncodingError,
+    UrdfNotFoundError,
+    UrdfTreeError,
+)
 from robots.loader import load_robot
 from robots.robot import Robot
 

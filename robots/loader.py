@@ -12,9 +12,28 @@ import pinocchio as pin
 
 from robots.arguments import check_load_arguments
 from robots.builtin import BuiltinArm, builtin_arms
-from robots.errors import BadMeshError, NoMovableJointError, PinocchioRejectedError, RobotArgumentError, RobotError, UnknownFrameError, UnknownJointError, UnknownRobotError, UrdfNotFoundError
+from robots.errors import (
+    BadMeshError,
+    NoMovableJointError,
+    PinocchioRejectedError,
+    RobotArgumentError,
+    RobotError,
+    UnknownFrameError,
+    UnknownJointError,
+    UnknownRobotError,
+    UrdfNotFoundError,
+)
 from robots.robot import Robot
-from robots.urdf import MOVABLE, UrdfInfo, check_meshes, default_package_dirs, discover_chain, ensure_collision_meshes, path_to_link, read_urdf
+from robots.urdf import (
+    MOVABLE,
+    UrdfInfo,
+    check_meshes,
+    default_package_dirs,
+    discover_chain,
+    ensure_collision_meshes,
+    path_to_link,
+    read_urdf,
+)
 
 __all__ = ["DEFAULT_ACCELERATION", "DEFAULT_VELOCITY", "load_robot"]
 

@@ -16,7 +16,16 @@ from dataclasses import dataclass
 from pathlib import Path
 from xml.parsers import expat
 
-from robots.errors import BadMeshError, BadUrdfValueError, InvalidUrdfError, NotUrdfError, NotXmlError, UnsupportedJointError, UrdfEncodingError, UrdfTreeError
+from robots.errors import (
+    BadMeshError,
+    BadUrdfValueError,
+    InvalidUrdfError,
+    NotUrdfError,
+    NotXmlError,
+    UnsupportedJointError,
+    UrdfEncodingError,
+    UrdfTreeError,
+)
 
 __all__ = [
     "JOINT_TYPES",

@@ -9,8 +9,8 @@ import math
 import numpy as np
 from typer.testing import CliRunner
 
+from irmt.cli import app
 from predictor.templates import template_prediction
-from retarget.cli import app
 
 runner = CliRunner()
 REQUIRED = {

@@ -6,7 +6,7 @@ import json
 
 from typer.testing import CliRunner
 
-from retarget.cli import app
+from irmt.cli import app
 from robots import builtin_arms
 
 runner = CliRunner()

@@ -17,9 +17,9 @@ from typer._click.exceptions import BadParameter
 from typer._click.utils import make_default_short_help
 from typer._coercion import build_runtime_param
 
-import retarget.cli as cli
-from retarget.cli import COMMANDS, TOPICS, app, topic_commands
-from retarget.cli._fastparse import fast_coercion_installed
+import irmt.cli as cli
+from irmt.cli import COMMANDS, TOPICS, app, topic_commands
+from irmt.cli._fastparse import fast_coercion_installed
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -31,7 +31,7 @@ def _modules_after(argv: list[str], tmp_path: Path) -> tuple[int, set[str]]:
     """Exit code and ``sys.modules`` of a fresh interpreter that ran ``irmt argv``."""
     code = (
         "import json, sys\n"
-        "from retarget.cli import run\n"
+        "from irmt.cli import run\n"
         f"rc = run({argv!r})\n"
         "sys.stdout.flush()\n"
         "sys.stderr.write('\\nMODULES' + json.dumps({'rc': rc, 'mods': sorted(sys.modules)}))\n"
@@ -53,7 +53,7 @@ def test_help_imports_no_topic_and_nothing_heavy(tmp_path):
     assert rc == 0
     assert _loaded(mods, HEAVY) == []
     assert _loaded(mods, ("numpy", "pinocchio", "rich")) == []
-    topics = [m for m in mods if m.startswith("retarget.cli.") and m[13:] in TOPICS]
+    topics = [m for m in mods if m.startswith("irmt.cli.") and m[13:] in TOPICS]
     assert topics == []
 
 
@@ -64,8 +64,8 @@ def test_plan_on_a_builtin_arm_imports_only_what_it_uses(tmp_path):
     assert rc == 0
     assert (out / "plan.json").is_file()
     assert _loaded(mods, (*HEAVY[1:], "scipy")) == []  # toppra does the timing, no scipy
-    assert {"toppra", "pinocchio", "retarget.cli.plan"} <= mods
-    others = [m for m in mods if m.startswith("retarget.cli.") and m[13:] in set(TOPICS) - {"plan"}]
+    assert {"toppra", "pinocchio", "irmt.cli.plan"} <= mods
+    others = [m for m in mods if m.startswith("irmt.cli.") and m[13:] in set(TOPICS) - {"plan"}]
     assert others == []
 
 
@@ -82,7 +82,7 @@ def test_a_plan_in_a_fresh_process_loads_no_scipy():
     out = _fresh(
         "import json, sys\n"
         "from predictor.templates import template_prediction\n"
-        "from retarget.plan import Placement, PlanOptions, plan_interaction\n"
+        "from retarget.plan.pipeline import Placement, PlanOptions, plan_interaction\n"
         "from robots import load_robot\n"
         "p = plan_interaction(load_robot('panda'), template_prediction('pull open drawer'),"
         " Placement(0.6), PlanOptions())\n"
@@ -94,7 +94,7 @@ def test_a_plan_in_a_fresh_process_loads_no_scipy():
     mods = set(out["mods"])
     assert _loaded(mods, ("scipy.linalg", "scipy.interpolate", "scipy.sparse")) == []
     assert _loaded(mods, ("scipy", "matplotlib")) == []
-    assert {"toppra", "toppra.algorithm", "retarget.spline"} <= mods
+    assert {"toppra", "toppra.algorithm", "retarget.timing.spline"} <= mods
 
 
 def test_toppras_own_api_still_works_after_the_lazy_import():
@@ -103,7 +103,7 @@ def test_toppras_own_api_still_works_after_the_lazy_import():
     out = _fresh(
         "import json, sys\n"
         "import numpy as np\n"
-        "from retarget.timing import ensure_toppra\n"
+        "from retarget.timing.toppra import ensure_toppra\n"
         "ensure_toppra()\n"
         "before = sorted(m for m in sys.modules if m.startswith(('scipy', 'matplotlib')))\n"
         "import toppra\n"

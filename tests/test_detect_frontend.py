@@ -19,6 +19,7 @@ pytest.importorskip("torchvision")
 from PIL import Image  # noqa: E402
 from typer.testing import CliRunner  # noqa: E402
 
+from irmt.cli import app  # noqa: E402
 from predictor import detect  # noqa: E402
 from predictor.detect import (  # noqa: E402
     Detector,
@@ -29,7 +30,6 @@ from predictor.detect import (  # noqa: E402
     load_detector,
 )
 from predictor.region import square_crop  # noqa: E402
-from retarget.cli import app  # noqa: E402
 
 pytestmark = pytest.mark.torch
 

@@ -9,8 +9,8 @@ import pytest
 import yaml
 from typer.testing import CliRunner
 
-from retarget.cli import app
-from retarget.ros2 import (
+from irmt.cli import app
+from retarget.planfile.ros2 import (
     DEFAULT_TOPIC,
     PHASE_TOPIC,
     ExportError,

@@ -10,12 +10,12 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
+from irmt.cli import app
 from predictor.camera import Intrinsics
 from predictor.dataset import load_samples, load_trajectory
 from predictor.extraction.synthetic import pull_path, synthetic_demonstration
 from predictor.metrics import rms_p
 from predictor.recording import HandBoxes, save_hand_boxes, save_recording
-from retarget.cli import app
 
 runner = CliRunner()
 
@@ -61,7 +61,7 @@ def _samples_text(ds):
 
 def _plan_or_skip(args: list[str]):
     try:
-        import retarget.plan  # noqa: F401
+        import retarget.plan.pipeline  # noqa: F401
     except ImportError as exc:
         pytest.skip(f"irmt plan is not importable yet ({exc})")
     return runner.invoke(app, ["plan", "--robot", "panda", "--no-approach", *args])

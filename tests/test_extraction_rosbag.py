@@ -11,6 +11,7 @@ from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 from typer.testing import CliRunner
 
+from irmt.cli import app
 from predictor.camera import Intrinsics
 from predictor.dataset import load_samples, load_trajectory
 from predictor.errors import IntrinsicsMismatchError, RecordingError
@@ -18,7 +19,6 @@ from predictor.extraction import extract_trajectory
 from predictor.extraction.synthetic import pull_path, synthetic_demonstration
 from predictor.metrics import rms_p
 from predictor.recording import load_recording, save_hand_boxes, save_recording
-from retarget.cli import app
 
 TS = get_typestore(Stores.ROS2_HUMBLE)
 IMAGE, INFO = "sensor_msgs/msg/Image", "sensor_msgs/msg/CameraInfo"

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from predictor import template_prediction
-from retarget.fixtures import (
+from retarget.objects import (
     Fixture,
     FixtureError,
     build_fixture,
@@ -189,7 +189,7 @@ def test_malformed_json_is_a_fixture_error():
 )
 def test_a_shape_origin_must_be_a_rotation(rotation, ok):
     """Shape origins are checked as rotations: orthonormal to 1e-6 and not a reflection."""
-    from retarget.fixtures.model import Shape, transform
+    from retarget.objects.model import Shape, transform
 
     origin = transform(rotation, (0.1, 0.0, 0.2))
     if ok:

@@ -10,8 +10,8 @@ import pytest
 
 from predictor.templates import template_prediction
 from retarget.ik import IkOptions, SelfCollisionChecker, solve_path
-from retarget.phases import retreat_path
-from retarget.plan import Placement, plan_interaction
+from retarget.plan.phases import retreat_path
+from retarget.plan.pipeline import Placement, plan_interaction
 from robots import load_robot
 
 
@@ -88,7 +88,7 @@ def test_retreat_path_unchanged_by_the_shortcut(panda, drawer_end):
 def test_toppra_solver_list_is_cached_with_the_same_answer():
     from toppra.solverwrapper import solverwrapper as raw
 
-    from retarget.timing import _toppra
+    from retarget.timing.toppra import _toppra
 
     toppra, _, _ = _toppra()
     cached = toppra.solverwrapper.available_solvers

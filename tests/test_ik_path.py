@@ -13,9 +13,9 @@ import pytest
 import robots
 from predictor.templates import motion_template
 from retarget.errors import IkInputError
-from retarget.grasp import grasp_presets
 from retarget.ik import FailureReason, IkOptions, SelfCollisionChecker, solve_path
-from retarget.waypoints import build_waypoints
+from retarget.path.grasp import grasp_presets
+from retarget.path.waypoints import build_waypoints
 
 
 @pytest.fixture(scope="module")
@@ -93,7 +93,7 @@ def test_a_start_equal_to_home_is_solved_once(panda):
     the "home" start; the result is the one without a start, iteration for iteration. The
     drawer's home run self-collides, so the search goes on past the home start."""
     from predictor.templates import template_prediction
-    from retarget.plan import Placement, plan_interaction
+    from retarget.plan.pipeline import Placement, plan_interaction
 
     plan = plan_interaction(panda, template_prediction("pull open drawer"), Placement(0.6))
     assert plan.joint_path.start not in ("home", "given")  # home's run was not taken

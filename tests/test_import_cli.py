@@ -11,8 +11,8 @@ import pytest
 from test_import_hotspots import DEMOS, make_hotspots_layout
 from typer.testing import CliRunner
 
+from irmt.cli import app
 from predictor import dataset as ds
-from retarget.cli import app
 
 runner = CliRunner()
 

@@ -15,9 +15,9 @@ from PIL import Image  # noqa: E402
 from test_net_data import make_tiny_dataset  # noqa: E402
 from typer.testing import CliRunner  # noqa: E402
 
+from irmt.cli import app  # noqa: E402
 from predictor.command import Command  # noqa: E402
 from predictor.prediction import Prediction  # noqa: E402
-from retarget.cli import app  # noqa: E402
 
 pytestmark = pytest.mark.torch
 

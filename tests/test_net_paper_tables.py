@@ -13,9 +13,9 @@ torch = pytest.importorskip("torch")
 
 from typer.testing import CliRunner  # noqa: E402
 
+from irmt.cli import app  # noqa: E402
 from predictor.net.paper import PAPER_TABLE_II, PAPER_TABLE_V, paper_tables  # noqa: E402
 from predictor.synthetic import generate_dataset  # noqa: E402
-from retarget.cli import app  # noqa: E402
 
 pytestmark = [pytest.mark.torch, pytest.mark.slow]
 

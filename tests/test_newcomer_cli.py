@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from retarget.cli import app
-from retarget.cli._units import AngleInputError, parse_angle, parse_angles
-from retarget.reach import read_results
+from irmt.cli import app
+from irmt.cli._units import AngleInputError, parse_angle, parse_angles
+from irmt.reach import read_results
 
 runner = CliRunner()
 
@@ -157,7 +157,7 @@ def test_plan_on_a_builtin_arm_imports_only_what_it_needs(tmp_path):
 
     code = (
         "import sys\n"
-        "from retarget.cli import run\n"
+        "from irmt.cli import run\n"
         f"rc = run(['plan', '--robot', 'panda', '--command', 'pull open drawer', '--out', {str(tmp_path)!r}])\n"
         "heavy = ('yourdfpy', 'trimesh', 'matplotlib', 'qpsolvers', 'torch', 'meshcat')\n"
         "print(rc, sorted(m for m in heavy if m in sys.modules))\n"
@@ -172,7 +172,7 @@ def test_toppra_without_pyplot_still_plots_on_demand():
 
     code = (
         "import sys\n"
-        "from retarget.timing import ensure_toppra\n"
+        "from retarget.timing.toppra import ensure_toppra\n"
         "ensure_toppra()\n"
         "before = 'matplotlib' in sys.modules\n"
         "import matplotlib\n"

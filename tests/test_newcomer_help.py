@@ -9,7 +9,7 @@ import pytest
 import typer
 from typer.testing import CliRunner
 
-from retarget.cli import app
+from irmt.cli import app
 
 RUNNER = CliRunner()
 UNIT = re.compile(r"\[[^\]\s]{1,14}\]")  # [m], [deg], [-], [Hz], [m/unit], [px] ...
@@ -81,7 +81,7 @@ def test_bracketed_words_survive_in_help():
 
 
 def test_defaults_are_values_not_python_names():
-    from retarget.scene import STANDARD_HEIGHT
+    from retarget.place.scene import STANDARD_HEIGHT
 
     flat = " ".join(_help(["reach"]).split())
     assert f"the standard scene's height, {STANDARD_HEIGHT:g} m" in flat

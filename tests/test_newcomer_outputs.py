@@ -10,9 +10,9 @@ from types import SimpleNamespace
 import numpy as np
 from typer.testing import CliRunner
 
-from retarget.cli import app
-from retarget.cli.plan import _low_margin
-from retarget.viz.plots import plot_plan
+from irmt.cli import app
+from irmt.cli.plan import _low_margin
+from irmt.viz.plots import plot_plan
 
 runner = CliRunner()
 ROOT = Path(__file__).resolve().parents[1]
@@ -100,7 +100,7 @@ def test_plots_of_a_failed_plan_say_so(tmp_path):
 
 
 def test_a_failed_plan_page_says_failed(tmp_path):
-    from retarget.viz.static import plans_html
+    from irmt.viz.static import plans_html
 
     _plan(tmp_path, 0.95)
     failed = json.loads((tmp_path / "plan.json").read_text())
@@ -112,8 +112,8 @@ def test_a_failed_plan_page_says_failed(tmp_path):
 def test_study_map_base_marker_is_no_outcome_colour():
     from matplotlib.colors import to_hex
 
-    from retarget.reach.maps import OUTCOME_COLOURS, plot_map
-    from retarget.reach.results import COLUMN_TYPES
+    from irmt.reach.maps import OUTCOME_COLOURS, plot_map
+    from irmt.reach.results import COLUMN_TYPES
 
     zero = {float: 0.0, int: 0, bool: False}
     base = {k: zero.get(t, "") for k, t in COLUMN_TYPES.items()}

@@ -11,9 +11,9 @@ import pytest
 from typer.testing import CliRunner
 from urdf_factory import write_urdf
 
-from retarget.cli import app
-from retarget.viz import PlanRobotError
-from retarget.viz.planio import load_plan_robot, read_plan
+from irmt.cli import app
+from irmt.viz import PlanRobotError
+from irmt.viz.planio import load_plan_robot, read_plan
 from robots import load_robot
 from robots.reference import (
     UrdfReferenceError,

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from predictor.templates import template_prediction
-from retarget.objects import solid_from_fixture
-from retarget.plan import Placement, PlanOptions, plan_interaction
+from retarget.objects.solid import solid_from_fixture
+from retarget.plan.pipeline import Placement, PlanOptions, plan_interaction
 from robots import load_robot
 
 COMMANDS = ("pull open drawer", "revolute open cupboard", "take cup", "mix bowl", "shake bottle")

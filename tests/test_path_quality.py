@@ -16,9 +16,9 @@ import robots
 from predictor.templates import template_prediction
 from retarget.errors import PlanningError
 from retarget.ik import IkOptions, build_ik_problem
-from retarget.path_tolerance import PathTolerance, segment_deviation
-from retarget.plan import Placement, PlanOptions, plan_interaction
-from retarget.scene import Scene
+from retarget.path.tolerance import PathTolerance, segment_deviation
+from retarget.place.scene import Scene
+from retarget.plan.pipeline import Placement, PlanOptions, plan_interaction
 
 
 @pytest.fixture(scope="module")

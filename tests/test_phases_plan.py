@@ -10,13 +10,13 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
+from irmt.cli import app
 from predictor.templates import template_prediction
-from retarget.cli import app
-from retarget.export import trajectory_csv
-from retarget.fixtures import Fixture
-from retarget.phases import PHASE_NAMES, PhasePiece, assemble_phases, resampled_collisions
-from retarget.plan import Placement, PlanOptions, plan_interaction
-from retarget.timing import check_limits
+from retarget.objects import Fixture
+from retarget.plan.phases import PHASE_NAMES, PhasePiece, assemble_phases, resampled_collisions
+from retarget.plan.pipeline import Placement, PlanOptions, plan_interaction
+from retarget.planfile.writer import trajectory_csv
+from retarget.timing.toppra import check_limits
 from robots import load_robot
 
 runner = CliRunner()
@@ -134,7 +134,7 @@ def test_phased_quality_is_the_final_trajectorys(panda, phased):
     it carries (transit, dwells and retreat included), recomputed from scratch: the
     approach and the interaction are timed apart (the arm stops at the grasp) and measured
     after joining, not on a one-piece curve the plan does not execute."""
-    from retarget.path_tolerance import joint_margins, path_deviation
+    from retarget.path.tolerance import joint_margins, path_deviation
 
     traj = phased.trajectory
     wt = traj.waypoint_times
@@ -159,7 +159,7 @@ def test_phased_quality_is_the_final_trajectorys(panda, phased):
 def test_transit_straight_segments_are_time_optimal(panda, phased):
     """Each straight transit segment is timed in closed form (bang-coast-bang): a velocity
     or acceleration limit is met with equality, none exceeded."""
-    from retarget.straight import time_straight
+    from retarget.timing.straight import time_straight
 
     ph = {p.name: p for p in phased.phases}
     tr = phased.transit

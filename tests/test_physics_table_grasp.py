@@ -12,9 +12,9 @@ import pytest
 
 from predictor.templates import template_prediction
 from retarget import Placement, PlanOptions, plan_interaction
-from retarget import plan as plan_module
+from retarget.plan import pipeline as plan_module
 from retarget.errors import PlanningError
-from retarget.plan import APPROACH_ALIGNMENT, grasp_depth, insert_tool
+from retarget.plan.pipeline import APPROACH_ALIGNMENT, grasp_depth, insert_tool
 from robots import load_robot
 
 
@@ -124,7 +124,7 @@ def test_revolute_close_needs_joint5_on_its_limit(panda):
 def test_fidelity_reference_is_the_tool_point(panda, text):
     """The reach study's reference path starts at the tool point (a grasp depth past the
     handle) and turns that offset with the door: the depth adds no deviation."""
-    from retarget.reach.run import plan_row, reference_points
+    from irmt.reach.run import plan_row, reference_points
 
     plan = plan_interaction(panda, template_prediction(text), Placement(0.6), PlanOptions(points=8))
     ref = reference_points(plan)

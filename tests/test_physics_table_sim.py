@@ -13,9 +13,9 @@ import pytest
 
 pytest.importorskip("mujoco")
 
+from irmt.sim import SimOptions, simulate
 from predictor.templates import template_prediction
 from retarget import Placement, PlanOptions, plan_interaction
-from retarget.sim import SimOptions, simulate
 from robots import load_robot
 
 
@@ -32,7 +32,7 @@ def _plan(command: str, points: int, depth: bool = True) -> dict:
 
 
 # Trial 0 of the 60 cm 32-point drawer cell: the cabinet 9.9 mm farther, 1.2 mm right, turned
-# 2.8°, friction +2 % (retarget.sim.trials.trial_options).
+# 2.8°, friction +2 % (irmt.sim.trials.trial_options).
 FAR = SimOptions(object_offset=(0.0099, -0.0012, 0.0), object_yaw=0.0487, friction_scale=1.02)
 
 

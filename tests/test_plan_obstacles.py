@@ -11,12 +11,12 @@ import pytest
 import umsgpack
 from scenes import SHELF_AND_BOX
 
+from irmt.viz.obstacles import plan_obstacles
+from irmt.viz.scene import add_plan
+from irmt.viz.static import recording_visualizer
 from predictor.templates import template_prediction
-from retarget.fixtures import Fixture
-from retarget.plan import Placement, PlanOptions, plan_interaction
-from retarget.viz.obstacles import plan_obstacles
-from retarget.viz.scene import add_plan
-from retarget.viz.static import recording_visualizer
+from retarget.objects import Fixture
+from retarget.plan.pipeline import Placement, PlanOptions, plan_interaction
 from retarget.world import CollisionWorld, obstacles_from_json
 from robots import load_robot
 
@@ -86,8 +86,8 @@ def test_physics_runs_against_the_obstacles(shelf_plan):
     """The plan succeeds in MuJoCo with its shelf and box; a box put on the approach line in
     plan.json is hit, and named as the obstacle it is."""
     pytest.importorskip("mujoco")
-    from retarget.sim import SimInputError, build_model, simulate
-    from retarget.sim.model import GEOM_OBSTACLE
+    from irmt.sim import SimInputError, build_model, simulate
+    from irmt.sim.model import GEOM_OBSTACLE
 
     _, _, _, data = shelf_plan
     fine = simulate(data).summary
@@ -129,8 +129,8 @@ def test_a_mesh_obstacle_travels_with_the_plan(tmp_path):
     paths = {umsgpack.unpackb(c).get("path") for c in vis.window.commands()}
     assert "/meshcat/plan/obstacles/crate" in paths
     pytest.importorskip("mujoco")
-    from retarget.sim import build_model
-    from retarget.sim.model import GEOM_OBSTACLE
+    from irmt.sim import build_model
+    from irmt.sim.model import GEOM_OBSTACLE
 
     sm = build_model(data, Fixture.from_json(data["fixture"]))
     gid = int(np.flatnonzero(sm.geom_class == GEOM_OBSTACLE)[0])

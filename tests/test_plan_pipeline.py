@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 from limits_check import limit_violation, waypoint_errors
 
+from irmt.reach.spec import TABLE_VII_COMMANDS as TABLE_VII
 from predictor.templates import template_prediction
-from retarget.plan import Placement, PlanOptions, plan_interaction
-from retarget.reach.spec import TABLE_VII_COMMANDS as TABLE_VII
-from retarget.scene import Scene
+from retarget.place.scene import Scene
+from retarget.plan.pipeline import Placement, PlanOptions, plan_interaction
 from robots import builtin_arms, load_robot
 
 

@@ -26,7 +26,7 @@ from predictor.errors import PredictionError
 from predictor.templates import template_prediction
 from predictor.vocabulary import table_i_vocabulary
 from retarget.errors import PlanningError
-from retarget.plan import Placement, PlanOptions, plan_interaction
+from retarget.plan.pipeline import Placement, PlanOptions, plan_interaction
 from robots import RobotError, builtin_arms, load_robot
 
 EXAMPLES = int(os.environ.get("IRMT_PROPERTY_EXAMPLES", "320"))

@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from retarget.reach import (
+from irmt.reach import (
     COLUMNS,
     TABLE_VII_COMMANDS,
     BackendError,
@@ -65,7 +65,7 @@ def test_ray_local_and_pool_give_identical_rows(tmp_path):
 
 
 def test_blas_threads_are_set_and_restored():
-    from retarget.reach.backends import _blas_libraries, restore_blas_threads, set_blas_threads
+    from irmt.reach.backends import _blas_libraries, restore_blas_threads, set_blas_threads
 
     previous = set_blas_threads(1)
     libs = _blas_libraries()

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from typer.testing import CliRunner
 
-from retarget.cli import app
-from retarget.reach import read_results
+from irmt.cli import app
+from irmt.reach import read_results
 
 runner = CliRunner()
 

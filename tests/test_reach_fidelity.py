@@ -8,15 +8,15 @@ import math
 import numpy as np
 import pytest
 
-from predictor.templates import template_prediction
-from retarget.reach.fidelity import (
+from irmt.reach.fidelity import (
     align_waypoints,
     fidelity_threshold,
     motion_size,
     path_fidelity,
     point_segment_distances,
 )
-from retarget.waypoints import interaction_points, sample_indices
+from predictor.templates import template_prediction
+from retarget.path.waypoints import interaction_points, sample_indices
 
 
 def chords(points: np.ndarray, per_segment: int = 20, approach: float = 0.1) -> np.ndarray:

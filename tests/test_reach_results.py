@@ -17,14 +17,14 @@ from pathlib import Path
 
 import pytest
 
-from retarget.reach import (
+from irmt.reach import (
     COLUMNS,
     ResultsError,
     StudyGrid,
     read_results,
     study,
 )
-from retarget.reach.results import ResultsLog, complete_row, format_row
+from irmt.reach.results import ResultsLog, complete_row, format_row
 
 GRID = StudyGrid.build(
     ["panda", "ur5"],
@@ -155,7 +155,7 @@ _KILL_SCRIPT = textwrap.dedent(
     import sys, time
     sys.path.insert(0, {tests!r})
     import test_reach_results as t
-    from retarget.reach import study
+    from irmt.reach import study
 
     def slow(spec):
         time.sleep(0.01)

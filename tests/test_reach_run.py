@@ -8,8 +8,8 @@ import pickle
 import numpy as np
 import pytest
 
-from retarget.reach import Runner, RunSpec, safe_run
-from retarget.reach.run import executed_positions, reference_points
+from irmt.reach import Runner, RunSpec, safe_run
+from irmt.reach.run import executed_positions, reference_points
 
 RUNNER = Runner()
 

@@ -6,9 +6,9 @@ import math
 
 import pytest
 
-from retarget.reach import TABLE_VII_COMMANDS, ReachSpecError, RunSpec, StudyGrid, parse_range
-from retarget.reach.spec import parse_points
-from retarget.scene import STANDARD_HEIGHT
+from irmt.reach import TABLE_VII_COMMANDS, ReachSpecError, RunSpec, StudyGrid, parse_range
+from irmt.reach.spec import parse_points
+from retarget.place.scene import STANDARD_HEIGHT
 
 
 def test_range_inclusive_and_normalised():

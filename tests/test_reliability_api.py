@@ -8,13 +8,13 @@ import time
 import numpy as np
 import pytest
 
+from irmt.reach import StudyGrid, study
 from predictor.errors import PredictionError
 from predictor.prediction import Prediction
 from predictor.templates import template_prediction
 from retarget import Placement, PlanOptions, load_plan, plan_interaction, save_plan
 from retarget.errors import PlanningError
-from retarget.reach import StudyGrid, study
-from retarget.validate import TrajectoryBeyondReachError, chain_length
+from retarget.plan.validate import TrajectoryBeyondReachError, chain_length
 from robots import load_robot
 
 PRED = template_prediction("pull open drawer")

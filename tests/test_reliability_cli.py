@@ -1,4 +1,4 @@
-"""Issue 12, CLI part: exit codes 0/1/2/3 from ``retarget.cli.run``, hostile inputs to
+"""Issue 12, CLI part: exit codes 0/1/2/3 from ``irmt.cli.run``, hostile inputs to
 ``irmt plan`` that must exit 2 with the irmt message (no traceback) and leave an older output set
 byte for byte, output sets swapped in whole, targets that are not regular files refused, and
 input text that must not style the terminal."""
@@ -13,9 +13,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from irmt.cli import EXIT_BAD_INPUT, EXIT_INTERNAL, EXIT_NOT_MET, EXIT_OK, run
 from predictor.templates import template_prediction
-from retarget.cli import EXIT_BAD_INPUT, EXIT_INTERNAL, EXIT_NOT_MET, EXIT_OK, run
-from retarget.scene import Scene
+from retarget.place.scene import Scene
 
 OLD = {"plan.json": b'{"old": true}\n', "trajectory.csv": b"t\n0\n", "plan.html": b"<old/>"}
 
@@ -89,12 +89,12 @@ def test_exit_2_for_usage_errors(tmp_path, capsys):
 
 
 def test_exit_3_internal_error_logs_the_traceback(tmp_path, capsys, monkeypatch):
-    import retarget.plan
+    import retarget.plan.pipeline
 
     def broken(*args, **kwargs):
         return 1 / 0
 
-    monkeypatch.setattr(retarget.plan, "plan_interaction", broken)
+    monkeypatch.setattr(retarget.plan.pipeline, "plan_interaction", broken)
     monkeypatch.setenv("IRMT_LOG_DIR", str(tmp_path / "logs"))
     out = _old_set(tmp_path / "out")
     before = _snapshot(out)
@@ -109,7 +109,7 @@ def test_exit_3_internal_error_logs_the_traceback(tmp_path, capsys, monkeypatch)
 
 
 def test_main_exits_with_the_code(tmp_path, monkeypatch):
-    from retarget.cli import main
+    from irmt.cli import main
 
     monkeypatch.setattr("sys.argv", ["irmt", "robots", "inspect", "no_such_arm"])
     with pytest.raises(SystemExit) as info:
@@ -305,7 +305,7 @@ def test_non_regular_targets_are_refused(kind, tmp_path, capsys):
 
 def test_output_set_rolls_back_when_a_move_fails(tmp_path, monkeypatch):
     """The swap itself failing half-way puts every old file back."""
-    from retarget import export
+    from retarget.planfile import writer as export
 
     out = _old_set(tmp_path / "out")
     before = _snapshot(out)
@@ -353,7 +353,7 @@ def test_input_text_does_not_style_the_terminal(tmp_path, capsys):
 def test_safe_escapes_markup_and_control_codes():
     from rich.console import Console
 
-    from retarget.cli._common import safe
+    from irmt.cli._common import safe
 
     console = Console(record=True, force_terminal=True, width=200)
     console.print(safe("[red]x[/red] \x1b[31mred\x9b1m"))
@@ -407,7 +407,7 @@ def test_bearing_beyond_a_full_turn_exits_2(text, tmp_path, capsys):
 
 
 def test_bearing_of_a_full_turn_is_accepted(tmp_path):
-    from retarget.cli._units import parse_angle
+    from irmt.cli._units import parse_angle
 
     assert parse_angle("360") == pytest.approx(2 * np.pi)
     assert parse_angle("-6.28rad") == pytest.approx(-6.28)

@@ -11,15 +11,15 @@ import time
 import numpy as np
 import pytest
 
+from irmt.cli import EXIT_BAD_INPUT, run
+from irmt.viz import PlanInputError, PlanRobotError
+from irmt.viz.planio import load_plan_robot, plan_motion, read_plan
 from predictor.errors import InvalidPredictionError, PredictionError, PredictionFileError
 from predictor.jsonfile import loads, numbers, read_json
 from predictor.prediction import Prediction
 from predictor.templates import template_prediction
-from retarget.cli import EXIT_BAD_INPUT, run
 from retarget.errors import PlanningError, SceneFileError
-from retarget.scene import Scene
-from retarget.viz import PlanInputError, PlanRobotError
-from retarget.viz.planio import load_plan_robot, plan_motion, read_plan
+from retarget.place.scene import Scene
 
 
 @pytest.fixture(scope="module")

@@ -12,8 +12,8 @@ import shutil
 
 import pytest
 
-from retarget.cli import EXIT_BAD_INPUT, run
-from retarget.reach import (
+from irmt.cli import EXIT_BAD_INPUT, run
+from irmt.reach import (
     COLUMNS,
     ReachSpecError,
     ResultsLog,
@@ -26,7 +26,7 @@ from retarget.reach import (
     study,
     summary_markdown,
 )
-from retarget.reach.results import complete_row, format_row
+from irmt.reach.results import complete_row, format_row
 from robots import builtin_arms
 
 
@@ -147,7 +147,7 @@ def test_runs_sharing_an_id_name_the_axis(tmp_path, capsys):
 
 
 def _hold_lock(folder, ready, release):
-    from retarget.reach import _StudyLock
+    from irmt.reach import _StudyLock
 
     with _StudyLock(folder):
         ready.set()
@@ -307,7 +307,7 @@ def test_cli_resume_with_other_settings_exits_2(tmp_path, capsys):
 
 
 def test_study_folder_that_cannot_be_one(tmp_path):
-    from retarget.export import OutputPathError
+    from retarget.planfile.writer import OutputPathError
 
     f = tmp_path / "file"
     f.write_text("keep")

@@ -9,7 +9,7 @@ import pytest
 
 from predictor.vocabulary import MOTIONS, MotionSpec, table_i_vocabulary
 from retarget.errors import GraspAxesError, GraspPresetError, UnknownMotionError
-from retarget.grasp import (
+from retarget.path.grasp import (
     FREE_AXES,
     ORIENTATIONS,
     GraspPreset,

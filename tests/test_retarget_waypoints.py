@@ -13,8 +13,8 @@ from hypothesis import strategies as st
 from predictor.templates import motion_template, template_prediction
 from predictor.vocabulary import table_i_vocabulary
 from retarget.errors import WaypointError
-from retarget.grasp import grasp_presets, grasp_rotation
-from retarget.waypoints import (
+from retarget.path.grasp import grasp_presets, grasp_rotation
+from retarget.path.waypoints import (
     CartesianPath,
     build_waypoints,
     rotation_about,

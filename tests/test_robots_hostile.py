@@ -17,7 +17,7 @@ import pytest
 from typer.testing import CliRunner
 from urdf_factory import SIX_DOF_GRIPPER, write_urdf
 
-from retarget.cli import app
+from irmt.cli import app
 from retarget.errors import PlanningError
 from robots import (
     BadMeshError,

@@ -10,7 +10,7 @@ import pytest
 
 from predictor.camera import Intrinsics
 from retarget.errors import InvalidCameraPoseError, PlanningError, SceneError, SceneFileError
-from retarget.scene import Scene
+from retarget.place.scene import Scene
 
 
 def _small() -> Scene:

@@ -10,7 +10,7 @@ from predictor.camera import Intrinsics
 from predictor.errors import EmptyHeatmapError
 from predictor.region import square_crop
 from retarget.errors import NoDepthAtStartError, SceneError
-from retarget.scene import STANDARD_HEIGHT, Scene, locate_start, look_at, start_point
+from retarget.place.scene import STANDARD_HEIGHT, Scene, locate_start, look_at, start_point
 
 
 @pytest.mark.parametrize("distance,bearing", [(0.6, 0.0), (0.8, 0.0), (0.6, 0.6), (0.8, -0.9)])
@@ -119,7 +119,7 @@ def test_look_at():
 def test_standard_scene_beyond_1000_m(tmp_path, capsys):
     # before: irmt demo --distance 1e300 failed with "look_at: the optical axis is parallel to
     # `up`; pick another up" (and a numpy overflow warning), naming neither distance nor unit
-    from retarget.cli import run
+    from irmt.cli import run
 
     with pytest.raises(SceneError, match="distance=1e\\+300 m, .*more than 1000 m"):
         Scene.standard(1e300)

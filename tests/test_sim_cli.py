@@ -11,7 +11,7 @@ from typer.testing import CliRunner
 
 pytest.importorskip("mujoco")
 
-from retarget.cli import app
+from irmt.cli import app
 
 runner = CliRunner()
 

@@ -1,4 +1,4 @@
-"""Mesh resolution and conversion for MuJoCo (retarget.sim.meshes): .dae to a cached STL."""
+"""Mesh resolution and conversion for MuJoCo (irmt.sim.meshes): .dae to a cached STL."""
 
 from __future__ import annotations
 
@@ -6,8 +6,8 @@ from pathlib import Path
 
 import pytest
 
-from retarget.sim.errors import MeshCompileError
-from retarget.sim.meshes import mujoco_mesh, resolve_mesh
+from irmt.sim.errors import MeshCompileError
+from irmt.sim.meshes import mujoco_mesh, resolve_mesh
 
 
 def _erd() -> Path:

@@ -1,4 +1,4 @@
-"""Physics execution (retarget.sim, MuJoCo): sanity, tasks, cases geometry passes and physics
+"""Physics execution (irmt.sim, MuJoCo): sanity, tasks, cases geometry passes and physics
 fails, bad input. Plans are the motion templates at 60 cm (Placement), planned once per module."""
 
 from __future__ import annotations
@@ -13,10 +13,7 @@ import pytest
 
 mujoco = pytest.importorskip("mujoco")
 
-from predictor.templates import template_prediction  # noqa: E402
-from retarget import Placement, PlanOptions, plan_interaction  # noqa: E402
-from retarget.fixtures import Body, Joint, Shape, build_fixture, transform  # noqa: E402
-from retarget.sim import (  # noqa: E402
+from irmt.sim import (  # noqa: E402
     MeshCompileError,
     SimInputError,
     SimOptions,
@@ -24,6 +21,9 @@ from retarget.sim import (  # noqa: E402
     load_fixture,
     simulate,
 )
+from predictor.templates import template_prediction  # noqa: E402
+from retarget import Placement, PlanOptions, plan_interaction  # noqa: E402
+from retarget.objects import Body, Joint, Shape, build_fixture, transform  # noqa: E402
 from robots import load_robot  # noqa: E402
 
 

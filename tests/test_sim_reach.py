@@ -7,8 +7,8 @@ import pytest
 
 pytest.importorskip("mujoco")
 
-from retarget.reach import Runner, StudyGrid, read_results, study
-from retarget.sim.trials import trial_options
+from irmt.reach import Runner, StudyGrid, read_results, study
+from irmt.sim.trials import trial_options
 
 SIM = (
     "sim_trials",
@@ -61,7 +61,7 @@ def test_reach_physics_rows_and_table(tmp_path):
 def test_irmt_reach_physics_flag(tmp_path):
     from typer.testing import CliRunner
 
-    from retarget.cli import app
+    from irmt.cli import app
 
     args = ["reach", "--robot", "panda", "--command", "pull open drawer", "--distances", "0.8"]
     args += ["--points", "16", "--physics", "--trials", "1", "--backend", "serial"]

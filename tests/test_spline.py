@@ -1,4 +1,4 @@
-"""retarget.spline: the numpy-only not-a-knot cubic spline is scipy's CubicSpline (and
+"""retarget.timing.spline: the numpy-only not-a-knot cubic spline is scipy's CubicSpline (and
 toppra's SplineInterpolator), to rounding, and speaks toppra's geometric-path protocol."""
 
 from __future__ import annotations
@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from retarget.errors import InvalidTimingOptionError
-from retarget.spline import CubicSplinePath, PiecewisePolynomial, SplineInputError
+from retarget.timing.spline import CubicSplinePath, PiecewisePolynomial, SplineInputError
 
 scipy_interpolate = pytest.importorskip("scipy.interpolate")
 CubicSpline = scipy_interpolate.CubicSpline

@@ -1,4 +1,4 @@
-"""The closed-form timing of straight joint-space segments (retarget.straight)."""
+"""The closed-form timing of straight joint-space segments (retarget.timing.straight)."""
 
 from __future__ import annotations
 
@@ -8,8 +8,8 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from retarget.straight import StraightProfile, time_straight
-from retarget.timing import TimingOptions, check_limits, time_parameterize
+from retarget.timing.straight import StraightProfile, time_straight
+from retarget.timing.toppra import TimingOptions, check_limits, time_parameterize
 from robots import load_robot
 
 

@@ -231,7 +231,7 @@ def test_mean_trajectory_baseline_by_hand(tmp_path):
 def test_synth_noise_out_of_range_writes_nothing(tmp_path, noise):
     # before: nan and -1 were internal errors (exit 3) after an empty data set folder was made;
     # 1e300 wrote trajectories 1e300 m long as a success
-    from retarget.cli import run
+    from irmt.cli import run
 
     out = tmp_path / "syn"
     assert run(["data", "synth", "--out", str(out), "-n", "2", "--noise", noise]) == 2
@@ -251,7 +251,7 @@ def test_synth_noise_out_of_range_writes_nothing(tmp_path, noise):
 def test_synth_sizes_that_cannot_fit_in_memory(tmp_path, capsys, args, needle):
     # before: 100000x100000 drew a 30 GB frame (the process was killed by the OOM killer,
     # after the data set folder was made)
-    from retarget.cli import run
+    from irmt.cli import run
 
     out = tmp_path / "syn"
     assert run(["data", "synth", "--out", str(out), "-n", "1", *args]) == 2

@@ -8,12 +8,12 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-import retarget.timing as timing
+import retarget.timing.toppra as timing
 import robots
-from retarget.path_tolerance import _tool_poses
-from retarget.phases import PhasePiece, assemble_phases
-from retarget.spline import CubicSplinePath
-from retarget.timing import TimingOptions, time_parameterize
+from retarget.path.tolerance import _tool_poses
+from retarget.plan.phases import PhasePiece, assemble_phases
+from retarget.timing.spline import CubicSplinePath
+from retarget.timing.toppra import TimingOptions, time_parameterize
 
 
 @pytest.fixture(scope="module")

@@ -10,13 +10,13 @@ import pytest
 from typer.testing import CliRunner
 
 import robots
+from irmt.cli import app
 from predictor.templates import template_prediction
-from retarget.cli import app
 from retarget.errors import InvalidTimingOptionError, PlanningError
 from retarget.ik import IkOptions
-from retarget.path_tolerance import PathTolerance
-from retarget.plan import Placement, PlanOptions, plan_interaction
-from retarget.timing import (
+from retarget.path.tolerance import PathTolerance
+from retarget.plan.pipeline import Placement, PlanOptions, plan_interaction
+from retarget.timing.toppra import (
     MAX_RATE_HZ,
     TimingOptions,
     check_limits,

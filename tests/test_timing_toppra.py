@@ -12,10 +12,10 @@ import pytest
 import robots
 from predictor.templates import motion_template
 from retarget.errors import InvalidTimingOptionError, TimingInfeasibleError
-from retarget.grasp import grasp_presets
 from retarget.ik import solve_path
-from retarget.timing import TimingOptions, Trajectory, check_limits, time_parameterize
-from retarget.waypoints import build_waypoints
+from retarget.path.grasp import grasp_presets
+from retarget.path.waypoints import build_waypoints
+from retarget.timing.toppra import TimingOptions, Trajectory, check_limits, time_parameterize
 
 
 @pytest.fixture(scope="module")

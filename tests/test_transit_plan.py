@@ -10,15 +10,15 @@ from scenes import SHELF_AND_BOX
 
 from predictor.templates import template_prediction
 from retarget.errors import PlanningError
-from retarget.plan import Placement, PlanOptions, plan_interaction
-from retarget.transit import (
+from retarget.plan.pipeline import Placement, PlanOptions, plan_interaction
+from retarget.world import CollisionWorld, obstacles_from_json
+from retarget.world.transit import (
     StartPostureError,
     TransitOptions,
     check_start,
     parse_start_q,
     plan_transit,
 )
-from retarget.world import CollisionWorld, obstacles_from_json
 from robots import load_robot
 
 
@@ -194,7 +194,7 @@ def test_cli_transit_search_exits_quietly(tmp_path):
     obs = tmp_path / "obstacles.json"
     obs.write_text(json.dumps(SHELF_AND_BOX))
     out = tmp_path / "out"
-    cmd = [sys.executable, "-m", "retarget.cli", "plan", "--robot", "panda", "--command",
+    cmd = [sys.executable, "-m", "irmt.cli", "plan", "--robot", "panda", "--command",
            "pull open drawer", "--start-q", "home", "--obstacles", str(obs), "--out", str(out)]  # fmt: skip
     r = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr

@@ -23,8 +23,8 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from retarget.viz import write_plan_outputs
-from retarget.viz.static import write_html
+from irmt.viz import write_plan_outputs
+from irmt.viz.static import write_html
 from robots import load_robot
 
 pytestmark = pytest.mark.browser
@@ -214,8 +214,8 @@ def changed(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 def _demo_plan() -> dict:
     """The plan ``irmt demo`` makes: Panda, "pull open drawer", the camera scene at 60 cm."""
     from predictor.templates import template_prediction
-    from retarget.plan import PlanOptions, plan_interaction
-    from retarget.scene import Scene
+    from retarget.place.scene import Scene
+    from retarget.plan.pipeline import PlanOptions, plan_interaction
 
     plan = plan_interaction(
         load_robot("panda"),
@@ -229,7 +229,7 @@ def _demo_plan() -> dict:
 
 def _planned(name: str) -> dict:
     from predictor.templates import template_prediction
-    from retarget.plan import Placement, plan_interaction
+    from retarget.plan.pipeline import Placement, plan_interaction
 
     plan = plan_interaction(
         load_robot(name), template_prediction("pull open drawer"), Placement(0.6)

@@ -9,9 +9,9 @@ import urllib.request
 import pytest
 from typer.testing import CliRunner
 
-from retarget.cli import app
-from retarget.viz._synthetic import synthetic_plan
-from retarget.viz.live import port_is_free, start_viewer
+from irmt.cli import app
+from irmt.viz._synthetic import synthetic_plan
+from irmt.viz.live import port_is_free, start_viewer
 from robots import load_robot
 
 runner = CliRunner()

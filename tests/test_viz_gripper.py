@@ -13,12 +13,12 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from retarget.viz.animation import plan_animation
-from retarget.viz.errors import PlanInputError
-from retarget.viz.gripper import finger_rig, gripper_closure
-from retarget.viz.planio import read_plan
-from retarget.viz.scene import add_plan
-from retarget.viz.static import phase_tracks, plans_html, recording_visualizer
+from irmt.viz.animation import plan_animation
+from irmt.viz.errors import PlanInputError
+from irmt.viz.gripper import finger_rig, gripper_closure
+from irmt.viz.planio import read_plan
+from irmt.viz.scene import add_plan
+from irmt.viz.static import phase_tracks, plans_html, recording_visualizer
 from robots import load_robot
 
 FINGERS = ("panda_leftfinger", "panda_rightfinger")
@@ -33,8 +33,8 @@ def panda():
 def demo_plan():
     """What ``irmt demo`` plans: Panda, "pull open drawer", camera scene at 60 cm, from home."""
     from predictor.templates import template_prediction
-    from retarget.plan import PlanOptions, plan_interaction
-    from retarget.scene import Scene
+    from retarget.place.scene import Scene
+    from retarget.plan.pipeline import PlanOptions, plan_interaction
 
     plan = plan_interaction(
         load_robot("panda"),
@@ -339,8 +339,8 @@ def test_label_names_the_last_phase_once_the_clip_has_finished(browser, demo_pla
 
 def test_sim_replay_fingers_take_the_recorded_openings(demo_plan):
     pytest.importorskip("mujoco")
-    from retarget.sim import replay
-    from retarget.sim.execute import load_fixture, simulate
+    from irmt.sim import replay
+    from irmt.sim.execute import load_fixture, simulate
 
     res = simulate(demo_plan)
     assert res.summary["grasp"] == "fingers"

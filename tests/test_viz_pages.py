@@ -8,11 +8,11 @@ import numpy as np
 import pytest
 from test_viz_browser import SIZE, Browser, _chromium, changed
 
-from retarget.viz.compare import lane_label
-from retarget.viz.fixture import fixture_frames, plan_fixture, task_values
-from retarget.viz.planio import read_plan
-from retarget.viz.scene import add_plan
-from retarget.viz.static import recording_visualizer, write_html
+from irmt.viz.compare import lane_label
+from irmt.viz.fixture import fixture_frames, plan_fixture, task_values
+from irmt.viz.planio import read_plan
+from irmt.viz.scene import add_plan
+from irmt.viz.static import recording_visualizer, write_html
 from robots import load_robot
 
 TOTAL = SIZE[0] * SIZE[1]
@@ -20,7 +20,7 @@ TOTAL = SIZE[0] * SIZE[1]
 
 def _planned(name: str, command: str = "pull open drawer", distance: float = 0.6) -> dict:
     from predictor.templates import template_prediction
-    from retarget.plan import Placement, plan_interaction
+    from retarget.plan.pipeline import Placement, plan_interaction
 
     plan = plan_interaction(load_robot(name), template_prediction(command), Placement(distance))
     return plan.to_json()

@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 from PIL import Image
 
+from irmt.viz import PlanInputError, write_plan_outputs
+from irmt.viz._synthetic import synthetic_plan
+from irmt.viz.plots import plot_heatmap, plot_joints, plot_plan, plot_waypoints
 from predictor.region import region_box, region_centre
-from retarget.viz import PlanInputError, write_plan_outputs
-from retarget.viz._synthetic import synthetic_plan
-from retarget.viz.plots import plot_heatmap, plot_joints, plot_plan, plot_waypoints
 from robots import load_robot
 
 
@@ -124,9 +124,9 @@ def test_write_plan_outputs_writes_page_and_plots(tmp_path, ur5_plan, monkeypatc
 
 def test_outputs_of_a_real_plan(tmp_path):
     """The planner's own Plan (whatever it reached) goes through page and plots."""
-    plan_mod = pytest.importorskip("retarget.plan")
+    plan_mod = pytest.importorskip("retarget.plan.pipeline")
     templates = pytest.importorskip("predictor.templates")
-    from retarget.scene import Scene
+    from retarget.place.scene import Scene
 
     plan = plan_mod.plan_interaction(
         load_robot("panda"),

@@ -12,14 +12,14 @@ import numpy as np
 import pytest
 import umsgpack
 
-from retarget.viz import PlanInputError, PlanRobotError
-from retarget.viz._synthetic import synthetic_plan
-from retarget.viz.animation import animation_duration, plan_animation
-from retarget.viz.compare import add_plans, lane_offsets, plan_caption
-from retarget.viz.meshes import cluster_vertices
-from retarget.viz.planio import load_plan_robot, plan_motion, read_plan
-from retarget.viz.scene import add_plan, camera_view, tube
-from retarget.viz.static import RecordingWindow, plans_html, recording_visualizer
+from irmt.viz import PlanInputError, PlanRobotError
+from irmt.viz._synthetic import synthetic_plan
+from irmt.viz.animation import animation_duration, plan_animation
+from irmt.viz.compare import add_plans, lane_offsets, plan_caption
+from irmt.viz.meshes import cluster_vertices
+from irmt.viz.planio import load_plan_robot, plan_motion, read_plan
+from irmt.viz.scene import add_plan, camera_view, tube
+from irmt.viz.static import RecordingWindow, plans_html, recording_visualizer
 from robots import erd_share, load_robot
 
 

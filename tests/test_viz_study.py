@@ -13,12 +13,12 @@ import pytest
 import umsgpack
 from typer.testing import CliRunner
 
-from retarget.cli import app
-from retarget.reach import COLUMNS, StudyGrid, read_results, study
-from retarget.viz._synthetic import synthetic_plan
-from retarget.viz.planio import ViewRobot
-from retarget.viz.static import recording_visualizer
-from retarget.viz.study import (
+from irmt.cli import app
+from irmt.reach import COLUMNS, StudyGrid, read_results, study
+from irmt.viz._synthetic import synthetic_plan
+from irmt.viz.planio import ViewRobot
+from irmt.viz.static import recording_visualizer
+from irmt.viz.study import (
     OUTCOME_COLORS,
     StudyInputError,
     StudyLane,

@@ -16,7 +16,7 @@ from scenes import SHELF_AND_BOX
 import retarget.world.world as world_module
 from predictor.templates import template_prediction
 from retarget.lie import interpolate
-from retarget.plan import Placement, plan_interaction
+from retarget.plan.pipeline import Placement, plan_interaction
 from retarget.world import CollisionWorld, WorldState, obstacles_from_json
 from robots import load_robot
 

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from predictor.templates import template_prediction
-from retarget.plan import Placement, PlanOptions, plan_interaction
-from retarget.transit import plan_transit
+from retarget.plan.pipeline import Placement, PlanOptions, plan_interaction
 from retarget.world import CollisionWorld, obstacles_from_json
+from retarget.world.transit import plan_transit
 from robots import load_robot
 
 DRAWER = "pull open drawer"

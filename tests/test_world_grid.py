@@ -10,10 +10,10 @@ import json
 import pytest
 from plan_check import check_plan
 
+from irmt.reach import TABLE_VII_COMMANDS
 from predictor.templates import template_prediction
-from retarget.phases import resampled_collisions
-from retarget.plan import Placement, PlanOptions, plan_interaction
-from retarget.reach import TABLE_VII_COMMANDS
+from retarget.plan.phases import resampled_collisions
+from retarget.plan.pipeline import Placement, PlanOptions, plan_interaction
 from robots import builtin_arms, load_robot
 
 

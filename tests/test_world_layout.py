@@ -11,10 +11,10 @@ import pinocchio as pin
 import pytest
 from scenes import SHELF_AND_BOX
 
-import retarget.ik.collision as ik_collision
+import retarget.collision.engine as ik_collision
 import retarget.world.world as world_module
 from predictor.templates import template_prediction
-from retarget.plan import Placement, plan_interaction
+from retarget.plan.pipeline import Placement, plan_interaction
 from retarget.world import CollisionWorld, WorldState, obstacles_from_json
 from robots import load_robot
 

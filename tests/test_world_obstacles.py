@@ -95,7 +95,7 @@ def test_duplicate_names_and_bad_file(tmp_path):
 
 
 def test_scene_file_carries_obstacles(tmp_path):
-    from retarget.scene import Scene
+    from retarget.place.scene import Scene
 
     scene = Scene.standard(0.6)
     data = scene.to_json()

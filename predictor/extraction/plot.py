@@ -93,5 +93,5 @@ def plot_extraction(
     return data
 
 
-# the name retarget.cli.extract imports; one implementation for every whole-or-nothing write
+# the name irmt.cli.extract imports; one implementation for every whole-or-nothing write
 write_bytes_atomic = atomic_write_bytes

@@ -36,8 +36,8 @@ import numpy as np
 import pinocchio as pin
 
 from retarget import lie as _lie
+from retarget.collision.engine import SelfCollisionChecker
 from retarget.errors import IkInputError
-from retarget.ik.collision import SelfCollisionChecker
 from retarget.ik.options import IkOptions
 from retarget.ik.result import FailureReason, JointPath
 from retarget.ik.solver import DifferentialIk
@@ -524,7 +524,7 @@ def solve_path(
 ) -> JointPath:
     """Joint configurations reaching the tool poses of ``path`` in order.
 
-    ``robot`` is a :class:`robots.Robot`; ``path`` a :class:`retarget.waypoints.CartesianPath`
+    ``robot`` is a :class:`robots.Robot`; ``path`` a :class:`retarget.path.waypoints.CartesianPath`
     (tool poses in the base frame, with its free axes) or a plain sequence of
     ``pinocchio.SE3``. ``rng`` draws the random starts (default
     ``numpy.random.default_rng(options.seed)``); ``q_start`` (nq,), e.g. the robot's current

@@ -117,7 +117,7 @@ class IkProblem:
         frac = self.options.limit_margin_fraction
         # A little more than the stated fraction (SPLINE_SLACK of the range), so that the
         # timed spline between the IK's points, which may bulge by that much before
-        # retarget.path_tolerance densifies it, still keeps the stated margin.
+        # retarget.path.tolerance densifies it, still keeps the stated margin.
         frac = frac + SPLINE_SLACK if frac > 0 else 0.0
         margin = np.maximum(self.options.limit_margin, frac * span)
         self.margin = margin

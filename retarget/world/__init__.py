@@ -3,7 +3,13 @@
 from __future__ import annotations
 
 from retarget.world.motion import MotionBound, joint_reach_weights, substeps
-from retarget.world.obstacles import OBSTACLE_KINDS, Obstacle, ObstacleError, load_obstacles, obstacles_from_json
+from retarget.world.obstacles import (
+    OBSTACLE_KINDS,
+    Obstacle,
+    ObstacleError,
+    load_obstacles,
+    obstacles_from_json,
+)
 from retarget.world.world import MAX_STEP, CollisionHit, CollisionWorld, WorldState
 
 __all__ = [

@@ -3,7 +3,7 @@
 One ``pinocchio.GeometryModel`` holds the arm's collision geometry (``robot.collision_model``)
 and, attached to the universe joint, coal geometry for every fixture shape (``fx.shapes``), the
 fixture's support slab and every user :class:`~retarget.world.obstacles.Obstacle`. Its
-collision pairs: the arm's non-adjacent self pairs (as :mod:`retarget.ik.collision` builds
+collision pairs: the arm's non-adjacent self pairs (as :mod:`retarget.collision.engine` builds
 them) and every moving arm geometry against every world geometry. Checks go through coal's
 naive broad phase (faster than an AABB tree at this size), which honours
 ``GeometryData.activeCollisionPairs``.
@@ -26,7 +26,7 @@ that lets :meth:`CollisionWorld.first_collision` share one FK per sample between
 and the check.
 
 Every check of one posture (:meth:`~CollisionWorld.in_collision`, the checks along motions,
-the transit's OMPL validity checks) is two-stage (:class:`retarget.ik.collision.HullScreen`):
+the transit's OMPL validity checks) is two-stage (:class:`retarget.collision.engine.HullScreen`):
 first the arm's objects as one convex hull a joint and each fixture body's shapes (its grasped
 part apart) as one hull, the meshes only at a posture where those touch, with exactly the mesh
 check's answer (a hull contains what it screens).
@@ -56,8 +56,17 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from retarget.collision.engine import (
+    HULL_MARGIN,
+    HullScreen,
+    build_screen_model,
+    convex_hull,
+    exact_check,
+    make_screen,
+    non_adjacent_pairs,
+    screen_pays,
+)
 from retarget.identity_cache import IdentityCache
-from retarget.ik.collision import HULL_MARGIN, HullScreen, build_screen_model, convex_hull, exact_check, make_screen, non_adjacent_pairs, screen_pays
 from retarget.lie import interpolate
 from retarget.world.clearance import ClearanceWalk
 from retarget.world.motion import MotionBound
@@ -138,7 +147,7 @@ class CollisionWorld:
 
     ``robot``: a :class:`robots.Robot` (its ``collision_model`` may be None: then there is
     no arm geometry to check and every check answers False). ``fixture``: a
-    :class:`retarget.fixtures.Fixture` or None. ``obstacles``: user obstacles.
+    :class:`retarget.objects.Fixture` or None. ``obstacles``: user obstacles.
     ``support``: include the fixture's support slab. ``max_step`` [m]: see the module doc.
     Holds its own Pinocchio data: one world per thread.
     """
@@ -187,7 +196,7 @@ class CollisionWorld:
             if self.available
             else None
         )
-        # The two-stage check (retarget.ik.collision.HullScreen): the arm's meshes as convex
+        # The two-stage check (retarget.collision.engine.HullScreen): the arm's meshes as convex
         # hulls (one a joint) and each fixture body's shapes as one hull first, the meshes
         # only where those touch; the same answers, cheaper. Its geometry comes with the
         # layout, built once per scene.
@@ -589,7 +598,7 @@ class CollisionWorld:
         fingers straddle it and touch nothing). It used to add the whole width (9 cm of a
         cup's 10 cm approach), which let a hand turned about its free axis sweep its open
         fingers through the cup unflagged (Panda's take / shake, before the approach ran
-        along the settled tool axis: retarget.plan._approach_along_tool)."""
+        along the settled tool axis: retarget.plan.pipeline._approach_along_tool)."""
         if zone is None:
             width = 0.0 if self.fixture is None else float(self.fixture.grasp.width)
             zone = max(0.03, 0.5 * max(width, 0.0))
@@ -778,7 +787,7 @@ def _layout(robot, fixture, obstacles: tuple[Obstacle, ...], support: bool) -> _
 def _scene_key(fixture, obstacles: tuple[Obstacle, ...], support: bool) -> bytes | None:
     """A digest of everything :func:`_build_layout` reads besides the robot, or None when a
     mesh obstacle's file cannot be read."""
-    from retarget.ik import collision as ik_collision
+    from retarget.collision import engine as ik_collision
 
     h = hashlib.blake2b(digest_size=20)
     flags = (support, _ARM_HULLS, ik_collision.TWO_STAGE, ik_collision.GROUP_BY_JOINT)
@@ -905,7 +914,7 @@ _ARM_HULLS = False
 
 def _use_hulls(arm: pin.GeometryModel, g: pin.GeometryModel) -> None:
     """Replace every BVH mesh of ``g`` (a copy of ``arm``) by its convex hull (the screen's,
-    :func:`retarget.ik.collision.convex_hull`, cached with it; a mesh without one stays)."""
+    :func:`retarget.collision.engine.convex_hull`, cached with it; a mesh without one stays)."""
     for i, go in enumerate(g.geometryObjects):
         hull = convex_hull(arm, i)
         if hull is not None:
@@ -913,7 +922,7 @@ def _use_hulls(arm: pin.GeometryModel, g: pin.GeometryModel) -> None:
 
 
 def _shape_geometry(coal, shape):
-    """The coal geometry of a fixture :class:`~retarget.fixtures.Shape`."""
+    """The coal geometry of a fixture :class:`~retarget.objects.Shape`."""
     size = tuple(float(v) for v in shape.size)
     if shape.kind == "box":
         return coal.Box(*size[:3])

@@ -1,0 +1,1 @@
+"""irmt: the applications on top of robots, predictor and retarget (CLI, viewer, physics, studies)."""

@@ -1,0 +1,376 @@
+"""One run of a study: plan a :class:`RunSpec` and turn the :class:`~retarget.plan.pipeline.Plan` into a
+result row (:mod:`irmt.reach.results` lists the columns).
+
+:class:`Runner` is the study's run function. It is a small picklable object (its options);
+each process that calls it keeps its own caches — robots (loaded once per process, with their
+collision model), scenes (the last 16 placements, each rendered once), predictions and plan
+options — so the per-run cost is the planner's plus the fidelity measure. Nothing is serialised
+to JSON on the way: the row is read straight off the ``Plan``.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from collections import OrderedDict
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from irmt.reach.fidelity import fidelity_threshold, motion_size, path_fidelity
+from irmt.reach.spec import RunSpec
+
+__all__ = [
+    "SCENE_MODES",
+    "Runner",
+    "executed_positions",
+    "physics_row",
+    "plan_row",
+    "reference_points",
+    "run_spec",
+]
+
+log = logging.getLogger(__name__)
+
+SCENE_MODES = ("camera", "placement")
+_SCENE_CACHE = 16  # placements kept per process (a standard scene holds ~3.3 MB of images)
+
+
+def reference_points(plan: Any) -> np.ndarray:
+    """(32, 3) [m]: the 32 interaction points of ``plan``'s prediction in the base frame
+    (the start point plus the trajectory turned by the plan's bearing)."""
+    from retarget.path.waypoints import interaction_points, rotation_about
+
+    local = interaction_points(plan.prediction)
+    rot = rotation_about([0.0, 0.0, 1.0], float(plan.bearing))
+    points = np.asarray(plan.start, dtype=float) + local @ rot.T
+    labels = tuple(getattr(plan.path, "labels", ()))
+    if "grasp" in labels:
+        # The tool point may sit a grasp depth past the start (retarget.plan.pipeline.grasp_depth);
+        # that offset turns with the tool (a door's hinge turn) from where it is at the grasp.
+        from retarget.path.waypoints import tool_angles
+
+        depth = plan.path.positions()[labels.index("grasp")] - points[0]
+        if np.linalg.norm(depth) > 0.0:
+            angles, axis = tool_angles(plan.prediction, plan.preset)
+            turns = [rot @ rotation_about(axis, float(a - angles[0])) @ rot.T for a in angles]
+            points = points + np.array([t @ depth for t in turns])
+    return points
+
+
+def _trajectory_configurations(trajectory: Any) -> np.ndarray:
+    q = getattr(trajectory, "q", None)
+    if q is None:
+        q = trajectory.positions()
+    return np.asarray(q, dtype=float)
+
+
+def executed_positions(robot: Any, trajectory: Any, data: pin.Data | None = None) -> np.ndarray:
+    """(T, 3) [m]: the tool frame's position (forward kinematics) at every sample of the timed
+    ``trajectory``, base frame."""
+    model = robot.model
+    d = data if data is not None else model.createData()
+    fid = robot.tool_frame_id
+    qs = _trajectory_configurations(trajectory)
+    out = np.empty((len(qs), 3))
+    fk, update = pin.forwardKinematics, pin.updateFramePlacement
+    for i, q in enumerate(qs):
+        fk(model, d, q)
+        out[i] = update(model, d, fid).translation
+    return out
+
+
+def plan_row(
+    plan: Any, *, threshold: float | None = None, data: pin.Data | None = None
+) -> dict[str, Any]:
+    """The result columns of one plan (spec columns excluded).
+
+    ``threshold`` overrides :func:`~irmt.reach.fidelity.fidelity_threshold` for every motion.
+    Fidelity is measured on successful plans only (NaN otherwise).
+    """
+    jp = plan.joint_path
+    reached = np.asarray(jp.reached, dtype=bool)
+    nan = math.nan
+    pos_err, ori_err = jp.worst_errors()
+    if reached.any():
+        manip = float(np.min(np.asarray(jp.manipulability)[reached]))
+        margin = float(np.min(np.asarray(jp.joint_margin)[reached]))
+    else:
+        manip = margin = nan
+    failure = plan.failure
+    traj = plan.trajectory
+    duration = nan
+    if traj is not None and len(traj.t):
+        duration = float(traj.t[-1] - traj.t[0])
+    motion = plan.prediction.command.motion
+    row: dict[str, Any] = {
+        "motion": motion,
+        "success": plan.success,
+        "fraction": plan.fraction,
+        "failure_waypoint": -1 if failure is None else int(failure["waypoint"]),
+        "failure_reason": "" if failure is None else str(failure["reason"]),
+        "start_x": float(plan.start[0]),
+        "start_y": float(plan.start[1]),
+        "start_z": float(plan.start[2]),
+        "position_error": pos_err,
+        "orientation_error": ori_err,
+        "manipulability": manip,
+        "joint_margin": margin,
+        "duration": duration,
+    }
+    reference = reference_points(plan)
+    size = motion_size(reference)
+    deviation = fid = nan
+    if plan.success and traj is not None:
+        path = plan.path
+        keep = np.asarray(path.interaction_indices) >= 0
+        executed = executed_positions(plan.robot, traj, data)
+        result = path_fidelity(
+            executed,
+            reference,
+            path.positions()[keep],
+            np.asarray(path.interaction_indices)[keep],
+            size=size,
+        )
+        deviation, fid = result.deviation, result.fidelity
+    faithful = bool(fid <= fidelity_threshold(motion, threshold))  # NaN compares False
+    row.update(
+        deviation=deviation,
+        motion_size=size,
+        fidelity=fid,
+        faithful=faithful,
+        task_success=bool(plan.success and faithful),
+    )
+    return row
+
+
+class Runner:
+    """The run function of a study: ``Runner(...)(spec) -> dict`` of result columns.
+
+    Args:
+        threshold: fidelity threshold for every motion (default: per motion,
+            :func:`~irmt.reach.fidelity.fidelity_threshold`).
+        scene: "placement" (default): the object stands at the run's distance, height and
+            bearing (:class:`retarget.plan.pipeline.Placement`, the same placement as ``irmt plan
+            --distance``: the object's front at the distance, so a push or a revolute close
+            starts nearer by the motion's depth); "camera": the object's front face stands in
+            :meth:`retarget.place.scene.Scene.standard` and the start point is the prediction's
+            region centre deprojected through its camera.
+        speed, rate_hz: :class:`retarget.plan.pipeline.PlanOptions` fields.
+        geometry: how robots are loaded (:func:`robots.load_robot`): "collision" (default, the
+            IK checks self-collision) or "none".
+        physics: also execute every planned run in MuJoCo (:mod:`irmt.sim`, the ``sim``
+            extra), ``trials`` times with seeded perturbations (``seed`` mixed with the run's
+            id), filling the ``sim_*`` columns (:func:`physics_row`).
+
+    Pickling keeps the options and drops the caches: every process builds its own.
+    """
+
+    def __init__(
+        self,
+        *,
+        threshold: float | None = None,
+        scene: str = "placement",
+        speed: float = 1.0,
+        rate_hz: float = 100.0,
+        geometry: str = "collision",
+        physics: bool = False,
+        trials: int = 3,
+        seed: int = 0,
+    ) -> None:
+        if scene not in SCENE_MODES:
+            from retarget.errors import PlanningError
+
+            raise PlanningError(f"scene={scene!r}: choose one of {', '.join(SCENE_MODES)}")
+        self.threshold = threshold
+        self.scene = scene
+        self.speed = float(speed)
+        self.rate_hz = float(rate_hz)
+        self.geometry = geometry
+        self.physics = bool(physics)
+        self.trials = int(trials)
+        self.seed = int(seed)
+        if self.physics and self.trials < 1:
+            from retarget.errors import PlanningError
+
+            raise PlanningError(f"trials={trials!r}: give at least 1 physics trial per run")
+        self._reset()
+
+    def _reset(self) -> None:
+        self._robots: dict[str, Any] = {}
+        self._data: dict[str, pin.Data] = {}
+        self._predictions: dict[tuple[str, str], Any] = {}
+        self._scenes: OrderedDict[tuple[float, float, float], Any] = OrderedDict()
+        self._options: dict[int, Any] = {}
+
+    def __getstate__(self) -> dict[str, Any]:
+        return {
+            "threshold": self.threshold,
+            "scene": self.scene,
+            "speed": self.speed,
+            "rate_hz": self.rate_hz,
+            "geometry": self.geometry,
+            "physics": self.physics,
+            "trials": self.trials,
+            "seed": self.seed,
+        }
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self._reset()
+
+    def settings(self) -> dict[str, Any]:
+        """Every option that changes a row, as JSON values: the study's resume fingerprint
+        (``study.json`` ``settings``). An option added to the runner belongs here too."""
+        out = {
+            "threshold": self.threshold,
+            "scene": self.scene,
+            "speed": self.speed,
+            "rate_hz": self.rate_hz,
+            "geometry": self.geometry,
+        }
+        if self.physics:  # absent when off, so earlier studies resume unchanged
+            out.update(physics=True, trials=self.trials, seed=self.seed)
+        return out
+
+    def __repr__(self) -> str:
+        return (
+            f"Runner(threshold={self.threshold}, scene={self.scene!r}, speed={self.speed}, "
+            f"rate_hz={self.rate_hz})"
+        )
+
+    # ----------------------------------------------------------------- per-process caches
+
+    def prepare(self, specs: Any = ()) -> None:
+        """Import the planner (and toppra, which imports matplotlib: ~1.5 s) and load the
+        robots of ``specs``. Backends call it once per process before the first run; the pool
+        calls it in the parent before forking, so the workers inherit both."""
+        import retarget.plan.pipeline  # noqa: F401
+        from retarget.timing import toppra as timing
+
+        timing._toppra()
+        for spec in specs:
+            try:
+                self.robot(spec.robot)
+            except Exception:  # the run itself reports it as its error row
+                continue
+
+    def robot(self, name: str) -> Any:
+        r = self._robots.get(name)
+        if r is None:
+            from robots import load_robot
+
+            r = load_robot(name, geometry=self.geometry)
+            self._robots[name] = r
+            self._data[name] = r.model.createData()
+            log.debug("loaded robot %s", name)
+        return r
+
+    def prediction(self, spec: RunSpec) -> Any:
+        key = (spec.command, spec.prediction)
+        p = self._predictions.get(key)
+        if p is None:
+            if spec.prediction:
+                from predictor.prediction import Prediction
+
+                p = Prediction.load(spec.prediction)
+            else:
+                from predictor.templates import template_prediction
+
+                p = template_prediction(spec.command)
+            self._predictions[key] = p
+        return p
+
+    def place(self, spec: RunSpec) -> Any:
+        if self.scene == "placement":
+            from retarget.plan.pipeline import Placement
+
+            return Placement(spec.distance, spec.height, spec.bearing)
+        key = spec.scene_key
+        s = self._scenes.get(key)
+        if s is None:
+            from retarget.place.scene import Scene
+
+            s = Scene.standard(spec.distance, spec.height, spec.bearing)
+            self._scenes[key] = s
+            if len(self._scenes) > _SCENE_CACHE:
+                self._scenes.popitem(last=False)
+        else:
+            self._scenes.move_to_end(key)
+        return s
+
+    def options(self, points: int) -> Any:
+        o = self._options.get(points)
+        if o is None:
+            from retarget.plan.pipeline import PlanOptions
+
+            o = PlanOptions(points=points, speed=self.speed, rate_hz=self.rate_hz)
+            self._options[points] = o
+        return o
+
+    # -------------------------------------------------------------------------------- run
+
+    def plan(self, spec: RunSpec) -> Any:
+        """The :class:`~retarget.plan.pipeline.Plan` of ``spec``."""
+        from retarget.plan.pipeline import plan_interaction
+
+        return plan_interaction(
+            self.robot(spec.robot),
+            self.prediction(spec),
+            self.place(spec),
+            self.options(spec.points),
+        )
+
+    def __call__(self, spec: RunSpec) -> dict[str, Any]:
+        plan = self.plan(spec)
+        row = plan_row(plan, threshold=self.threshold, data=self._data[spec.robot])
+        if self.physics:
+            row.update(physics_row(plan, spec, trials=self.trials, seed=self.seed))
+        return row
+
+
+def physics_row(plan: Any, spec: RunSpec, *, trials: int = 3, seed: int = 0) -> dict[str, Any]:
+    """The ``sim_*`` columns of one run: its plan executed ``trials`` times in MuJoCo with the
+    object's pose and friction perturbed (:func:`irmt.sim.trials.run_trials`, seeded by
+    ``seed`` and a CRC of the run's id, so every backend gives the same rows). A plan that
+    failed counts as ``trials`` failed trials, reason "plan failed: <its reason>"."""
+    import zlib
+
+    if not plan.success:
+        reason = (plan.failure or {}).get("reason", "unknown")
+        return {
+            "physics": True,
+            "sim_trials": trials,
+            "sim_completed": 0,
+            "sim_completion": 0.0,
+            "sim_reason": f"plan failed: {reason}",
+        }
+    from irmt.sim.trials import run_trials
+
+    cell_seed = (zlib.crc32(spec.id.encode()) ^ int(seed)) & 0x7FFFFFFF
+    res = run_trials(plan.to_json(), trials=trials, seed=cell_seed)
+    done = sum(bool(r["task_completed"]) for r in res)
+    reasons = dict.fromkeys(
+        str(r["failure_reason"]).split(" (")[0] for r in res if not r["task_completed"]
+    )
+    return {
+        "physics": True,
+        "sim_trials": trials,
+        "sim_completed": done,
+        "sim_completion": done / trials,
+        "sim_grasp": str(res[0]["grasp"]),
+        "sim_reason": "; ".join(reasons)[:400],
+        "sim_max_tool_error": max(float(r["max_tool_error"]) for r in res),
+        "sim_peak_force": max(float(r["peak_contact_force"]) for r in res),
+        "sim_unintended": sum(len(r["unintended_contacts"]) for r in res),
+        "sim_rtf": min(float(r["real_time_factor"] or 0.0) for r in res),
+    }
+
+
+_DEFAULT = Runner()
+
+
+def run_spec(spec: RunSpec) -> dict[str, Any]:
+    """``Runner()(spec)`` with the default options (one shared runner per process)."""
+    return _DEFAULT(spec)

@@ -1,0 +1,245 @@
+"""Build the fixture of an interaction: pick the kind for the command's object, merge sizes with
+the user's overrides, and place it in the robot base frame from the plan's start point.
+
+The fixture frame F (see :mod:`.model`) sits at the grasp point of the object in its closed or
+resting state. For an opening, lifting or held-object motion that is the start point; for a
+closing motion (push close, revolute close) it is where the motion ends, and the articulation
+starts open by the amount that puts the grasp feature at the start point.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import tomllib
+from collections.abc import Mapping
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from retarget.objects.kinds import BUILDERS
+from retarget.objects.model import FIXTURE_KINDS, Fixture, FixtureError, rotation_about, transform
+
+__all__ = [
+    "CLOSING_MOTIONS",
+    "OBJECT_KINDS",
+    "build_fixture",
+    "fixture_defaults",
+    "fixture_for_plan",
+    "fixture_kind",
+]
+
+CLOSING_MOTIONS = ("push close", "revolute close")
+"""Motions whose fixture frame is at the end of the trajectory (the object ends shut)."""
+
+OBJECT_KINDS: Mapping[str, str] = {
+    "drawer": "drawer_cabinet",
+    "cupboard": "door_cupboard",
+    "cup": "cup",
+    "bottle": "bottle",
+    "bowl": "bowl",
+    "tap": "tap",
+    # Objects with no fixture of their own stand in as the closest kind (and say so).
+    "fridge": "door_cupboard",
+    "microwave": "door_cupboard",
+    "oven": "door_cupboard",
+    "dishwasher": "door_cupboard",
+    "freezer": "door_cupboard",
+    "door": "door_cupboard",
+    "cabinet": "door_cupboard",
+    "jar": "cup",
+    "container": "cup",
+    "kettle": "cup",
+    "glass": "cup",
+    "mug": "cup",
+    "can": "cup",
+    "box": "cup",
+    "lid": "cup",
+    "pan": "bowl",
+    "plate": "bowl",
+    "pot": "bowl",
+    "sink": "bowl",
+}
+"""The fixture kind of each object name; objects not listed fall back by their motion."""
+
+_BY_MOTION = {
+    "pull open": "drawer_cabinet",
+    "push close": "drawer_cabinet",
+    "revolute open": "door_cupboard",
+    "revolute close": "door_cupboard",
+    "turn-on": "tap",
+    "turn-off": "tap",
+    "turn": "tap",
+    "lift open": "tap",
+    "press close": "tap",
+    "shake": "bottle",
+    "pour": "bottle",
+    "empty": "bottle",
+    "mix": "bowl",
+    "scoop": "bowl",
+    "cut": "bowl",
+    "peel": "bowl",
+    "wash": "bowl",
+    "dry": "bowl",
+}
+_NATIVE = {"drawer", "cupboard", "cup", "bottle", "bowl", "tap"}
+
+
+def fixture_kind(object_name: str, motion: str) -> tuple[str, str | None]:
+    """The fixture kind for ``object_name`` under ``motion``, and a note when it stands in."""
+    if object_name in _NATIVE:
+        return OBJECT_KINDS[object_name], None
+    if object_name in OBJECT_KINDS:
+        kind = OBJECT_KINDS[object_name]
+        return kind, f"{object_name!r} has no fixture of its own: it stands in as a {kind}"
+    kind = _BY_MOTION.get(motion, "cup")
+    return kind, (
+        f"{object_name!r} has no fixture of its own: a {kind}, the closest for {motion!r},"
+        " stands in"
+    )
+
+
+@functools.cache
+def _defaults() -> dict[str, dict[str, float]]:
+    text = resources.files("retarget.objects").joinpath("defaults.toml").read_text("utf-8")
+    return {k: {n: float(v) for n, v in t.items()} for k, t in tomllib.loads(text).items()}
+
+
+def fixture_defaults(kind: str | None = None) -> dict[str, Any]:
+    """The default parameters (``defaults.toml``), of one kind or of all (a copy)."""
+    d = _defaults()
+    if kind is None:
+        return {k: dict(v) for k, v in d.items()}
+    if kind not in d:
+        raise FixtureError(f"no fixture kind {kind!r}; choose one of {FIXTURE_KINDS}")
+    return dict(d[kind])
+
+
+def _load_overrides(overrides: Any) -> dict[str, dict[str, Any]]:
+    if overrides is None:
+        return {}
+    if isinstance(overrides, str | Path):
+        path = Path(overrides)
+        try:
+            overrides = tomllib.loads(path.read_text("utf-8"))
+        except OSError as exc:
+            raise FixtureError(f"fixture overrides {path}: cannot read ({exc.strerror})") from None
+        except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+            raise FixtureError(f"fixture overrides {path}: not TOML ({exc})") from None
+    if not isinstance(overrides, Mapping):
+        raise FixtureError(
+            f"fixture overrides: expected a mapping {{kind: {{name: value}}}} or a TOML path, got"
+            f" {type(overrides).__name__}"
+        )
+    return {str(k): v for k, v in overrides.items()}
+
+
+def _params(kind: str, overrides: Any) -> dict[str, float]:
+    """Flat ``section.name`` parameters of ``kind`` and the support, overrides applied."""
+    defaults = _defaults()
+    given = _load_overrides(overrides)
+    for section, values in given.items():
+        if section not in defaults:
+            raise FixtureError(
+                f"fixture overrides: unknown section [{section}]; the sections are"
+                f" {sorted(defaults)}"
+            )
+        if not isinstance(values, Mapping):
+            raise FixtureError(f"fixture overrides [{section}]: expected a table of values")
+        for name, value in values.items():
+            if name not in defaults[section]:
+                raise FixtureError(
+                    f"fixture overrides [{section}] {name}: unknown; the names are"
+                    f" {sorted(defaults[section])}"
+                )
+            ok = isinstance(value, int | float) and not isinstance(value, bool)
+            if not ok or not math.isfinite(value) or (value < 0 and name != "hinge_side"):
+                raise FixtureError(
+                    f"fixture overrides [{section}] {name} = {value!r}: give a finite number >= 0"
+                )
+    flat = {}
+    for section in ("support", kind):
+        merged = {**defaults[section], **given.get(section, {})}
+        flat.update({f"{section}.{n}": float(v) for n, v in merged.items()})
+    return flat
+
+
+def build_fixture(
+    object_name: str,
+    motion: str,
+    start: np.ndarray,
+    bearing: float,
+    trajectory: np.ndarray,
+    *,
+    overrides: Any = None,
+) -> Fixture:
+    """The fixture for ``object_name`` under ``motion``, placed for this interaction.
+
+    ``start`` (3,) [m] is the interaction's start point in the base frame, ``bearing`` [rad]
+    the interaction frame's x, ``trajectory`` (31, 3) [m] the motion J in the interaction
+    frame (relative to the start). ``overrides``: None, a mapping ``{kind: {name: value}}`` or
+    a TOML path of the same shape (see ``defaults.toml``).
+    """
+    start = np.asarray(start, float).reshape(3)
+    traj = np.asarray(trajectory, float)
+    if traj.ndim != 2 or traj.shape[1] != 3 or not np.all(np.isfinite(traj)):
+        raise FixtureError(f"trajectory: expected finite (N, 3) points [m], got {traj.shape}")
+    if not (np.all(np.isfinite(start)) and math.isfinite(bearing)):
+        raise FixtureError("start and bearing must be finite")
+    kind, note = fixture_kind(object_name, motion)
+    params = _params(kind, overrides)
+    rot = rotation_about(np.array([0.0, 0.0, 1.0]), float(bearing))
+    closing = motion in CLOSING_MOTIONS
+    origin_in_start = traj[-1] if closing else np.zeros(3)  # F's origin, interaction frame
+    traj_f = traj - origin_in_start
+    parts = BUILDERS[kind](params, traj_f)
+    if parts.hinge_side is not None:
+        params["door_cupboard.hinge_side"] = parts.hinge_side
+    pose = transform(rot, start + rot @ origin_in_start)
+    fixture = Fixture(
+        kind=kind,
+        object_name=object_name,
+        pose=pose,
+        bodies=parts.bodies,
+        support=parts.support,
+        grasp=parts.grasp,
+        task_joint=parts.task_joint,
+        initial_q={},
+        params=params,
+        fallback_note=note,
+    )
+    if closing and fixture.task_joint is not None:
+        # Open the articulation just enough that the grasp feature sits at the start point.
+        value = fixture.joint_from_grasp(start)
+        fixture = Fixture(**{**_fields(fixture), "initial_q": {fixture.task_joint: value}})
+    return fixture
+
+
+def _fields(fixture: Fixture) -> dict[str, Any]:
+    return {
+        "kind": fixture.kind,
+        "object_name": fixture.object_name,
+        "pose": fixture.pose,
+        "bodies": fixture.bodies,
+        "support": fixture.support,
+        "grasp": fixture.grasp,
+        "task_joint": fixture.task_joint,
+        "initial_q": fixture.initial_q,
+        "params": fixture.params,
+        "fallback_note": fixture.fallback_note,
+    }
+
+
+def fixture_for_plan(plan: Any, *, overrides: Any = None) -> Fixture:
+    """The fixture of a :class:`retarget.Plan` (its command, start point, bearing, trajectory)."""
+    command = plan.prediction.command
+    return build_fixture(
+        command.object,
+        command.motion,
+        plan.start,
+        plan.bearing,
+        plan.prediction.trajectory,
+        overrides=overrides,
+    )

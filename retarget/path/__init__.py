@@ -1,0 +1,1 @@
+"""The Cartesian path: grasp presets, waypoints, and the tool-on-path measure."""

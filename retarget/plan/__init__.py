@@ -1,0 +1,1 @@
+"""The plan: options and their validation, the pipeline, the phased result."""

@@ -1,0 +1,357 @@
+"""Writing a plan out: ``plan.json`` and ``trajectory.csv`` (with the page and plots, when asked)
+as one set, whole or not at all.
+
+A plan's files belong together (:data:`PLAN_SET_FILES`): :class:`OutputSet` writes them into a
+hidden staging folder inside the output folder, then swaps them in one after the other with
+``os.replace`` (atomic each, on one file system), keeping the old files until every new one is
+in place and putting them back if any move fails. Members of an older set that the new one does
+not write (a ``plan.html`` of an earlier ``--view`` run) are removed, so a folder never holds a
+new ``plan.json`` beside an old page or csv. Targets that exist and are not regular files
+(folders, devices, named pipes, symlinks) are refused before anything is written, as are output
+folders that are files, lie under a file, are not writable, or sit on ``/proc``, ``/sys`` or
+``/dev``.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import csv
+import io
+import json
+import logging
+import os
+import shutil
+import stat
+import tempfile
+from collections.abc import Callable, Iterable, Mapping
+from pathlib import Path
+from typing import Any
+
+from predictor.atomic import atomic_write_text  # re-exported: callers import it from here
+from retarget.errors import PlanningError
+
+__all__ = [
+    "PLAN_SET_FILES",
+    "OutputPathError",
+    "OutputSet",
+    "PlanFileError",
+    "atomic_write_text",
+    "check_output_file",
+    "check_output_folder",
+    "load_plan",
+    "save_plan",
+    "trajectory_csv",
+    "trajectory_csv_name",
+    "write_plan_set",
+]
+
+log = logging.getLogger(__name__)
+
+PLAN_SET_FILES = (
+    "plan.json",
+    "trajectory.csv",
+    "trajectory.partial.csv",
+    "plan.html",
+    "joints.png",
+    "waypoints.png",
+    "heatmap.png",
+)
+"""The files of one plan's output set; an older member the new set does not write is removed."""
+
+_PSEUDO_FS = ("/proc", "/sys", "/dev")
+
+
+class OutputPathError(PlanningError):
+    """An output path that cannot take the outputs (the message names it and the fix)."""
+
+
+class PlanFileError(PlanningError):
+    """A plan file that does not parse or is of another schema."""
+
+
+def trajectory_csv(plan_json: Mapping) -> str:
+    """The CSV text: ``t``, then ``q:<joint>``, ``qd:<joint>``, ``qdd:<joint>`` per arm joint
+    ([s], [rad or m], [/s], [/s²]); only a header when the plan has no trajectory. A phased
+    plan (its trajectory carries ``phase`` and ``gripper``) adds the ``phase`` name and the
+    ``gripper`` command (1 close, 0 open) of every sample as the last two columns."""
+    names = plan_json["joint_names"]
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    traj = plan_json.get("trajectory")
+    phased = bool(traj) and "phase" in traj and "gripper" in traj
+    w.writerow(
+        ["t", *[f"q:{n}" for n in names], *[f"qd:{n}" for n in names], *[f"qdd:{n}" for n in names]]
+        + (["phase", "gripper"] if phased else [])
+    )
+    if traj:
+        for k, t in enumerate(traj["t"]):
+            row = [t, *traj["q"][k], *traj["qd"][k], *traj["qdd"][k]]
+            cells = [f"{v:.9g}" for v in row]
+            if phased:
+                cells += [traj["phase"][k], f"{traj['gripper'][k]:g}"]
+            w.writerow(cells)
+    return buf.getvalue()
+
+
+def _kind(mode: int) -> str:
+    for test, name in (
+        (stat.S_ISREG, "a file"),
+        (stat.S_ISDIR, "a folder"),
+        (stat.S_ISLNK, "a symbolic link"),
+        (stat.S_ISFIFO, "a named pipe"),
+        (stat.S_ISCHR, "a character device"),
+        (stat.S_ISBLK, "a block device"),
+        (stat.S_ISSOCK, "a socket"),
+    ):
+        if test(mode):
+            return name
+    return "not a regular file"
+
+
+def check_output_folder(folder: str | os.PathLike[str], *, what: str = "output folder") -> Path:
+    """``folder`` as a ``Path`` if outputs can be written there (it may not exist yet).
+
+    Raises :class:`OutputPathError` when it is a file, lies under a file, is on a kernel
+    pseudo-file-system (``/proc``, ``/sys``, ``/dev``) or is not writable.
+    """
+    if not isinstance(folder, (str, os.PathLike)) or not str(folder):
+        raise OutputPathError(f"{what} must be a path, got {folder!r}")
+    out = Path(folder)
+    resolved = Path(os.path.realpath(out))
+    for root in _PSEUDO_FS:
+        if resolved == Path(root) or Path(root) in resolved.parents:
+            raise OutputPathError(
+                f"{what} {str(out)!r} lies on {root}, a kernel pseudo-file-system; choose a"
+                " folder on a disk"
+            )
+    probe = out
+    while True:
+        try:
+            st = probe.stat()
+        except (FileNotFoundError, NotADirectoryError):
+            if probe.parent == probe:
+                break
+            probe = probe.parent
+            continue
+        except OSError as exc:
+            raise OutputPathError(
+                f"{what} {str(out)!r}: cannot use {str(probe)!r} ({exc})"
+            ) from exc
+        if not stat.S_ISDIR(st.st_mode):
+            where = "is" if probe == out else f"lies under {str(probe)!r}, which is"
+            raise OutputPathError(
+                f"{what} {str(out)!r} {where} {_kind(st.st_mode)}, not a folder; choose another"
+                " path"
+            )
+        if not os.access(probe, os.W_OK | os.X_OK):
+            raise OutputPathError(
+                f"{what} {str(out)!r}: {str(probe)!r} is not writable; choose a folder you can"
+                " write or fix its permissions"
+            )
+        break
+    return out
+
+
+def check_output_file(path: str | os.PathLike[str], *, what: str = "output file") -> Path:
+    """``path`` as a ``Path`` if a regular file may be written there: it does not exist, or is
+    a regular file (not a symlink, folder, device, pipe or socket); its folder is checked with
+    :func:`check_output_folder`. Raises :class:`OutputPathError`."""
+    if not isinstance(path, (str, os.PathLike)) or not str(path):
+        raise OutputPathError(f"{what} must be a path, got {path!r}")
+    target = Path(path)
+    check_output_folder(target.parent, what=f"the folder of {what} {str(target)!r}")
+    try:
+        st = os.lstat(target)
+    except FileNotFoundError:
+        return target
+    except OSError as exc:
+        raise OutputPathError(f"{what} {str(target)!r}: {exc}") from exc
+    if not stat.S_ISREG(st.st_mode):
+        raise OutputPathError(
+            f"{what} {str(target)!r} exists and is {_kind(st.st_mode)}; irmt replaces only"
+            " regular files: remove it or choose another path"
+        )
+    return target
+
+
+class OutputSet:
+    """Files written together into ``folder``: staged, then swapped in whole (see the module).
+
+    Use as a context manager: write each member into :meth:`path` (or :meth:`write_text`), then
+    :meth:`commit`; leaving the block without a commit (an error) discards the staged files and
+    leaves ``folder`` as it was. ``members`` are the names of the set; an existing member the
+    new set does not write is removed at commit.
+    """
+
+    def __init__(self, folder: str | os.PathLike[str], members: Iterable[str] = ()) -> None:
+        self.folder = check_output_folder(folder)
+        self.members = tuple(members)
+        for name in self.members:
+            check_output_file(self.folder / name)
+        self._stage: Path | None = None
+
+    def __enter__(self) -> OutputSet:
+        self.folder.mkdir(parents=True, exist_ok=True)
+        try:
+            self._stage = Path(tempfile.mkdtemp(prefix=".tmp-set-", dir=self.folder))
+        except OSError as exc:
+            raise OutputPathError(
+                f"output folder {str(self.folder)!r} is not writable ({exc.strerror or exc});"
+                " choose another folder"
+            ) from exc
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if self._stage is not None:
+            shutil.rmtree(self._stage, ignore_errors=True)
+            self._stage = None
+
+    @property
+    def stage(self) -> Path:
+        """The staging folder (inside :attr:`folder`, hidden)."""
+        if self._stage is None:
+            raise OutputPathError("OutputSet used outside its `with` block")
+        return self._stage
+
+    def path(self, name: str) -> Path:
+        """Where to write member ``name`` (in the staging folder)."""
+        if Path(name).name != name or name in ("", ".", ".."):
+            raise OutputPathError(f"output set member {name!r} must be a plain file name")
+        check_output_file(self.folder / name)
+        return self.stage / name
+
+    def write_text(self, name: str, text: str) -> Path:
+        """Stage member ``name`` with ``text`` (UTF-8, written as given)."""
+        p = self.path(name)
+        p.write_bytes(text.encode("utf-8"))
+        return p
+
+    def commit(self) -> list[Path]:
+        """Swap every staged file into :attr:`folder`; returns the final paths (staged order
+        by name). On a failure the old files are put back and the error is re-raised."""
+        from predictor.atomic import file_mode
+
+        stage = self.stage
+        names = sorted(p.name for p in stage.iterdir() if not p.name.startswith(".old-"))
+        stale = [n for n in self.members if n not in names and (self.folder / n).exists()]
+        for name in [*names, *stale]:
+            check_output_file(self.folder / name)
+        mode = file_mode()
+        moved: list[tuple[str, bool]] = []  # (name, had an old file)
+        try:
+            for name in [*names, *stale]:
+                target = self.folder / name
+                old = target.exists()
+                if old:
+                    os.replace(target, stage / f".old-{name}")
+                moved.append((name, old))
+                if name in names:
+                    os.chmod(stage / name, mode)
+                    os.replace(stage / name, target)
+        except BaseException:
+            for name, old in reversed(moved):
+                target = self.folder / name
+                with contextlib.suppress(OSError):
+                    if name in names and target.exists():
+                        os.replace(target, stage / name)
+                    if old:
+                        os.replace(stage / f".old-{name}", target)
+            raise
+        for name in stale:
+            log.info("removed %s of an older output set", self.folder / name)
+        return [self.folder / n for n in names]
+
+
+def trajectory_csv_name(plan_json: Mapping) -> str:
+    """``trajectory.csv`` for a plan that succeeded; ``trajectory.partial.csv`` for one that
+    failed (its trajectory is only the reached prefix: the name keeps anyone from running it
+    as the motion)."""
+    return "trajectory.csv" if plan_json.get("success") else "trajectory.partial.csv"
+
+
+def write_plan_set(
+    plan_json: Mapping,
+    out_dir: str | os.PathLike[str],
+    *,
+    extras: Callable[[Path], Iterable[Path]] | None = None,
+    members: Iterable[str] = PLAN_SET_FILES,
+) -> list[Path]:
+    """Write ``plan.json``, ``trajectory.csv`` (``trajectory.partial.csv`` for a failed plan)
+    and whatever ``extras(stage_folder)`` writes (the page, the plots: it returns the paths it
+    wrote there) into ``out_dir`` as one set.
+
+    Returns the final paths: plan.json, trajectory.csv, then the extras in their order. Nothing
+    in ``out_dir`` changes when any step fails (the error is re-raised).
+    """
+    text_json = json.dumps(plan_json, indent=1, allow_nan=False)
+    text_csv = trajectory_csv(plan_json)
+    csv_name = trajectory_csv_name(plan_json)
+    with OutputSet(out_dir, members) as out:
+        out.write_text("plan.json", text_json)
+        out.write_text(csv_name, text_csv)
+        staged = [] if extras is None else [Path(p) for p in extras(out.stage)]
+        for p in staged:
+            if p.parent.resolve() != out.stage.resolve():
+                raise OutputPathError(f"an extra output {str(p)!r} was written outside the set")
+            check_output_file(out.folder / p.name)
+        out.commit()
+    final = [out.folder / "plan.json", out.folder / csv_name]
+    return final + [out.folder / p.name for p in staged if p.name not in ("plan.json",)]
+
+
+def save_plan(plan_json: Any, out_dir: str | os.PathLike[str]) -> tuple[Path, Path]:
+    """Write ``out_dir/plan.json`` and ``out_dir/trajectory.csv`` (``trajectory.partial.csv``
+    for a failed plan: :func:`trajectory_csv_name`) as one set; returns both paths.
+
+    ``plan_json`` is the ``irmt.plan/1`` dict (``Plan.to_json()``); a ``Plan`` is accepted too.
+    Raises :class:`PlanFileError` for a plan that is not such a dict and
+    :class:`OutputPathError` for an output folder or file that cannot be written; either way
+    nothing in ``out_dir`` changes.
+    """
+    from retarget.plan.pipeline import PLAN_SCHEMA
+
+    if hasattr(plan_json, "to_json") and not isinstance(plan_json, Mapping):
+        plan_json = plan_json.to_json()
+    if not isinstance(plan_json, Mapping) or plan_json.get("schema") != PLAN_SCHEMA:
+        got = plan_json.get("schema") if isinstance(plan_json, Mapping) else type(plan_json)
+        raise PlanFileError(
+            f"save_plan(plan_json=...): expected the {PLAN_SCHEMA!r} dict of Plan.to_json(), got"
+            f" {got!r}"
+        )
+    if not isinstance(plan_json.get("joint_names"), list):
+        raise PlanFileError("save_plan(plan_json=...): the plan has no 'joint_names' list")
+    if not isinstance(out_dir, (str, os.PathLike)):
+        raise OutputPathError(f"save_plan(out_dir=...): expected a folder path, got {out_dir!r}")
+    pj, pc, *_ = write_plan_set(
+        plan_json, out_dir, members=("plan.json", "trajectory.csv", "trajectory.partial.csv")
+    )
+    return pj, pc
+
+
+def load_plan(path: str | os.PathLike[str]) -> dict:
+    """Read a ``plan.json`` (a file, or a folder holding one) and check its schema.
+
+    Raises :class:`PlanFileError` naming the file for a path that is not one, a missing or
+    unreadable file, non-UTF-8 or malformed JSON, and a plan of another schema.
+    """
+    from predictor import jsonfile
+    from retarget.plan.pipeline import PLAN_SCHEMA
+
+    if not isinstance(path, (str, os.PathLike)):
+        raise PlanFileError(f"load_plan(path=...): expected a file or folder path, got {path!r}")
+    p = Path(path)
+    if p.is_dir():
+        p = p / "plan.json"
+    if not p.exists():
+        raise PlanFileError(f"plan file {str(p)!r} does not exist")
+    try:
+        data = jsonfile.read_json(p, what="plan file", error=PlanFileError)
+    except PlanFileError as exc:
+        raise PlanFileError(f"cannot read plan file {str(p)!r}: {exc}") from None
+    if not isinstance(data, dict) or data.get("schema") != PLAN_SCHEMA:
+        got = data.get("schema") if isinstance(data, dict) else type(data).__name__
+        raise PlanFileError(
+            f"plan file {str(p)!r} has schema {got!r}, expected {PLAN_SCHEMA!r}; write it with"
+            " `irmt plan` of this version"
+        )
+    return data

@@ -1,0 +1,1 @@
+"""Timing a joint path: TOPP-RA, closed-form straight motions, jerk bounds, splines."""
