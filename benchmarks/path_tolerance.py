@@ -102,7 +102,7 @@ def run_arm(name: str, collisions: bool = False, phased: bool = False) -> dict[s
 
 
 def jerk_check() -> None:
-    from retarget.timing.toppra import check_limits
+    from retarget.timing.limits import check_limits
 
     robot = robots.load_robot("panda")
     j = robot.jerk_limits()

@@ -50,7 +50,8 @@ from retarget.ik.problem import IkProblem
 from retarget.ik.solver import DifferentialIk
 from retarget.path.grasp import grasp_presets
 from retarget.path.waypoints import build_waypoints
-from retarget.timing.toppra import check_limits, time_parameterize
+from retarget.timing.limits import check_limits
+from retarget.timing.toppra import time_parameterize
 
 MOTIONS = {
     "pull open drawer": "pull open",

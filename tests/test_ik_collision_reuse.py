@@ -88,9 +88,8 @@ def test_retreat_path_unchanged_by_the_shortcut(panda, drawer_end):
 def test_toppra_solver_list_is_cached_with_the_same_answer():
     from toppra.solverwrapper import solverwrapper as raw
 
-    from retarget.timing.toppra import _toppra
+    from retarget.timing.toppra_loader import toppra
 
-    toppra, _, _ = _toppra()
     cached = toppra.solverwrapper.available_solvers
     assert getattr(cached, "_irmt_cached", False)
     assert cached(output_msg=False) == raw.available_solvers(output_msg=False)

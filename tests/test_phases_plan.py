@@ -16,7 +16,7 @@ from retarget.objects import Fixture
 from retarget.plan.phases import PHASE_NAMES, PhasePiece, assemble_phases, resampled_collisions
 from retarget.plan.pipeline import Placement, PlanOptions, plan_interaction
 from retarget.planfile.writer import trajectory_csv
-from retarget.timing.toppra import check_limits
+from retarget.timing import check_limits
 from robots import load_robot
 
 runner = CliRunner()

@@ -8,8 +8,8 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from retarget.timing import TimingOptions, check_limits, time_parameterize
 from retarget.timing.straight import StraightProfile, time_straight
-from retarget.timing.toppra import TimingOptions, check_limits, time_parameterize
 from robots import load_robot
 
 

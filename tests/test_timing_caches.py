@@ -8,12 +8,13 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+import retarget.timing.coordinates as coordinates
 import retarget.timing.toppra as timing
 import robots
 from retarget.path.tolerance import _tool_poses
 from retarget.plan.phases import PhasePiece, assemble_phases
+from retarget.timing import TimingOptions, time_parameterize
 from retarget.timing.spline import CubicSplinePath
-from retarget.timing.toppra import TimingOptions, time_parameterize
 
 
 @pytest.fixture(scope="module")
@@ -111,11 +112,11 @@ def test_joined_evaluation_by_slices_is_by_masks(panda):
 def test_layouts_and_coordinate_maps_per_model(panda):
     kinova = robots.load_robot("kinova", geometry="none")  # continuous joints: cos, sin
     for robot in (panda, kinova, panda, kinova):
-        layout = timing._layout(robot.model)
-        assert layout == timing._read_layout(robot.model)
-        coords = timing._Coordinates(layout)
+        layout = coordinates.joint_layout(robot.model)
+        assert layout == coordinates._read_layout(robot.model)
+        coords = coordinates.coordinate_map(layout)
         assert coords.nq == robot.model.nq and coords.nv == robot.model.nv
         assert coords.vector_space == (robot.model.nq == robot.model.nv)
-    assert not timing._Coordinates(timing._layout(kinova.model)).vector_space
-    with pytest.raises(ValueError):
-        timing._Coordinates(timing._layout(panda.model)).lin_v[0] = 3  # shared: read-only
+    assert not coordinates.coordinate_map(coordinates.joint_layout(kinova.model)).vector_space
+    with pytest.raises(ValueError):  # shared: read-only
+        coordinates.coordinate_map(coordinates.joint_layout(panda.model)).lin_v[0] = 3

@@ -15,8 +15,8 @@ from irmt.cli import app
 from predictor.templates import template_prediction
 from retarget.errors import TrajectoryLimitError
 from retarget.plan.pipeline import Placement, PlanOptions, plan_interaction
+from retarget.timing import TimingOptions, time_parameterize
 from retarget.timing.jerk import sampled_jerk
-from retarget.timing.toppra import TimingOptions, time_parameterize
 
 FRANKA_JERK = [7500.0, 3750.0, 5000.0, 6250.0, 7500.0, 10000.0, 10000.0]
 

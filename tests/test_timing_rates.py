@@ -16,7 +16,7 @@ from retarget.errors import InvalidTimingOptionError, PlanningError
 from retarget.ik import IkOptions
 from retarget.path.tolerance import PathTolerance
 from retarget.plan.pipeline import Placement, PlanOptions, plan_interaction
-from retarget.timing.toppra import (
+from retarget.timing import (
     MAX_RATE_HZ,
     TimingOptions,
     check_limits,

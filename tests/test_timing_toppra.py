@@ -15,7 +15,7 @@ from retarget.errors import InvalidTimingOptionError, TimingInfeasibleError
 from retarget.ik import solve_path
 from retarget.path.grasp import grasp_presets
 from retarget.path.waypoints import build_waypoints
-from retarget.timing.toppra import TimingOptions, Trajectory, check_limits, time_parameterize
+from retarget.timing import TimingOptions, Trajectory, check_limits, time_parameterize
 
 
 @pytest.fixture(scope="module")

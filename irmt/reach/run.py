@@ -247,9 +247,9 @@ class Runner:
         robots of ``specs``. Backends call it once per process before the first run; the pool
         calls it in the parent before forking, so the workers inherit both."""
         import retarget.plan.pipeline  # noqa: F401
-        from retarget.timing import toppra as timing
+        from retarget.timing.toppra_loader import ensure_toppra
 
-        timing._toppra()
+        ensure_toppra()
         for spec in specs:
             try:
                 self.robot(spec.robot)

@@ -508,16 +508,16 @@ def _configurations(robot, X: np.ndarray) -> np.ndarray:
     """(K, nv) joint coordinates to (K, nq) configurations."""
     if robot.model.nq == robot.model.nv:
         return np.asarray(X, float)
-    from retarget.timing.toppra import _Coordinates, _layout
+    from retarget.timing.coordinates import coordinate_map, joint_layout
 
-    return _Coordinates(_layout(robot.model)).configurations(np.asarray(X, float))
+    return coordinate_map(joint_layout(robot.model)).configurations(np.asarray(X, float))
 
 
 def _margin_dips(robot, geo, ik_options, n_intervals: int) -> np.ndarray:
     """(n_intervals,) bool: the dense intervals where the cubic spline ``geo`` dips into the
     stated limit margin (``limit_margin_fraction`` of a joint's range; the IK's points keep
     a little more, ``retarget.ik.problem.SPLINE_SLACK``), exactly, per cubic piece."""
-    from retarget.timing.toppra import cubic_piece_range
+    from retarget.timing.geometric import cubic_piece_range
 
     out = np.zeros(n_intervals, bool)
     frac = float(ik_options.limit_margin_fraction)
@@ -689,7 +689,8 @@ def keep_on_path(
 
     from retarget.errors import TrajectoryLimitError
     from retarget.ik.options import IkOptions
-    from retarget.timing.toppra import TimingOptions, time_parameterize
+    from retarget.timing.options import TimingOptions
+    from retarget.timing.toppra import time_parameterize
 
     tol = tolerance if tolerance is not None else PathTolerance()
     if not isinstance(tol, PathTolerance):
@@ -843,7 +844,7 @@ def _curve_ratio(robot, path, jp, to, tol, io, split_at):
     (the whole path's spline, or with ``split_at`` the two pieces' own); and the curves by
     the piece they were built on ("whole", or "approach" and "interaction", as
     :func:`retarget.plan.phases.time_pieces` names its pieces), for the timing to reuse."""
-    from retarget.timing.toppra import geometric_path
+    from retarget.timing.geometric import geometric_path
 
     if split_at is None or not _splits(jp, split_at):
         geo = geometric_path(robot, jp, to)

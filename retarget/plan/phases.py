@@ -24,8 +24,10 @@ from dataclasses import dataclass, fields
 import numpy as np
 
 from retarget.errors import PlanningError
+from retarget.timing.options import TimingOptions
 from retarget.timing.straight import time_straight
-from retarget.timing.toppra import TimingOptions, Trajectory, time_parameterize
+from retarget.timing.toppra import time_parameterize
+from retarget.timing.trajectory import Trajectory
 
 __all__ = [
     "GRIPPER_COMMANDS",
@@ -182,36 +184,37 @@ def assemble_phases(
 
 def _rest(robot, q: np.ndarray, duration: float, o: TimingOptions) -> Trajectory:
     """The arm still at ``q`` for ``duration`` [s] (sampled at ``o.rate_hz``)."""
-    from retarget.timing.toppra import _Coordinates, _layout, _sample_times
+    from retarget.timing.coordinates import coordinate_map, joint_layout
+    from retarget.timing.sampling import sample_times
 
-    coords = _Coordinates(_layout(robot.model))
+    coords = coordinate_map(joint_layout(robot.model))
     x = coords.angles(np.asarray(q, float)[None, :])
-    ts = _sample_times(max(float(duration), 0.0), o.rate_hz)
+    ts = sample_times(max(float(duration), 0.0), o.rate_hz)
     X = np.repeat(x, len(ts), axis=0)
 
     def evaluate(t):
         n = len(np.atleast_1d(t))
         return np.repeat(x, n, axis=0), np.zeros((n, x.shape[1])), np.zeros((n, x.shape[1]))
 
-    return Trajectory(
-        t=ts,
-        q=coords.configurations(X),
-        qd=np.zeros_like(X),
-        qdd=np.zeros_like(X),
-        joint_names=tuple(robot.joint_names),
-        q_layout=coords.layout,
+    return Trajectory.from_positions(
+        ts,
+        X,
+        np.zeros_like(X),
+        np.zeros_like(X),
+        coords,
+        tuple(robot.joint_names),
         speed=o.speed,
-        _positions=X,
-        _spline=evaluate,
+        evaluate=evaluate,
     )
 
 
 def _join(
     robot, parts: list[tuple[str, Trajectory]], o: TimingOptions, waypoint_times=None
 ) -> PhasedTrajectory:
-    from retarget.timing.toppra import _Coordinates, _layout, _sorted_unique
+    from retarget.timing.coordinates import coordinate_map, joint_layout
+    from retarget.timing.sampling import sorted_unique
 
-    coords = _Coordinates(_layout(robot.model))
+    coords = coordinate_map(joint_layout(robot.model))
     ts, Xs, Xds, Xdds = [], [], [], []
     phases: list[Phase] = []
     offsets: list[float] = []  # start time of each part
@@ -299,7 +302,7 @@ def _join(
                 out_d[a:b] = xd
                 out_dd[a:b] = xdd
             return out_x, out_d, out_dd
-        for k in _sorted_unique(idx):
+        for k in sorted_unique(idx):
             m = idx == k
             tr = trajs[k]
             local = np.clip(tq[m] - starts[k], 0.0, tr.duration)
@@ -309,18 +312,17 @@ def _join(
             out_dd[m] = xdd
         return out_x, out_d, out_dd
 
-    traj = Trajectory(
-        t=t,
-        q=coords.configurations(X),
-        qd=Xd,
-        qdd=Xdd,
-        joint_names=tuple(robot.joint_names),
-        q_layout=coords.layout,
+    traj = Trajectory.from_positions(
+        t,
+        X,
+        Xd,
+        Xdd,
+        coords,
+        tuple(robot.joint_names),
         speed=o.speed,
         stretch=max(tr.stretch for tr in trajs),
         waypoint_times=np.concatenate(wts) if wts else None,
-        _positions=X,
-        _spline=evaluate,
+        evaluate=evaluate,
         **_profile_field(parts),
     )
     return PhasedTrajectory(traj, tuple(phases))

@@ -29,13 +29,10 @@ from retarget.path.tolerance import PathQuality, PathTolerance, keep_on_path, pa
 from retarget.path.waypoints import CartesianPath, build_waypoints
 from retarget.place.scene import STANDARD_HEIGHT, Scene, locate_start
 from retarget.plan.phases import CollisionReport, Phase, PhaseOptions, grasp_waypoint
-from retarget.timing.toppra import (
-    TimingOptions,
-    Trajectory,
-    check_rate,
-    ensure_toppra,
-    time_parameterize,
-)
+from retarget.timing.options import TimingOptions, check_rate
+from retarget.timing.toppra import time_parameterize
+from retarget.timing.toppra_loader import ensure_toppra
+from retarget.timing.trajectory import Trajectory
 from retarget.world.transit import Transit, TransitOptions
 from robots import Robot
 

@@ -59,7 +59,7 @@ def check_placement(p: Any) -> None:
 def check_plan_options(o: Any) -> None:
     """Types of a :class:`~retarget.plan.pipeline.PlanOptions`' fields (values are checked by it)."""
     from retarget.ik import IkOptions
-    from retarget.timing.toppra import TimingOptions
+    from retarget.timing.options import TimingOptions
 
     if isinstance(o.points, bool) or not isinstance(o.points, numbers.Integral):
         raise ApiArgumentError(

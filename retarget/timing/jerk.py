@@ -31,6 +31,9 @@ import math
 import numpy as np
 
 from retarget.errors import TrajectoryLimitError
+from retarget.timing.limits import check_limits, clipper
+from retarget.timing.sampling import sample_times
+from retarget.timing.trajectory import Trajectory
 
 __all__ = ["JERK_WINDOWS", "jerk_limited", "sampled_jerk"]
 
@@ -119,13 +122,11 @@ def sampled_jerk(trajectory, rate_hz: float = 1000.0) -> np.ndarray:
 
 
 def jerk_limited(robot, profile, stretch, coords, names, o, v, a, waypoint_s, limits):
-    """The jerk-bounded :class:`retarget.timing.toppra.Trajectory` of TOPP-RA's ``profile`` (time
-    stretched by ``stretch`` to meet ``v`` / ``a``, (nv,)), on the same path; see the module
-    doc. ``waypoint_s`` (W,) are the waypoints' path parameters, ``limits`` the (lo, hi)
-    position limits (nv,). Raises :class:`TrajectoryLimitError` when the path is not C² or the
-    result still breaks a limit at ``o.check_rate_hz``."""
-    from retarget.timing.toppra import Trajectory, _clipper, _sample_times, check_limits
-
+    """The jerk-bounded :class:`retarget.timing.trajectory.Trajectory` of TOPP-RA's
+    ``profile`` (time stretched by ``stretch`` to meet ``v`` / ``a``, (nv,)), on the same
+    path; see the module doc. ``waypoint_s`` (W,) are the waypoints' path parameters,
+    ``limits`` the (lo, hi) position limits (nv,). Raises :class:`TrajectoryLimitError` when
+    the path is not C² or the result still breaks a limit at ``o.check_rate_hz``."""
     path = profile.path
     cspl = getattr(path, "cspl", None)
     if cspl is None:
@@ -162,9 +163,9 @@ def jerk_limited(robot, profile, stretch, coords, names, o, v, a, waypoint_s, li
         if best is None or total < best[0]:
             best = (total, f, c)
     _, f, c = best
-    clip = _clipper(*limits)
+    clip = clipper(*limits)
     for _ in range(6):
-        traj = _make(f, c, path, coords, names, o, clip, waypoint_s, Trajectory, _sample_times)
+        traj = _make(f, c, path, coords, names, o, clip, waypoint_s)
         rep = check_limits(robot, traj, rate_hz=o.check_rate_hz, v_max=v, a_max=a)
         rj = float((np.abs(sampled_jerk(traj, o.check_rate_hz)) / j).max())
         if rep.ok(0.0) and rj <= 1.0:
@@ -177,7 +178,7 @@ def jerk_limited(robot, profile, stretch, coords, names, o, v, a, waypoint_s, li
     )
 
 
-def _make(f, c, path, coords, names, o, clip, waypoint_s, Trajectory, _sample_times):
+def _make(f, c, path, coords, names, o, clip, waypoint_s) -> Trajectory:
     """The filtered law ``f`` with time stretched by ``c``, sampled, as a Trajectory."""
     S = f.law.S
 
@@ -204,19 +205,18 @@ def _make(f, c, path, coords, names, o, clip, waypoint_s, Trajectory, _sample_ti
     if len(wt):
         wt[0] = 0.0 if target[0] <= 0.0 else wt[0]
         wt[-1] = duration if target[-1] >= S else wt[-1]
-    ts = _sample_times(duration, o.rate_hz, wt)
+    ts = sample_times(duration, o.rate_hz, wt)
     X, Xd, Xdd = evaluate(ts)
-    return Trajectory(
-        t=ts,
-        q=coords.configurations(X),
-        qd=Xd,
-        qdd=Xdd,
-        joint_names=names,
-        q_layout=coords.layout,
+    return Trajectory.from_positions(
+        ts,
+        X,
+        Xd,
+        Xdd,
+        coords,
+        names,
         speed=o.speed,
         stretch=c,
         waypoint_times=wt,
         profile="jerk limited",
-        _positions=X,
-        _spline=evaluate,
+        evaluate=evaluate,
     )

@@ -16,7 +16,7 @@ discretisation, and every limit met with equality at worst. ``tests/test_straigh
 compares the two.
 
 Not covered: jerk limits (:func:`time_straight` returns None; the caller times the segment
-with TOPP-RA and :mod:`retarget.timing.jerk`, as before).
+with TOPP-RA and :mod:`retarget.timing.jerk`).
 """
 
 from __future__ import annotations
@@ -26,16 +26,11 @@ import math
 import numpy as np
 import pinocchio as pin
 
-from retarget.timing.toppra import (
-    TimingOptions,
-    Trajectory,
-    _at_rest,
-    _clipper,
-    _Coordinates,
-    _layout,
-    _sample_times,
-    require_limits,
-)
+from retarget.timing.coordinates import coordinate_map, joint_layout
+from retarget.timing.limits import clipper, require_limits
+from retarget.timing.options import TimingOptions
+from retarget.timing.sampling import sample_times
+from retarget.timing.trajectory import Trajectory, at_rest
 
 __all__ = ["StraightProfile", "straight_profile", "time_straight"]
 
@@ -109,15 +104,15 @@ def time_straight(
     q0 = np.asarray(q0, float)
     q1 = np.asarray(q1, float)
     names = tuple(robot.joint_names)
-    coords = _Coordinates(_layout(model))
+    coords = coordinate_map(joint_layout(model))
     x0 = coords.angles(q0[None, :])[0]
     delta = np.asarray(pin.difference(model, q0, q1), float)
     if np.abs(delta).max() <= o.merge_tolerance:  # no motion: at rest, one sample
-        return _at_rest(coords.angles(q1[None, :])[0], coords, names, o)
+        return at_rest(coords.angles(q1[None, :])[0], coords, names, o.speed)
     v = np.asarray(robot.v_max, float) * o.velocity_scale
     a = np.asarray(robot.a_max, float) * o.accel_scale
     prof = straight_profile(delta, v, a, names)
-    clip = _clipper(*robot.angle_limits())  # the ends lie within them; rounding must not leave
+    clip = clipper(*robot.angle_limits())  # the ends lie within them; rounding must not leave
 
     def evaluate(ts):
         s, sd, sdd = prof(np.atleast_1d(np.asarray(ts, float)))
@@ -125,18 +120,17 @@ def time_straight(
         return X, sd[:, None] * delta[None, :], sdd[:, None] * delta[None, :]
 
     T = prof.duration
-    ts = _sample_times(T, o.rate_hz, np.array([0.0, T]))
+    ts = sample_times(T, o.rate_hz, np.array([0.0, T]))
     X, Xd, Xdd = evaluate(ts)
     X[-1] = x0 + delta  # exactly the end configuration
-    return Trajectory(
-        t=ts,
-        q=coords.configurations(X),
-        qd=Xd,
-        qdd=Xdd,
-        joint_names=names,
-        q_layout=coords.layout,
+    return Trajectory.from_positions(
+        ts,
+        X,
+        Xd,
+        Xdd,
+        coords,
+        names,
         speed=o.speed,
         waypoint_times=np.array([0.0, T]),
-        _positions=X,
-        _spline=evaluate,
+        evaluate=evaluate,
     )
