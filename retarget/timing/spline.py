@@ -9,7 +9,7 @@ tridiagonal system for the knot slopes, the same Hermite coefficients, the same 
 lookup), and it speaks toppra's ``AbstractGeometricPath`` protocol (``__call__(s, order)``,
 ``dof``, ``path_interval``, ``waypoints``, ``eval``, ``evald``, ``evaldd``), so TOPP-RA
 times it directly. Its ``cspl`` is a :class:`PiecewisePolynomial` with scipy ``PPoly``'s
-``x`` / ``c`` layout, which :func:`retarget.timing.toppra.cubic_piece_range` and
+``x`` / ``c`` layout, which :func:`retarget.timing.geometric.cubic_piece_range` and
 :mod:`retarget.timing.jerk` read.
 
 Importing scipy.interpolate costs about 0.25 s of ``irmt plan``'s start-up; this module

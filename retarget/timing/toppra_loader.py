@@ -108,8 +108,8 @@ def _deferred_modules() -> Iterator[None]:
 # toppra must load inside the block, after the stand-ins above are defined.
 with _deferred_modules():
     import toppra
-import toppra.algorithm  # noqa: E402
-import toppra.constraint  # noqa: E402
+    import toppra.algorithm
+    import toppra.constraint
 
 
 def ensure_toppra() -> None:
