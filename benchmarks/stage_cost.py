@@ -58,7 +58,7 @@ def _record():
     """Plan the case and return {stage: zero-argument callable}."""
     from transit_speed import SHELF_AND_BOX
 
-    import retarget.path.tolerance as pt
+    import retarget.plan.on_path as pt
     import retarget.plan.phases as ph
     import retarget.plan.pipeline as plan_mod
     from predictor.templates import template_prediction

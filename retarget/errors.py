@@ -2,7 +2,11 @@
 
 from __future__ import annotations
 
+import numbers
+from typing import Any
+
 __all__ = [
+    "ApiArgumentError",
     "GraspAxesError",
     "GraspPresetError",
     "IkInputError",
@@ -20,6 +24,7 @@ __all__ = [
     "TrajectoryLimitError",
     "UnknownMotionError",
     "WaypointError",
+    "check_number",
 ]
 
 
@@ -27,7 +32,25 @@ class PlanningError(Exception):
     """Base of every error raised by :mod:`retarget`."""
 
 
-# --- scenes (retarget.place.scene) -----------------------------------------------------------------
+# --- arguments of the public API (retarget.plan.validate) ----------------------------------
+
+
+class ApiArgumentError(PlanningError, TypeError):
+    """A public function or type got an argument of the wrong type (the message names it)."""
+
+
+def check_number(value: Any, name: str, unit: str = "") -> float:
+    """``value`` as a float, or :class:`ApiArgumentError` naming ``name`` (bools and strings
+    are refused: ``"0.6"`` is not a distance)."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        u = f" [{unit}]" if unit else ""
+        raise ApiArgumentError(
+            f"{name}: expected a number{u}, got {type(value).__name__} {value!r}"
+        )
+    return float(value)
+
+
+# --- scenes (retarget.place.scene) -----------------------------------------------------------
 
 
 class SceneError(PlanningError):
@@ -50,7 +73,7 @@ class NoDepthAtStartError(SceneError):
     """The scene has no valid depth at the region centre (or no depth image)."""
 
 
-# --- grasp presets and waypoints (retarget.path.grasp, retarget.path.waypoints) ------------------------
+# --- grasp presets and waypoints (retarget.path.grasp, retarget.path.waypoints) --------------
 
 
 class GraspPresetError(PlanningError):
@@ -69,7 +92,7 @@ class WaypointError(PlanningError):
     """Waypoints cannot be built from the inputs given (start, trajectory, point count)."""
 
 
-# --- IK along the path and time-parameterization (retarget.ik, retarget.timing.toppra) --------------
+# --- IK along the path and time-parameterization (retarget.ik, retarget.timing.toppra) -------
 
 
 class InvalidIkOptionError(PlanningError, ValueError):

@@ -14,7 +14,8 @@ from predictor.templates import template_prediction
 from retarget import Placement, PlanOptions, plan_interaction
 from retarget.plan import pipeline as plan_module
 from retarget.errors import PlanningError
-from retarget.plan.pipeline import APPROACH_ALIGNMENT, grasp_depth, insert_tool
+from retarget.path.approach import APPROACH_ALIGNMENT
+from retarget.path.tool import grasp_depth, insert_tool
 from robots import load_robot
 
 
@@ -54,7 +55,7 @@ def test_sideways_sweep_into_the_cup_is_a_collision(panda, monkeypatch):
     """The old approach (along the nominal x while the hand is turned 60°) sweeps the open
     fingers through the cup: the planner's world now flags it (it allowed contact with the
     grasped body over 9 of the approach's 10 cm)."""
-    monkeypatch.setattr(plan_module, "_approach_along_tool", lambda r, p, jp, o, g, d=0: (p, jp))
+    monkeypatch.setattr(plan_module, "approach_along_tool", lambda r, p, jp, o, g, d=0: (p, jp))
     plan = plan_interaction(
         panda, template_prediction("take cup"), Placement(0.6), PlanOptions(points=8)
     )

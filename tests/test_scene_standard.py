@@ -10,7 +10,8 @@ from predictor.camera import Intrinsics
 from predictor.errors import EmptyHeatmapError
 from predictor.region import square_crop
 from retarget.errors import NoDepthAtStartError, SceneError
-from retarget.place.scene import STANDARD_HEIGHT, Scene, locate_start, look_at, start_point
+from retarget.place.scene import STANDARD_HEIGHT, Scene, look_at
+from retarget.place.start import locate_start, start_point
 
 
 @pytest.mark.parametrize("distance,bearing", [(0.6, 0.0), (0.8, 0.0), (0.6, 0.6), (0.8, -0.9)])

@@ -10,7 +10,7 @@ import pytest
 
 import retarget.timing.toppra as timing
 import robots
-from retarget.path.tolerance import _tool_poses
+from retarget.path.segment import tool_poses as _tool_poses
 from retarget.plan.phases import PhasePiece, assemble_phases
 from retarget.timing.spline import CubicSplinePath
 from retarget.timing.toppra import TimingOptions, time_parameterize

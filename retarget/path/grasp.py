@@ -32,7 +32,7 @@ except ModuleNotFoundError:  # Python 3.10
     import tomli as tomllib  # type: ignore[no-redef]
 
 from predictor.vocabulary import Vocabulary, closest, default_vocabulary
-from retarget.errors import GraspAxesError, GraspPresetError, UnknownMotionError
+from retarget.errors import GraspAxesError, GraspPresetError, PlanningError, UnknownMotionError
 
 __all__ = [
     "DEFAULT_PRESET",
@@ -44,6 +44,7 @@ __all__ = [
     "free_axes_in_tool",
     "grasp_presets",
     "grasp_rotation",
+    "preset_for",
 ]
 
 logger = logging.getLogger(__name__)
@@ -316,6 +317,15 @@ def grasp_presets(
             )
         presets[name] = GraspPreset.from_table(name, table, presets[name])
     return presets
+
+
+def preset_for(motion: str, overrides: Any = None) -> GraspPreset:
+    """The preset of ``motion`` among :func:`grasp_presets` (``overrides``), or
+    :class:`~retarget.errors.PlanningError` when there is none."""
+    presets = grasp_presets(overrides)
+    if motion not in presets:
+        raise PlanningError(f"no grasp preset for motion {motion!r}; add one with grasp_overrides")
+    return presets[motion]
 
 
 def _tool_axes(approach_axis: Any, closing_axis: Any) -> tuple[np.ndarray, np.ndarray]:

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import logging
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -33,6 +34,7 @@ __all__ = [
     "INTERACTION_POINTS",
     "CartesianPath",
     "build_waypoints",
+    "grasp_waypoint",
     "interaction_points",
     "rotation_about",
     "sample_indices",
@@ -45,6 +47,11 @@ INTERACTION_POINTS = 32
 DUPLICATE_DISTANCE = 1e-4  # [m]
 DUPLICATE_ANGLE = 1e-3  # [rad]
 LABELS = ("pregrasp", "grasp", "motion")
+
+
+def grasp_waypoint(labels: Sequence[str]) -> int:
+    """Index of the grasp waypoint (the first interaction point) in the path's labels."""
+    return list(labels).index("grasp") if "grasp" in labels else 0
 
 
 def sample_indices(points: int) -> np.ndarray:
@@ -225,6 +232,14 @@ class CartesianPath:
         """(N, 3) tool positions [m] in the base frame."""
         return np.array([p.translation for p in self.poses]).reshape(-1, 3)
 
+    def pregrasp_distance(self) -> float:
+        """The pregrasp distance [m] (pregrasp to grasp), 0 without a pregrasp."""
+        labels = list(self.labels)
+        if "pregrasp" not in labels or "grasp" not in labels:
+            return 0.0
+        p = self.positions()
+        return float(np.linalg.norm(p[labels.index("grasp")] - p[labels.index("pregrasp")]))
+
     def rotations(self) -> np.ndarray:
         """(N, 3, 3) tool orientations in the base frame."""
         return np.array([p.rotation for p in self.poses]).reshape(-1, 3, 3)
@@ -332,6 +347,7 @@ def build_waypoints(
     if preset.reference == "end":
         angles = angles - angles[-1]  # the preset's orientation holds where the motion ends
     r_grasp = grasp_rotation(preset, approach_axis, closing_axis)
+    free_axes = free_axes_in_tool(preset, approach_axis, closing_axis)
     r_bearing = rotation_about([0.0, 0.0, 1.0], bearing)
     r_start = rotation_about(axis, float(angles[0]))
 
@@ -357,7 +373,7 @@ def build_waypoints(
         motion = preset.motion
     return CartesianPath(
         poses=tuple(poses),
-        free_axes=free_axes_in_tool(preset, approach_axis, closing_axis),
+        free_axes=free_axes,
         labels=tuple(labels),
         interaction_indices=np.array(idx_out),
         bearing=bearing,

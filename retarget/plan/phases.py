@@ -24,6 +24,9 @@ from dataclasses import dataclass, fields
 import numpy as np
 
 from retarget.errors import PlanningError
+from retarget.path.retreat import retreat_path
+from retarget.path.waypoints import grasp_waypoint
+from retarget.plan.collisions import CollisionReport, check_path_collisions, resampled_collisions
 from retarget.timing.straight import time_straight
 from retarget.timing.toppra import TimingOptions, Trajectory, time_parameterize
 
@@ -212,64 +215,8 @@ def _join(
     from retarget.timing.toppra import _Coordinates, _layout, _sorted_unique
 
     coords = _Coordinates(_layout(robot.model))
-    ts, Xs, Xds, Xdds = [], [], [], []
-    phases: list[Phase] = []
-    offsets: list[float] = []  # start time of each part
-    shifts: list[np.ndarray] = []  # continuous joints: whole turns that keep angles continuous
-    t0 = 0.0
-    n = 0
-    last_x = None
-    for k, (name, tr) in enumerate(parts):
-        X = tr.positions_nv()
-        shift = np.zeros(X.shape[1])
-        if last_x is not None and coords.cont_v.size:
-            d = last_x[coords.cont_v] - X[0, coords.cont_v]
-            shift[coords.cont_v] = 2 * math.pi * np.round(d / (2 * math.pi))
-        X = X + shift
-        skip = 1 if k > 0 else 0  # the boundary sample is shared
-        t_local = tr.t[skip:]
-        ts.append(t0 + t_local)
-        Xs.append(X[skip:])
-        Xds.append(tr.qd[skip:])
-        Xdds.append(tr.qdd[skip:])
-        start = n - 1 if k > 0 else 0
-        n += len(t_local)
-        phases.append(
-            Phase(
-                name=name,
-                start=int(start),
-                end=int(n - 1),
-                t_start=float(t0),
-                t_end=float(t0 + tr.duration),
-                gripper=GRIPPER_COMMANDS.get(name, "open"),
-            )
-        )
-        offsets.append(t0)
-        shifts.append(shift)
-        t0 += tr.duration
-        last_x = X[-1]
-    merged: list[Phase] = []
-    for p in phases:  # a phase timed in several pieces (the transit's segments) is one phase
-        if merged and merged[-1].name == p.name:
-            m = merged[-1]
-            merged[-1] = Phase(p.name, m.start, p.end, m.t_start, p.t_end, m.gripper)
-        else:
-            merged.append(p)
-    phases = merged
-    t = np.concatenate(ts)
-    X = np.concatenate(Xs)
-    # A zero-length piece repeats the boundary time: drop such duplicates (keep the later).
-    keep = np.append(np.diff(t) > 0, True)
-    if not keep.all():
-        index = np.cumsum(keep) - 1
-        phases = [
-            Phase(p.name, int(index[p.start]), int(index[p.end]), p.t_start, p.t_end, p.gripper)
-            for p in phases
-        ]
-        t, X = t[keep], X[keep]
-        Xd, Xdd = np.concatenate(Xds)[keep], np.concatenate(Xdds)[keep]
-    else:
-        Xd, Xdd = np.concatenate(Xds), np.concatenate(Xdds)
+    ts, Xs, Xds, Xdds, phases, offsets, shifts = _end_to_end(parts, coords.cont_v)
+    t, X, Xd, Xdd, phases = _without_repeats(ts, Xs, Xds, Xdds, _merged(phases))
     trajs = [tr for _, tr in parts]
     starts = np.array(offsets)
     wts = [
@@ -326,6 +273,81 @@ def _join(
     return PhasedTrajectory(traj, tuple(phases))
 
 
+def _end_to_end(parts: list[tuple[str, Trajectory]], cont_v: np.ndarray):
+    """Each part's samples after the one before (times shifted by the durations before it,
+    the boundary sample shared, a continuous joint (velocity indices ``cont_v``) turned by
+    whole turns to stay continuous): per part its times, positions, velocities,
+    accelerations, :class:`Phase`, start time and turn shift."""
+    ts, Xs, Xds, Xdds = [], [], [], []
+    phases: list[Phase] = []
+    offsets: list[float] = []  # start time of each part
+    shifts: list[np.ndarray] = []  # continuous joints: whole turns that keep angles continuous
+    t0 = 0.0
+    n = 0
+    last_x = None
+    for k, (name, tr) in enumerate(parts):
+        X = tr.positions_nv()
+        shift = np.zeros(X.shape[1])
+        if last_x is not None and cont_v.size:
+            d = last_x[cont_v] - X[0, cont_v]
+            shift[cont_v] = 2 * math.pi * np.round(d / (2 * math.pi))
+        X = X + shift
+        skip = 1 if k > 0 else 0  # the boundary sample is shared
+        t_local = tr.t[skip:]
+        ts.append(t0 + t_local)
+        Xs.append(X[skip:])
+        Xds.append(tr.qd[skip:])
+        Xdds.append(tr.qdd[skip:])
+        start = n - 1 if k > 0 else 0
+        n += len(t_local)
+        phases.append(
+            Phase(
+                name=name,
+                start=int(start),
+                end=int(n - 1),
+                t_start=float(t0),
+                t_end=float(t0 + tr.duration),
+                gripper=GRIPPER_COMMANDS.get(name, "open"),
+            )
+        )
+        offsets.append(t0)
+        shifts.append(shift)
+        t0 += tr.duration
+        last_x = X[-1]
+    return ts, Xs, Xds, Xdds, phases, offsets, shifts
+
+
+def _merged(phases: list[Phase]) -> list[Phase]:
+    """A phase timed in several pieces (the transit's segments) as one phase."""
+    merged: list[Phase] = []
+    for p in phases:
+        if merged and merged[-1].name == p.name:
+            m = merged[-1]
+            merged[-1] = Phase(p.name, m.start, p.end, m.t_start, p.t_end, m.gripper)
+        else:
+            merged.append(p)
+    return merged
+
+
+def _without_repeats(ts, Xs, Xds, Xdds, phases: list[Phase]):
+    """The parts' samples joined: (t, X, Xd, Xdd, phases), a time a zero-length piece repeats
+    at a boundary dropped (the later sample kept) and the phases' indices moved to match."""
+    t = np.concatenate(ts)
+    X = np.concatenate(Xs)
+    keep = np.append(np.diff(t) > 0, True)
+    if not keep.all():
+        index = np.cumsum(keep) - 1
+        phases = [
+            Phase(p.name, int(index[p.start]), int(index[p.end]), p.t_start, p.t_end, p.gripper)
+            for p in phases
+        ]
+        t, X = t[keep], X[keep]
+        Xd, Xdd = np.concatenate(Xds)[keep], np.concatenate(Xdds)[keep]
+    else:
+        Xd, Xdd = np.concatenate(Xds), np.concatenate(Xdds)
+    return t, X, Xd, Xdd, phases
+
+
 def _profile_field(parts: list[tuple[str, Trajectory]]) -> dict:
     """The joined trajectory's ``profile`` (how accelerations behave): the moving pieces'
     (a dwell is at rest whatever the profile), when the Trajectory type has one."""
@@ -334,158 +356,6 @@ def _profile_field(parts: list[tuple[str, Trajectory]]) -> dict:
         return {}
     moving = [tr.profile for name, tr in parts if name not in ("grasp", "release")]
     return {"profile": moving[0] if moving else parts[0][1].profile}
-
-
-# --- the world along the plan --------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class CollisionReport:
-    """The collision check of a plan's motions against its world.
-
-    ``max_step`` [m]: no arm point moved more than this between checks; ``samples``: the
-    configurations checked; ``hit``: None, or where the first contact is (``waypoint`` index,
-    ``phase``, ``bodies`` (arm geometry, other body), every pair in contact); ``world``: the
-    names of the world's geometries."""
-
-    max_step: float
-    samples: int
-    hit: dict | None
-    world: tuple[str, ...]
-
-    def to_json(self) -> dict:
-        return {
-            "max_step": self.max_step,
-            "samples": self.samples,
-            "collision": self.hit,
-            "world": list(self.world),
-        }
-
-
-def _waypoint_of_row(waypoint_index: np.ndarray, row: int) -> int:
-    """The waypoint whose dense segment (from the previous waypoint) holds ``row``."""
-    w = int(np.searchsorted(np.asarray(waypoint_index), row, side="left"))
-    return min(w, len(waypoint_index) - 1)
-
-
-def grasp_waypoint(labels: Sequence[str]) -> int:
-    """Index of the grasp waypoint (the first interaction point) in the path's labels."""
-    return list(labels).index("grasp") if "grasp" in labels else 0
-
-
-def check_path_collisions(world, joint_path, labels: Sequence[str]) -> CollisionReport:
-    """Check the reached part of ``joint_path`` in ``world``: the approach (pregrasp to
-    grasp) at rest, the hand allowed on the grasped part in its last 3 cm
-    (:meth:`CollisionWorld.approach_state`), then the interaction with the grasped body
-    following the hand."""
-    Q = joint_path.reached_dense()
-    wi = np.asarray(joint_path.waypoint_index)
-    names = world.world_names
-    if len(Q) == 0:
-        return CollisionReport(world.max_step, 0, None, names)
-    g = grasp_waypoint(labels)
-    g_row = int(wi[g]) if g < len(wi) else 0
-    g_row = min(g_row, len(Q) - 1)
-    samples = 0
-    pieces = [("approach", 0, Q[: g_row + 1], world.approach_state(Q[g_row]))]
-    if len(Q) > g_row + 1 or g_row == len(Q) - 1:
-        pieces.append(("interaction", g_row, Q[g_row:], world.follower(Q[g_row])))
-    for phase, offset, rows, state in pieces:
-        if len(rows) == 0:
-            continue
-        hit = world.first_collision(rows, state)
-        samples += world.last_samples
-        if hit is not None:
-            row = offset + hit.row
-            return CollisionReport(
-                world.max_step,
-                samples,
-                {
-                    "waypoint": _waypoint_of_row(wi, row + (1 if hit.fraction > 0 else 0)),
-                    "phase": phase,
-                    "bodies": list(hit.bodies),
-                    "pairs": [list(p) for p in hit.pairs],
-                },
-                names,
-            )
-    return CollisionReport(world.max_step, samples, None, names)
-
-
-def retreat_path(
-    robot,
-    q_end: np.ndarray,
-    distance: float,
-    ik_options=None,
-    world=None,
-    state=None,
-) -> tuple[np.ndarray, str] | None:
-    """Joint path (N, nq) moving the tool up to ``distance`` [m] away from the released part,
-    its orientation kept, and which way and how far.
-
-    Directions, in order of preference: back along the tool's approach axis, straight up,
-    back and up, down (a bar's fingers slide off along it). Each is tracked from ``q_end``
-    by the IK (its options: limit margins, tolerances) through the quarter, half,
-    three-quarter and full distance, stopping at the first point it cannot reach, that
-    jumps (``max_joint_jump``) or that puts the arm in self-collision; with ``world`` (and the
-    world ``state`` the interaction left), a motion touching the world is cut before the
-    contact. The motion returned is the straight joint-space segment from ``q_end`` to the
-    last point reached when that segment touches nothing (two rows, timed in closed form;
-    the tool strays a few millimetres from the IK's straight line), else the IK's points.
-    The first direction that reaches the full distance is taken, else the one that
-    got farthest (2 cm or more). None when no direction gets that far."""
-    import pinocchio as pin
-
-    from retarget.ik import IkOptions
-    from retarget.ik.path import _solver_for
-
-    o = ik_options or IkOptions()
-    solver = _solver_for(robot, o)
-    ik, checker = solver.ik, solver.checker
-    model = robot.model
-    q_end = np.asarray(q_end, float)
-    T = robot.tool_pose(q_end)
-    back = -(T.rotation @ np.asarray(robot.approach_axis, float))
-    up = np.array([0.0, 0.0, 1.0])
-    diag = back + up
-    diag = diag / (np.linalg.norm(diag) or 1.0)
-    ways = (("back along the approach", back), ("up", up), ("back and up", diag), ("down", -up))
-    fractions = (0.25, 0.5, 0.75, 1.0)
-    best = None
-    self_check = checker is not None and checker.available
-    ik.set_free_axes(None)  # the whole orientation kept, every direction
-    for label, direction in ways:
-        # From q_end only: a retreat on another IK branch would be a new motion, not a retreat.
-        ik.reset(q_end)
-        rows = [q_end]
-        for f in fractions:
-            target = pin.SE3(T.rotation, T.translation + f * distance * direction)
-            if not ik.converge(target, o.tol_position, o.tol_orientation, o.max_iterations):
-                break
-            q = np.array(ik.q, float)
-            if np.abs(pin.difference(model, rows[-1], q)).max() > o.max_joint_jump:
-                break
-            if self_check and checker.in_collision(q):  # no point tracking past it
-                break
-            rows.append(q)
-        R = np.array(rows)
-        if len(R) > 2 and (world is None or world.first_collision(R[[0, -1]], state) is None):
-            # The straight joint-space segment to the last point reached, when it touches
-            # nothing: timed in closed form (the tool within a few mm of the IK's line).
-            k = len(R) - 1
-            R = R[[0, -1]]
-        else:
-            if world is not None and len(R) > 1:
-                hit = world.first_collision(R, state)
-                R = R if hit is None else R[: hit.row + 1]
-            k = len(R) - 1  # retreat points reached in order
-        if k < 1 or fractions[k - 1] * distance < 0.02 - 1e-12:
-            continue
-        found = (R, f"{label}, {fractions[k - 1] * distance:.3f} m")
-        if k == len(fractions):
-            return found
-        if best is None or k > best[0]:
-            best = (k, found)
-    return None if best is None else best[1]
 
 
 @dataclass(frozen=True, eq=False)
@@ -597,49 +467,3 @@ def build_phases(
             notes.append(f"retreat: {how}")
             pieces.append(PhasePiece("retreat", R))
     return assemble_phases(robot, pieces, timing), tuple(notes)
-
-
-def resampled_collisions(plan, obstacles: Sequence = (), rate_hz: float = 1000.0):
-    """Re-check a plan's timed trajectory, sampled at ``rate_hz`` [Hz], against a world rebuilt
-    from its fixture and ``obstacles``, each sample in its phase's state (the approach's last
-    3 cm and everything from the grasp on may touch the grasped part; the interaction moves
-    the fixture with the hand; release and retreat see the world the interaction left).
-
-    Returns None when no sample collides, else ``(time [s], phase, pairs)`` of the first."""
-    from retarget.world import CollisionWorld, WorldState
-
-    traj = plan.trajectory
-    if traj is None:
-        return None
-    world = CollisionWorld(plan.robot, plan.fixture, tuple(obstacles))
-    s = traj.sample(rate_hz)
-    Q = s.q
-    jp = plan.joint_path
-    labels = list(plan.path.labels)
-    q_dense = np.asarray(jp.q_dense)
-    q_grasp = q_dense[int(np.asarray(jp.waypoint_index)[grasp_waypoint(labels)])]
-    follow = world.follower(q_grasp)
-    approach = world.approach_state(q_grasp)
-    if plan.phases:
-        names = np.empty(len(s.t), object)
-        for p in plan.phases:
-            names[(s.t >= p.t_start - 1e-9) & (s.t <= p.t_end + 1e-9)] = p.name
-    else:  # approach + interaction in one piece: split at the sample nearest the grasp
-        d = np.abs(np.asarray([plan.robot.difference(q_grasp, q) for q in Q])).max(axis=1)
-        k = int(np.argmin(d))
-        names = np.array(["approach"] * (k + 1) + ["interaction"] * (len(Q) - k - 1), object)
-    end_state = follow(q_dense[-1])
-    for i, q in enumerate(Q):
-        name = names[i]
-        if name in ("transit", None):
-            state = WorldState()
-        elif name == "approach":
-            state = approach(q)
-        elif name in ("grasp", "interaction"):
-            state = follow(q)
-        else:  # release, retreat
-            state = end_state
-        pairs = world.contacts(q, state) if world.in_collision(q, state) else []
-        if pairs:
-            return float(s.t[i]), str(name), pairs
-    return None

@@ -2,19 +2,24 @@
 naming the argument (not a ``TypeError`` from deep inside numpy), and a trajectory no arm could
 follow is refused before the IK spends its time on it.
 
-Used by :class:`retarget.plan.pipeline.Placement`, :class:`retarget.plan.pipeline.PlanOptions` and
-:func:`retarget.plan.pipeline.plan_interaction`.
+The type checks of :class:`~retarget.place.start.Placement` and
+:class:`~retarget.plan.options.PlanOptions` live with them (re-exported here); this module
+checks :func:`retarget.plan.pipeline.plan_interaction`'s arguments.
 """
 
 from __future__ import annotations
 
 import math
-import numbers
 from typing import Any
 
 import numpy as np
 
-from retarget.errors import PlanningError, WaypointError
+from predictor.prediction import Prediction
+from retarget.errors import ApiArgumentError, WaypointError, check_number
+from retarget.place.scene import Scene
+from retarget.place.start import Placement, check_placement
+from retarget.plan.options import PlanOptions, check_plan_options
+from robots import Robot
 
 __all__ = [
     "ApiArgumentError",
@@ -27,64 +32,8 @@ __all__ = [
 ]
 
 
-class ApiArgumentError(PlanningError, TypeError):
-    """A public function or type got an argument of the wrong type (the message names it)."""
-
-
 class TrajectoryBeyondReachError(WaypointError):
     """A trajectory spans more than any posture of the arm can: refused before the IK runs."""
-
-
-def check_number(value: Any, name: str, unit: str = "") -> float:
-    """``value`` as a float, or :class:`ApiArgumentError` naming ``name`` (bools and strings
-    are refused: ``"0.6"`` is not a distance)."""
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        u = f" [{unit}]" if unit else ""
-        raise ApiArgumentError(
-            f"{name}: expected a number{u}, got {type(value).__name__} {value!r}"
-        )
-    return float(value)
-
-
-def check_placement(p: Any) -> None:
-    """Types of a :class:`~retarget.plan.pipeline.Placement`'s fields (values are checked by it)."""
-    for field, unit in (("distance", "m"), ("height", "m"), ("bearing", "rad")):
-        check_number(getattr(p, field), f"Placement({field}=...)", unit)
-    if not isinstance(p.anchor, str):
-        raise ApiArgumentError(
-            f"Placement(anchor=...): expected 'object' or 'start', got {p.anchor!r}"
-        )
-
-
-def check_plan_options(o: Any) -> None:
-    """Types of a :class:`~retarget.plan.pipeline.PlanOptions`' fields (values are checked by it)."""
-    from retarget.ik import IkOptions
-    from retarget.timing.toppra import TimingOptions
-
-    if isinstance(o.points, bool) or not isinstance(o.points, numbers.Integral):
-        raise ApiArgumentError(
-            f"PlanOptions(points=...): expected one of 32, 16, 8, 4, got {o.points!r}"
-        )
-    check_number(o.speed, "PlanOptions(speed=...)", "-")
-    check_number(o.rate_hz, "PlanOptions(rate_hz=...)", "Hz")
-    check_number(o.region_threshold, "PlanOptions(region_threshold=...)", "-")
-    if not isinstance(o.approach, (bool, np.bool_)):
-        raise ApiArgumentError(
-            f"PlanOptions(approach=...): expected True or False, got {o.approach!r}"
-        )
-    if not isinstance(o.region_method, str):
-        raise ApiArgumentError(
-            f"PlanOptions(region_method=...): expected 'box' or 'peak', got {o.region_method!r}"
-        )
-    if not isinstance(o.ik, IkOptions):
-        raise ApiArgumentError(
-            f"PlanOptions(ik=...): expected a retarget.ik.IkOptions, got {type(o.ik).__name__}"
-        )
-    if o.timing is not None and not isinstance(o.timing, TimingOptions):
-        raise ApiArgumentError(
-            f"PlanOptions(timing=...): expected a retarget.timing.toppra.TimingOptions or None, got"
-            f" {type(o.timing).__name__}"
-        )
 
 
 def chain_length(robot: Any) -> float:
@@ -116,14 +65,10 @@ def _trajectory_extent(trajectory: np.ndarray) -> float:
 
 
 def check_plan_inputs(robot: Any, prediction: Any, scene: Any, options: Any) -> None:
-    """:func:`~retarget.plan.pipeline.plan_interaction`'s arguments: types, then the trajectory's extent
-    against the arm (:class:`TrajectoryBeyondReachError`: two points of the trajectory farther
-    apart than twice :func:`chain_length` can never both be reached)."""
-    from predictor.prediction import Prediction
-    from retarget.place.scene import Scene
-    from retarget.plan.pipeline import Placement, PlanOptions
-    from robots import Robot
-
+    """:func:`~retarget.plan.pipeline.plan_interaction`'s arguments: types, then the
+    trajectory's extent against the arm (:class:`TrajectoryBeyondReachError`: two points of
+    the trajectory farther apart than twice :func:`chain_length` can never both be
+    reached)."""
     if not isinstance(robot, Robot):
         raise ApiArgumentError(
             f"plan_interaction(robot=...): expected a robots.Robot (robots.load_robot('panda')),"

@@ -308,7 +308,7 @@ def save_plan(plan_json: Any, out_dir: str | os.PathLike[str]) -> tuple[Path, Pa
     :class:`OutputPathError` for an output folder or file that cannot be written; either way
     nothing in ``out_dir`` changes.
     """
-    from retarget.plan.pipeline import PLAN_SCHEMA
+    from retarget.plan.result import PLAN_SCHEMA
 
     if hasattr(plan_json, "to_json") and not isinstance(plan_json, Mapping):
         plan_json = plan_json.to_json()
@@ -335,7 +335,7 @@ def load_plan(path: str | os.PathLike[str]) -> dict:
     unreadable file, non-UTF-8 or malformed JSON, and a plan of another schema.
     """
     from predictor import jsonfile
-    from retarget.plan.pipeline import PLAN_SCHEMA
+    from retarget.plan.result import PLAN_SCHEMA
 
     if not isinstance(path, (str, os.PathLike)):
         raise PlanFileError(f"load_plan(path=...): expected a file or folder path, got {path!r}")
