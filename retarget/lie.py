@@ -23,6 +23,7 @@ __all__ = [
     "integrate",
     "interpolate",
     "is_vector_space",
+    "rotation_about",
     "row_differences",
 ]
 
@@ -88,3 +89,10 @@ def interpolate(model: pin.Model, q0: np.ndarray, q1: np.ndarray, fractions) -> 
     if is_vector_space(model):
         return q0 + f[:, None] * (q1 - q0)
     return np.array([pin.interpolate(model, q0, q1, float(x)) for x in f]).reshape(len(f), model.nq)
+
+
+def rotation_about(axis, angle: float) -> np.ndarray:
+    """(3, 3) rotation by ``angle`` [rad] about the unit ``axis`` (right-hand rule)."""
+    a = np.asarray(axis, dtype=float)
+    a = a / np.linalg.norm(a)
+    return np.asarray(pin.AngleAxis(float(angle), a).matrix())

@@ -26,6 +26,7 @@ import pinocchio as pin
 from predictor.prediction import Prediction
 from predictor.templates import MotionTemplate, motion_template
 from retarget.errors import WaypointError
+from retarget.lie import rotation_about
 from retarget.path.grasp import GraspPreset, free_axes_in_tool, grasp_rotation
 
 __all__ = [
@@ -65,13 +66,6 @@ def sample_indices(points: int) -> np.ndarray:
             f"points must be between 2 and 32 (the paper uses 32, 16, 8, 4), got {points}"
         )
     return np.linspace(0, INTERACTION_POINTS - 1, int(points)).round().astype(int)
-
-
-def rotation_about(axis: Any, angle: float) -> np.ndarray:
-    """(3, 3) rotation by ``angle`` [rad] about the unit ``axis`` (right-hand rule)."""
-    a = np.asarray(axis, dtype=float)
-    a = a / np.linalg.norm(a)
-    return np.asarray(pin.AngleAxis(float(angle), a).matrix())
 
 
 def _trajectory_array(trajectory: Prediction | MotionTemplate | Any) -> np.ndarray:
