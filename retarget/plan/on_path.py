@@ -254,33 +254,9 @@ def keep_on_path(
     if jp.reached_count < 2:
         return OnPath(jp, None, None, 0, 0)
     added = rounds = 0
-    targets = None
     checked = None  # (joint path, its curves by rows) of the last check: reused for timing
     if jp.success:
-        free = getattr(path, "free_axes", None)
-        free = None if free is None or not np.any(free) else np.asarray(free, bool)
-        limit = 4 * len(jp.reached_dense()) + 64  # rows at most: bounds the time spent
-        for rounds in range(1, tol.max_rounds + 1):  # noqa: B007
-            ratio, geo, curves = _curve_ratio(robot, path, jp, to, tol, io, split_at)
-            checked = (jp, curves)
-            bad = np.flatnonzero(ratio > 1.0)
-            if not bad.size:
-                break
-            if targets is None:
-                targets = _reference_targets(path, jp, io)
-                if targets is None:
-                    log.debug("dense targets do not line up with the joint path: not densified")
-                    break
-            # The spline's deviation falls about as h²: split an interval in n + 1 parts.
-            counts = np.clip(np.ceil(np.sqrt(ratio[bad])) - 1, 1, 3).astype(int)
-            if len(targets) + counts.sum() > limit:
-                break
-            jp, targets, n = densify(robot, jp, targets, bad, geo, io, free, counts)
-            if n == 0:
-                break
-            added += n
-        else:
-            rounds = tol.max_rounds
+        jp, added, rounds, checked = _densified(robot, path, jp, to, tol, io, split_at)
     notes: list[str] = []
 
     curves = checked[1] if checked is not None and checked[0] is jp else {}
@@ -313,6 +289,40 @@ def keep_on_path(
         path_quality(robot, path, trajectory, tol, to, io, added, jerk_note) if measure else None
     )
     return OnPath(jp, trajectory, quality, added, rounds, pieces, jerk_note, join)
+
+
+def _densified(robot, path, jp, to, tol, io, split_at):
+    """Rounds of :func:`densify` on the successful joint path ``jp`` until its curve keeps
+    ``tol`` (at most ``tol.max_rounds``, a bounded number of rows): (the joint path, the rows
+    added, the rounds spent, (the joint path last checked, its curves by piece) or None)."""
+    added = rounds = 0
+    targets = None
+    checked = None
+    free = getattr(path, "free_axes", None)
+    free = None if free is None or not np.any(free) else np.asarray(free, bool)
+    limit = 4 * len(jp.reached_dense()) + 64  # rows at most: bounds the time spent
+    for rounds in range(1, tol.max_rounds + 1):  # noqa: B007
+        ratio, geo, curves = _curve_ratio(robot, path, jp, to, tol, io, split_at)
+        checked = (jp, curves)
+        bad = np.flatnonzero(ratio > 1.0)
+        if not bad.size:
+            break
+        if targets is None:
+            targets = _reference_targets(path, jp, io)
+            if targets is None:
+                log.debug("dense targets do not line up with the joint path: not densified")
+                break
+        # The spline's deviation falls about as h²: split an interval in n + 1 parts.
+        counts = np.clip(np.ceil(np.sqrt(ratio[bad])) - 1, 1, 3).astype(int)
+        if len(targets) + counts.sum() > limit:
+            break
+        jp, targets, n = densify(robot, jp, targets, bad, geo, io, free, counts)
+        if n == 0:
+            break
+        added += n
+    else:
+        rounds = tol.max_rounds
+    return jp, added, rounds, checked
 
 
 def _splits(joint_path, split_at: int) -> bool:

@@ -19,7 +19,6 @@ import numpy as np
 
 from predictor.prediction import Prediction
 from retarget.ik import JointPath, solve_path
-from retarget.objects.solid import solid_from_fixture
 from retarget.path.approach import approach_along_tool
 from retarget.path.grasp import preset_for
 from retarget.path.tolerance import PathQuality, path_quality
@@ -29,7 +28,7 @@ from retarget.place.scene import Scene
 from retarget.place.start import Placement, place_start
 from retarget.plan.on_path import OnPath, keep_on_path
 from retarget.plan.options import PlanOptions
-from retarget.plan.result import PLAN_SCHEMA, Plan, motion_notes
+from retarget.plan.result import PLAN_SCHEMA, Plan, TimedResult, assemble_plan
 from retarget.plan.validate import check_plan_inputs
 from retarget.plan.world_stage import WorldOutcome, plan_world
 from retarget.timing.toppra import Trajectory, ensure_toppra, time_parameterize
@@ -115,27 +114,8 @@ def plan_interaction(
         "transit": world.transit_ms,
         "total": 1e3 * (t4 - t0),
     }
-    return Plan(
-        robot=robot,
-        prediction=prediction,
-        options=options,
-        preset=preset,
-        start=np.asarray(placed.position, float),
-        bearing=float(placed.bearing),
-        path=path,
-        joint_path=timed.joint_path,
-        trajectory=trajectory,
-        object=solid_from_fixture(world.fixture, placed.bearing),
-        timing_ms=timings,
-        start_pixel=placed.pixel,
-        quality=quality,
-        fixture=world.fixture,
-        collision=world.collision,
-        transit=world.transit,
-        phases=None if world.phased is None else world.phased.phases,
-        notes=world.notes + motion_notes(prediction),
-        obstacles=world.obstacles,
-    )
+    motion = TimedResult(timed.joint_path, trajectory, quality)
+    return assemble_plan(robot, options, preset, placed, path, motion, world, timings)
 
 
 def _start_posture(robot: Robot, start_q: Any) -> np.ndarray | None:

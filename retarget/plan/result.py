@@ -19,20 +19,22 @@ import pinocchio as pin
 from predictor.command import Command
 from predictor.prediction import Prediction
 from retarget.ik import JointPath
-from retarget.objects.solid import ObjectSolid
+from retarget.objects.solid import ObjectSolid, solid_from_fixture
 from retarget.path.grasp import GraspPreset
 from retarget.path.tolerance import PathQuality
 from retarget.path.tool import grasp_depth
 from retarget.path.waypoints import CartesianPath
+from retarget.place.start import PlacedStart
 from retarget.plan.collisions import CollisionReport
 from retarget.plan.options import PlanOptions
 from retarget.plan.phases import Phase
+from retarget.plan.world_stage import WorldOutcome
 from retarget.timing.toppra import Trajectory
 from retarget.world.transit import Transit
 from robots import Robot
 from robots.reference import urdf_reference
 
-__all__ = ["PLAN_SCHEMA", "STILL_MOTION", "Plan", "motion_notes"]
+__all__ = ["PLAN_SCHEMA", "STILL_MOTION", "Plan", "TimedResult", "assemble_plan", "motion_notes"]
 
 log = logging.getLogger(__name__)
 
@@ -255,6 +257,54 @@ def _settled_quaternions(plan: Plan) -> np.ndarray:
         if ok:
             quat[i] = pin.Quaternion(jp.tool_poses[i].rotation).coeffs()
     return quat
+
+
+@dataclass(frozen=True, eq=False)
+class TimedResult:
+    """The motion a plan timed: the ``joint_path`` (densified to keep the path), the
+    ``trajectory`` (None: fewer than two waypoints reached, or none timed) and its
+    ``quality`` (None: not measured)."""
+
+    joint_path: JointPath
+    trajectory: Trajectory | None
+    quality: PathQuality | None
+
+
+def assemble_plan(
+    robot: Robot,
+    options: PlanOptions,
+    preset: GraspPreset,
+    placed: PlacedStart,
+    path: CartesianPath,
+    motion: TimedResult,
+    world: WorldOutcome,
+    timings: dict,
+) -> Plan:
+    """The :class:`Plan` of what the stages produced: the start, the path, the timed motion,
+    the world (its fixture's bounding solid as the plan's ``object``), ``timings`` [ms] and
+    the notes of the world's phases and of the predicted motion."""
+    prediction = placed.prediction
+    return Plan(
+        robot=robot,
+        prediction=prediction,
+        options=options,
+        preset=preset,
+        start=np.asarray(placed.position, float),
+        bearing=float(placed.bearing),
+        path=path,
+        joint_path=motion.joint_path,
+        trajectory=motion.trajectory,
+        object=solid_from_fixture(world.fixture, placed.bearing),
+        timing_ms=timings,
+        start_pixel=placed.pixel,
+        quality=motion.quality,
+        fixture=world.fixture,
+        collision=world.collision,
+        transit=world.transit,
+        phases=None if world.phased is None else world.phased.phases,
+        notes=world.notes + motion_notes(prediction),
+        obstacles=world.obstacles,
+    )
 
 
 #: [m] A predicted motion that stays this near its start moves nothing.
