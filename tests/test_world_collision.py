@@ -127,7 +127,7 @@ def test_fixture_follows_the_hand(panda, text):
     g = int(jp.waypoint_index[plan.path.labels.index("grasp")])
     follow = world.follower(jp.q_dense[g])
     values = []
-    # The tool point may sit a grasp depth past the handle (retarget.plan.pipeline.grasp_depth): the
+    # The tool point may sit a grasp depth past the handle (retarget.path.tool.grasp_depth): the
     # handle is where the hand carries it, rigidly, from where it was at the grasp.
     T_g = panda.tool_pose(jp.q_dense[g])
     handle_in_tool = T_g.rotation.T @ (plan.start - T_g.translation)

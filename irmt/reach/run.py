@@ -47,7 +47,7 @@ def reference_points(plan: Any) -> np.ndarray:
     points = np.asarray(plan.start, dtype=float) + local @ rot.T
     labels = tuple(getattr(plan.path, "labels", ()))
     if "grasp" in labels:
-        # The tool point may sit a grasp depth past the start (retarget.plan.pipeline.grasp_depth);
+        # The tool point may sit a grasp depth past the start (retarget.path.tool.grasp_depth);
         # that offset turns with the tool (a door's hinge turn) from where it is at the grasp.
         from retarget.path.waypoints import tool_angles
 

@@ -64,7 +64,7 @@ def approach_along_tool(
     p_grasp = np.asarray(path.poses[1].translation, float)
     dist = float(np.linalg.norm(p_grasp - path.poses[0].translation))
     applied = np.asarray(path.poses[1].rotation, float) @ np.asarray(robot.approach_axis, float)
-    applied /= np.linalg.norm(applied)  # the axis along which the depth is applied now
+    applied /= np.linalg.norm(applied)  # the axis the depth is currently applied along
     first = None
     for _ in range(_APPROACH_PASSES):  # the re-solve may settle a slightly different turn
         if dist <= 0.0 or not bool(joint_path.reached[1]):

@@ -598,7 +598,7 @@ class CollisionWorld:
         fingers straddle it and touch nothing). It used to add the whole width (9 cm of a
         cup's 10 cm approach), which let a hand turned about its free axis sweep its open
         fingers through the cup unflagged (Panda's take / shake, before the approach ran
-        along the settled tool axis: retarget.plan.pipeline._approach_along_tool)."""
+        along the settled tool axis: retarget.path.approach.approach_along_tool)."""
         if zone is None:
             width = 0.0 if self.fixture is None else float(self.fixture.grasp.width)
             zone = max(0.03, 0.5 * max(width, 0.0))
