@@ -11,7 +11,7 @@ import pytest
 import retarget.timing.coordinates as coordinates
 import retarget.timing.toppra as timing
 import robots
-from retarget.path.tolerance import _tool_poses
+from retarget.path.segment import tool_poses as _tool_poses
 from retarget.plan.phases import PhasePiece, assemble_phases
 from retarget.timing import TimingOptions, time_parameterize
 from retarget.timing.spline import CubicSplinePath
