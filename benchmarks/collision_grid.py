@@ -35,11 +35,11 @@ def main(argv: list[str]) -> int:
 
     phased = "--phased" in argv
     if "--hulls" in argv:  # the arm's meshes as convex hulls in the world (measurement only)
-        import retarget.world.world as world_module
+        import retarget.world.layout as world_module
 
-        world_module._ARM_HULLS = True
+        world_module.ARM_HULLS = True
     if "--mesh-only" in argv:  # the two-stage check off (measurement and comparison)
-        import retarget.collision.engine as ik_collision
+        import retarget.collision.screen as ik_collision
 
         ik_collision.TWO_STAGE = False
     skip = {argv[argv.index("--outcomes") + 1]} if "--outcomes" in argv else set()

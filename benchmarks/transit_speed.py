@@ -82,7 +82,7 @@ ROUND3_H2 = (
 )
 
 
-#: Round 4 (H3: the two-stage check, retarget.collision.engine.HullScreen: the arm's meshes as
+#: Round 4 (H3: the two-stage check, retarget.collision.screen.HullScreen: the arm's meshes as
 #: qhull convex hulls first, the meshes only where the hulls touch; the same answers, the
 #: same 448 + 448 Table VII plans bit for bit). Instructions counted by callgrind (repeatable
 #: under load), committed tree (a811ce3) / with H3, per check or per plan; whole plans 3 runs
@@ -246,8 +246,8 @@ def main(argv: list[str]) -> int:
         return run
 
     def new_scene(_):  # the scene's layout (geometry, pairs, fixture hulls) built again
-        from retarget.collision import engine as ik_collision
-        from retarget.world import world as world_module
+        from retarget.collision import hulls as ik_collision
+        from retarget.world import layout as world_module
 
         world_module._LAYOUTS._entries.clear()
         ik_collision._POINT_HULLS.clear()
@@ -273,7 +273,7 @@ def main(argv: list[str]) -> int:
         )
 
     try:  # the one-stage mesh check (a tree before the two-stage check: in_collision is it)
-        from retarget.collision.engine import exact_check
+        from retarget.collision import exact_check
 
         mesh_check = exact_check(
             shelf.model, shelf.data, shelf.geometry, shelf.geometry_data, shelf._manager

@@ -10,7 +10,7 @@ from scenes import SHELF_AND_BOX
 from predictor.templates import template_prediction
 from retarget.plan.pipeline import Placement, PlanOptions, plan_interaction
 from retarget.world import CollisionWorld, WorldState, obstacles_from_json
-from retarget.world.world import _DYADIC, _bit_reversed
+from retarget.world.checks import _DYADIC, _bit_reversed
 from robots import load_robot
 
 

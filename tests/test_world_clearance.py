@@ -13,7 +13,7 @@ import pinocchio as pin
 import pytest
 from scenes import SHELF_AND_BOX
 
-import retarget.world.world as world_module
+import retarget.world.checks as world_module
 from predictor.templates import template_prediction
 from retarget.lie import interpolate
 from retarget.plan.pipeline import Placement, plan_interaction

@@ -1,4 +1,4 @@
-"""A world's static layout (retarget.world.world._Layout) is built once per scene and shared:
+"""A world's static layout (retarget.world.layout.Layout) is built once per scene and shared:
 worlds of the same robot, fixture geometry and obstacles reuse it, each with its own copies of
 what it moves; any change to the scene (an obstacle moved, a mesh file rewritten, the support
 dropped, a switch of the screen) builds another. Shared or not, a world answers as one built
@@ -11,8 +11,8 @@ import pinocchio as pin
 import pytest
 from scenes import SHELF_AND_BOX
 
-import retarget.collision.engine as ik_collision
-import retarget.world.world as world_module
+import retarget.collision.screen as ik_collision
+import retarget.world.layout as world_module
 from predictor.templates import template_prediction
 from retarget.plan.pipeline import Placement, plan_interaction
 from retarget.world import CollisionWorld, WorldState, obstacles_from_json

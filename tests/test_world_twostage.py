@@ -1,4 +1,4 @@
-"""The two-stage collision check (retarget.collision.engine.HullScreen): the arm's meshes as convex
+"""The two-stage collision check (retarget.collision.screen.HullScreen): the arm's meshes as convex
 hulls first, the meshes only where the hulls touch. Its answers must be the mesh check's on
 every configuration: seeded random postures, postures bisected to within 1e-6 of a contact
 boundary (self and world: the drawer fixture, the shelf and box of
@@ -14,9 +14,9 @@ import pinocchio as pin
 import pytest
 from scenes import SHELF_AND_BOX
 
-import retarget.collision.engine as ik_collision
+import retarget.collision.screen as ik_collision
 from predictor.templates import template_prediction
-from retarget.collision.engine import SelfCollisionChecker, exact_check
+from retarget.collision import SelfCollisionChecker, exact_check
 from retarget.plan.phases import check_path_collisions
 from retarget.plan.pipeline import Placement, plan_interaction
 from retarget.world import CollisionWorld, WorldState, obstacles_from_json
@@ -102,7 +102,7 @@ def test_self_check_equals_mesh_check_on_random_and_boundary_postures(arm):
     assert 20 <= sum(mesh_answers) <= 1980  # both answers occur: the comparison means something
     # At the mesh's contact boundary (where a grazing hull could hide a contact) and at the
     # hulls' (where the screen starts to touch): the same answers on both sides.
-    hull_only = ik_collision.exact_check(
+    hull_only = exact_check(
         checker.model,
         checker.data,
         checker.screen.geometry,
@@ -241,7 +241,7 @@ def test_screen_hulls_a_joint_or_a_body_as_one_object():
     Every point of every member lies inside its group's hull (GJK distance 0)."""
     import coal
 
-    from retarget.collision.engine import convex_hull, shape_points
+    from retarget.collision import convex_hull, shape_points
 
     panda = load_robot("panda")
     checker = SelfCollisionChecker(panda)

@@ -288,13 +288,13 @@ def contact_closure(
     1 when they close on nothing (or already touch it open), to within 1/``steps`` / 2**10."""
     import coal
 
-    from retarget.world.world import _shape_geometry
+    from retarget.world.layout import shape_geometry
 
     if not shapes or robot.collision_model is None:
         return 1.0
     data = robot.new_data()
     pin.forwardKinematics(robot.model, data, q)
-    parts = [(_shape_geometry(coal, sh), _transform(pose)) for sh, pose in shapes]
+    parts = [(shape_geometry(sh), _transform(pose)) for sh, pose in shapes]
     objs = [robot.collision_model.geometryObjects[g].geometry for g in rig.geometry]
     req, res = coal.DistanceRequest(), coal.DistanceResult()
 

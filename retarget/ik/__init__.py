@@ -7,7 +7,7 @@ convergence at every waypoint, warm-started along the path, from several starts 
 pose (:mod:`.path`); self-collision through Pinocchio's collision model (:mod:`.collision`).
 """
 
-from retarget.collision.engine import SelfCollisionChecker
+from retarget.collision import SelfCollisionChecker
 from retarget.ik.options import QP_SOLVERS, IkOptions
 from retarget.ik.path import PathSolver, dense_targets, solve_path
 from retarget.ik.problem import IkProblem, build_ik_problem, constrained_rows, task_error

@@ -36,7 +36,7 @@ import numpy as np
 import pinocchio as pin
 
 from retarget import lie as _lie
-from retarget.collision.engine import SelfCollisionChecker
+from retarget.collision import SelfCollisionChecker
 from retarget.errors import IkInputError
 from retarget.ik.options import IkOptions
 from retarget.ik.result import FailureReason, JointPath

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from retarget.world.checks import CollisionHit
 from retarget.world.motion import MotionBound, joint_reach_weights, substeps
 from retarget.world.obstacles import (
     OBSTACLE_KINDS,
@@ -10,7 +11,8 @@ from retarget.world.obstacles import (
     load_obstacles,
     obstacles_from_json,
 )
-from retarget.world.world import MAX_STEP, CollisionHit, CollisionWorld, WorldState
+from retarget.world.state import WorldState
+from retarget.world.world import MAX_STEP, CollisionWorld
 
 __all__ = [
     "MAX_STEP",
