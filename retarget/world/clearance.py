@@ -45,7 +45,7 @@ import pinocchio as pin
 
 from retarget.identity_cache import IdentityCache
 from retarget.lie import difference
-from retarget.world.motion import _chain_reach, _joint_offsets, _sphere
+from retarget.world.motion import bounding_sphere, chain_reach, joint_offsets
 
 __all__ = ["REFRESH", "ClearanceWalk"]
 
@@ -163,7 +163,7 @@ def _pair_tables(model: pin.Model, geometry: pin.GeometryModel) -> tuple[np.ndar
     """((pairs, nv) the chain bound's weights V per pair, (pairs,) how many of the pair's
     objects move: 1 or 2, the grid bound's factor). Read-only."""
     objs = geometry.geometryObjects
-    offset = _joint_offsets(model)
+    offset = joint_offsets(model)
     chains = [_chain_weights(model, offset, go) for go in objs]
     ancestors = [set(_ancestors(model, int(go.parentJoint))) for go in objs]
     pairs = [(cp.first, cp.second) for cp in geometry.collisionPairs]
@@ -197,5 +197,5 @@ def _chain_weights(model: pin.Model, offset: np.ndarray, go: pin.GeometryObject)
     """(njoints,) [m/rad, or 1 for prismatic] how far a point of ``go`` moves per unit turn of
     each joint above it (its bounding sphere's reach from the joint); 0 elsewhere and for an
     object in the world (joint 0)."""
-    c, rho = _sphere(go)
-    return _chain_reach(model, offset, int(go.parentJoint), float(np.linalg.norm(c)) + rho)
+    c, rho = bounding_sphere(go)
+    return chain_reach(model, offset, int(go.parentJoint), float(np.linalg.norm(c)) + rho)

@@ -53,7 +53,14 @@ import pinocchio as pin
 
 from retarget.lie import difference, row_differences
 
-__all__ = ["MotionBound", "joint_reach_weights", "substeps"]
+__all__ = [
+    "MotionBound",
+    "bounding_sphere",
+    "chain_reach",
+    "joint_offsets",
+    "joint_reach_weights",
+    "substeps",
+]
 
 
 #: MotionBound's tables per (model, geometry), read-only once built (a world per plan reuses
@@ -86,14 +93,14 @@ def joint_reach_weights(
     local = np.zeros(nj)  # farthest geometry point from each joint's origin, in its own frame
     if geometry is not None:
         for go in geometry.geometryObjects:
-            c, rho = _sphere(go)
+            c, rho = bounding_sphere(go)
             d = float(np.linalg.norm(c)) + rho
             local[go.parentJoint] = max(local[go.parentJoint], d)
     else:
         local[nj - 1] = 0.1
     for j, r in (extra or {}).items():
         local[j] = max(local[j], float(r))
-    offset = _joint_offsets(model)
+    offset = joint_offsets(model)
     # reach[i] = max over k in subtree(i) of (path offsets i->k) + local[k], from the leaves up.
     reach = local.copy()
     for k in range(nj - 1, 0, -1):
@@ -179,10 +186,10 @@ class MotionBound:
         self._centre_arr = np.array([s[1] for s in spheres], float).reshape(-1, 3)
         # W[g, col]: |velocity of sphere g's centre| per unit rate of the column's joint, a
         # configuration-free bound (r_gi of the module doc; 1 for a prismatic joint).
-        offset = _joint_offsets(model)
+        offset = joint_offsets(model)
         W = np.zeros((G, nv))
         for g, (k, c, _) in enumerate(spheres):
-            W[g] = _chain_reach(model, offset, int(k), float(np.linalg.norm(c)))[col_joint]
+            W[g] = chain_reach(model, offset, int(k), float(np.linalg.norm(c)))[col_joint]
         self._W = W
         if not extra_spheres:  # the models kept alive with the tables: their ids stay theirs
             tables = {k: v for k, v in self.__dict__.items() if k not in ("model", "data")}
@@ -320,7 +327,7 @@ class MotionBound:
         return fr
 
 
-def _joint_offsets(model: pin.Model) -> np.ndarray:
+def joint_offsets(model: pin.Model) -> np.ndarray:
     """(njoints,) [m] the largest distance of each joint's origin from its parent's: its
     placement's translation, plus a prismatic joint's largest |travel|."""
     off = np.array(
@@ -342,11 +349,13 @@ def _arm_spheres(geometry: pin.GeometryModel | None) -> list[tuple[int, np.ndarr
     if geometry is None:
         return []
     return [
-        (int(go.parentJoint), *_sphere(go)) for go in geometry.geometryObjects if go.parentJoint
+        (int(go.parentJoint), *bounding_sphere(go))
+        for go in geometry.geometryObjects
+        if go.parentJoint
     ]
 
 
-def _sphere(go: pin.GeometryObject) -> tuple[np.ndarray, float]:
+def bounding_sphere(go: pin.GeometryObject) -> tuple[np.ndarray, float]:
     """(centre (3,) in its joint's frame, radius [m]) of ``go``'s bounding sphere: its local
     AABB's, or a point at its placement when the geometry has none."""
     g = go.geometry
@@ -358,10 +367,10 @@ def _sphere(go: pin.GeometryObject) -> tuple[np.ndarray, float]:
     return np.asarray(go.placement.act(c)), max(rho, 0.0)
 
 
-def _chain_reach(model: pin.Model, offset: np.ndarray, joint: int, reach: float) -> np.ndarray:
+def chain_reach(model: pin.Model, offset: np.ndarray, joint: int, reach: float) -> np.ndarray:
     """(njoints,) for ``joint`` and every joint above it, how fast a point at distance ``reach``
     [m] from ``joint``'s origin moves per unit rate of that joint: 1 (prismatic), else its
-    distance from the joint's origin, ``reach`` plus the ``offset`` (:func:`_joint_offsets`) of
+    distance from the joint's origin, ``reach`` plus the ``offset`` (:func:`joint_offsets`) of
     each joint on the way up (the triangle inequality); 0 for every other joint."""
     W = np.zeros(model.njoints)
     j = joint
