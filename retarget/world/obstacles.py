@@ -19,6 +19,7 @@ that lists it; ``scale`` is one number or three.
 
 from __future__ import annotations
 
+import json
 import math
 import numbers
 from collections.abc import Mapping, Sequence
@@ -26,6 +27,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import coal
 import numpy as np
 
 from retarget.errors import PlanningError
@@ -102,8 +104,6 @@ class Obstacle:
 
     def geometry(self):
         """The coal geometry (a mesh is loaded here: unreadable files raise ObstacleError)."""
-        import coal
-
         if self.kind == "box":
             g = coal.Box(*self.size)
         elif self.kind == "cylinder":
@@ -246,7 +246,6 @@ def obstacles_from_json(
 
 def load_obstacles(path: str | Path) -> tuple[Obstacle, ...]:
     """The obstacles of a JSON file: a list, or an object with an ``obstacles`` list."""
-    import json
 
     p = Path(path)
     try:
