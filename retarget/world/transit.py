@@ -24,7 +24,7 @@ import math
 import numbers
 import operator
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -34,7 +34,9 @@ import pinocchio as pin
 
 from retarget.errors import PlanningError
 from retarget.ik.options import IkOptions
-from retarget.world import CollisionHit, CollisionWorld, WorldState
+from retarget.world.checks import CollisionHit
+from retarget.world.state import WorldState
+from retarget.world.world import CollisionWorld
 
 __all__ = [
     "StartPostureError",
@@ -290,7 +292,22 @@ def plan_transit(
     hit = world.any_collision(np.array([q_start, q_goal]), rest)
     if hit is None:
         return done(q=np.array([q_start, q_goal]), method="straight", success=True)
-    deadline = t0 + o.budget
+    return _search_transit(world, q_start, q_goal, o, t0 + o.budget, rest, hit, done)
+
+
+def _search_transit(
+    world: CollisionWorld,
+    q_start: np.ndarray,
+    q_goal: np.ndarray,
+    o: TransitOptions,
+    deadline: float,
+    rest: WorldState,
+    hit: CollisionHit,
+    done: Callable[..., Transit],
+) -> Transit:
+    """The searches of :func:`plan_transit` after the straight segment hit ``hit``: each path
+    found re-checked at the world's step in ``rest``, and searched again at a finer resolution
+    on a contact, until ``deadline`` (a ``time.perf_counter()`` value [s])."""
     resolution = o.resolution
     attempts = 0
     notes: list[str] = []
@@ -350,21 +367,7 @@ def _ompl_search(
     robot = world.robot
     ou.setLogLevel(ou.LogLevel.LOG_NONE)
     ou.RNG.setSeed(int(o.seed) + attempt - 1)
-    a0, a1 = robot.angles(q_start), robot.angles(q_goal)
-    # Continuous joints: the goal angle nearest the start's, and two turns of room.
-    lo, hi = robot.angle_limits()  # new arrays: changed below
-    free = ~(np.isfinite(lo) & np.isfinite(hi))
-    keep = ~free & (hi > lo)
-    frac = DEFAULT_MARGIN if o.limit_margin_fraction is None else float(o.limit_margin_fraction)
-    if keep.any() and frac > 0:  # away from the limits, as the IK keeps
-        m = frac * (hi[keep] - lo[keep])
-        lo[keep] = np.minimum(lo[keep] + m, np.minimum(a0[keep], a1[keep]))
-        hi[keep] = np.maximum(hi[keep] - m, np.maximum(a0[keep], a1[keep]))
-    if free.any():
-        a1 = a1.copy()
-        a1[free] = a0[free] + np.angle(np.exp(1j * (a1[free] - a0[free])))
-        lo[free] = np.minimum(a0[free], a1[free]) - 2 * math.pi
-        hi[free] = np.maximum(a0[free], a1[free]) + 2 * math.pi
+    a0, a1, lo, hi = _search_bounds(robot, q_start, q_goal, o)
     n = len(a0)
     space = ob.RealVectorStateSpace(n)
     bounds = ob.RealVectorBounds(n)
@@ -417,3 +420,27 @@ def _ompl_search(
     states = path.getStates()
     A = np.array([values(s) for s in states], float)
     return np.array([robot.configuration(a) for a in A]) if robot.model.nq != n else A
+
+
+def _search_bounds(
+    robot, q_start: np.ndarray, q_goal: np.ndarray, o: TransitOptions
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(start angles, goal angles, lower and upper bounds) of the search's joint-angle space
+    [rad or m]: the limits less the margin (never cutting off the start or the goal); a
+    continuous joint's goal the angle nearest the start's, with two turns of room."""
+    a0, a1 = robot.angles(q_start), robot.angles(q_goal)
+    # Continuous joints: the goal angle nearest the start's, and two turns of room.
+    lo, hi = robot.angle_limits()  # new arrays: changed below
+    free = ~(np.isfinite(lo) & np.isfinite(hi))
+    keep = ~free & (hi > lo)
+    frac = DEFAULT_MARGIN if o.limit_margin_fraction is None else float(o.limit_margin_fraction)
+    if keep.any() and frac > 0:  # away from the limits, as the IK keeps
+        m = frac * (hi[keep] - lo[keep])
+        lo[keep] = np.minimum(lo[keep] + m, np.minimum(a0[keep], a1[keep]))
+        hi[keep] = np.maximum(hi[keep] - m, np.maximum(a0[keep], a1[keep]))
+    if free.any():
+        a1 = a1.copy()
+        a1[free] = a0[free] + np.angle(np.exp(1j * (a1[free] - a0[free])))
+        lo[free] = np.minimum(a0[free], a1[free]) - 2 * math.pi
+        hi[free] = np.maximum(a0[free], a1[free]) + 2 * math.pi
+    return a0, a1, lo, hi
