@@ -20,7 +20,6 @@ import hashlib
 import os
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any
 
 import coal
 import numpy as np
@@ -29,6 +28,7 @@ import pinocchio as pin
 from retarget.collision import build_screen_model, convex_hull, non_adjacent_pairs, screen_pays
 from retarget.collision import screen as two_stage
 from retarget.collision import screen_model as screen_geometry
+from retarget.collision.screen_model import ScreenModel
 from retarget.identity_cache import IdentityCache
 from retarget.world.grasp import grasp_allows
 from retarget.world.obstacles import Obstacle
@@ -36,10 +36,11 @@ from retarget.world.obstacles import Obstacle
 __all__ = ["ARM_HULLS", "Entry", "Layout", "layout", "shape_geometry"]
 
 
-@dataclass
+@dataclass(frozen=True)
 class Entry:
     """One world geometry: its name, the body it belongs to (None: static obstacle), its pose
-    in that body's frame, and whether the hand may touch it while grasping."""
+    ``local`` (4, 4) [m] in that body's frame (an obstacle's: in the base frame), its index in
+    the world's geometry model, and whether the hand may touch it while grasping."""
 
     name: str
     body: str | None
@@ -73,7 +74,7 @@ class Layout:
     fixed_pairs: tuple[tuple[int, Entry], ...]
     n_moving: int
     body_groups: tuple[tuple[int, ...], ...]
-    screen_model: Any
+    screen_model: ScreenModel | None
     by_body: Mapping[str, list[Entry]]
     rest: Mapping[str, pin.SE3]
     local: Mapping[int, pin.SE3]
