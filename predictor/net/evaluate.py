@@ -35,10 +35,10 @@ import torch
 
 from predictor import dataset as ds
 from predictor import metrics
+from predictor.net.checkpoint import load_model
 from predictor.net.data import Labels, to_tensor_image
 from predictor.net.heatmap import VARIANTS, Variant, heatmap_from_features, resize_heatmap
 from predictor.net.model import IRMTNet, NetError
-from predictor.net.train import load_model
 
 __all__ = [
     "CENTER_BIAS",

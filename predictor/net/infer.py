@@ -20,10 +20,11 @@ from torch.nn import functional as F
 
 from predictor.atomic import atomic_write
 from predictor.command import Command
+from predictor.net.checkpoint import load_model
+from predictor.net.config import RunConfig
 from predictor.net.data import Labels, to_tensor_image
 from predictor.net.heatmap import Variant, heatmap_from_features
 from predictor.net.model import IRMTNet, NetError
-from predictor.net.train import RunConfig, load_model
 from predictor.prediction import Prediction
 from predictor.region import CropBox, crop_image
 

@@ -38,8 +38,7 @@ same weights.
 
 from __future__ import annotations
 
-import csv
-import io
+import contextlib
 import itertools
 import json
 import logging
@@ -47,7 +46,7 @@ import math
 import os
 import time
 from collections.abc import Callable, Iterator
-from dataclasses import asdict, dataclass, field, fields, replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -57,11 +56,21 @@ import torch.distributed as dist
 from torch import nn
 from torch.utils.data import DataLoader, DistributedSampler
 
-from predictor.atomic import atomic_write
 from predictor.atomic import atomic_write_text as _atomic_write_text
+from predictor.net.checkpoint import (
+    CHECKPOINT_FORMAT,
+    CHECKPOINT_NAME,
+    Checkpoint,
+    load_checkpoint,
+    load_model,
+    model_for_weights,
+    save_checkpoint,
+)
+from predictor.net.config import RunConfig, TrainConfig, load_config
 from predictor.net.data import IRMTDataset, Labels
-from predictor.net.losses import Losses, LossWeights, total_loss
-from predictor.net.model import ConfigError, IRMTNet, NetConfig, NetError, check_setting_types
+from predictor.net.losses import Losses, total_loss
+from predictor.net.losslog import LOG_COLUMNS, plot_loss_curves, write_loss_log
+from predictor.net.model import ConfigError, IRMTNet
 
 __all__ = [
     "CHECKPOINT_FORMAT",
@@ -80,323 +89,12 @@ __all__ = [
     "train",
 ]
 
-try:  # Python >= 3.11
-    import tomllib
-except ModuleNotFoundError:  # pragma: no cover - Python 3.10
-    tomllib = None  # type: ignore[assignment]
-
 log = logging.getLogger(__name__)
-
-CHECKPOINT_FORMAT = "irmt-net-checkpoint/1"
-CHECKPOINT_NAME = "checkpoint.pt"
-PRECISIONS = ("fp32", "bf16", "fp16")
-LOG_COLUMNS = (
-    "step",
-    "epoch",
-    "time_s",
-    "lr",
-    "total",
-    "action",
-    "margin",
-    "object",
-    "trajectory",
-)
-
-
-@dataclass(frozen=True)
-class TrainConfig:
-    """The ``[train]`` settings.
-
-    Attributes:
-        seed: seeds initialisation, data order, dropout and substitute negatives.
-        epochs: passes over the split.
-        batch_size: global batch (64 in the paper); split over DDP processes.
-        lr: Adam learning rate (1e-4).
-        weight_decay: Adam weight decay.
-        betas: Adam betas.
-        split: data split to train on.
-        max_steps: stop after this many optimizer steps (0: no limit).
-        max_minutes: stop after this wall time [min] (0: no limit); the stop is agreed by all
-            DDP ranks.
-        checkpoint_every: write ``checkpoint.pt`` every this many epochs (and at the end).
-        num_workers: DataLoader worker processes (0: load in the main process).
-        threads: ``torch.set_num_threads`` (0: leave as is).
-        cache: keep decoded images in memory.
-        grad_clip: clip the gradient norm to this value (0: off).
-        precision: ``"fp32"``, or mixed precision under ``torch.autocast``: ``"bf16"`` or
-            ``"fp16"`` (with a gradient scaler).
-        accumulate: split each batch into this many micro-batches whose gradients add up
-            before the optimizer step (same step count and effective batch; the activations
-            of one micro-batch at a time).
-        channels_last: run the backbone's convolutions in NHWC memory order.
-        device: ``"cpu"``, ``"cuda"``, ``"cuda:N"`` or ``"auto"`` (CUDA when present).
-    """
-
-    seed: int = 0
-    epochs: int = 30
-    batch_size: int = 64
-    lr: float = 1e-4
-    weight_decay: float = 0.0
-    betas: tuple[float, float] = (0.9, 0.999)
-    split: str = "train"
-    max_steps: int = 0
-    max_minutes: float = 0.0
-    checkpoint_every: int = 1
-    num_workers: int = 0
-    threads: int = 0
-    cache: bool = True
-    grad_clip: float = 0.0
-    precision: str = "fp32"
-    accumulate: int = 1
-    channels_last: bool = False
-    device: str = "cpu"
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "betas", tuple(float(b) for b in self.betas))
-        for name in ("epochs", "batch_size", "checkpoint_every"):
-            if getattr(self, name) < 1:
-                raise ConfigError(f"train.{name} = {getattr(self, name)} must be >= 1")
-        for name in ("max_steps", "num_workers", "threads"):
-            if getattr(self, name) < 0:
-                raise ConfigError(f"train.{name} = {getattr(self, name)} must be >= 0")
-        if not self.lr > 0:
-            raise ConfigError(f"train.lr = {self.lr} must be > 0")
-        for name in ("weight_decay", "max_minutes", "grad_clip"):
-            if not getattr(self, name) >= 0:
-                raise ConfigError(f"train.{name} = {getattr(self, name)} must be >= 0")
-        if len(self.betas) != 2 or not all(0.0 <= b < 1.0 for b in self.betas):
-            raise ConfigError(f"train.betas = {list(self.betas)} must be two values in [0, 1)")
-        if self.precision not in PRECISIONS:
-            raise ConfigError(
-                f"train.precision = {self.precision!r}; use one of {list(PRECISIONS)}"
-            )
-        if self.accumulate < 1:
-            raise ConfigError(f"train.accumulate = {self.accumulate} must be >= 1")
-        if not (self.device in ("cpu", "cuda", "auto") or self.device.startswith("cuda:")):
-            raise ConfigError(
-                f"train.device = {self.device!r}; use 'cpu', 'cuda', 'cuda:N' or 'auto'"
-            )
-
-    def torch_device(self) -> torch.device:
-        """The device to train on (``"auto"``: CUDA when present, else the CPU)."""
-        if self.device == "auto":
-            return torch.device("cuda" if torch.cuda.is_available() else "cpu")
-        if self.device.startswith("cuda") and not torch.cuda.is_available():
-            raise ConfigError(f"train.device = {self.device!r} but no CUDA device is present")
-        return torch.device(self.device)
-
-
-@dataclass(frozen=True)
-class RunConfig:
-    """A whole configuration file: ``model``, ``loss`` and ``train`` sections."""
-
-    model: NetConfig = field(default_factory=NetConfig)
-    loss: LossWeights = field(default_factory=LossWeights)
-    train: TrainConfig = field(default_factory=TrainConfig)
-
-    def to_dict(self) -> dict[str, Any]:
-        """Every setting, JSON-able."""
-        t = asdict(self.train)
-        t["betas"] = list(self.train.betas)
-        return {"model": self.model.to_dict(), "loss": self.loss.to_dict(), "train": t}
-
-    @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> RunConfig:
-        """Build from nested dicts; unknown sections or keys raise :class:`ConfigError`."""
-        unknown = sorted(set(data) - {"model", "loss", "train"})
-        if unknown:
-            raise ConfigError(f"unknown config sections {unknown}; use [model], [loss], [train]")
-        return cls(
-            model=NetConfig.from_dict(dict(data.get("model", {}))),
-            loss=_build(LossWeights, data.get("loss", {}), "loss"),
-            train=_build(TrainConfig, data.get("train", {}), "train"),
-        )
-
-
-def _build(cls: type, data: dict[str, Any], section: str) -> Any:
-    known = {f.name for f in fields(cls)}
-    unknown = sorted(set(data) - known)
-    if unknown:
-        raise ConfigError(f"unknown [{section}] settings {unknown}; known: {sorted(known)}")
-    check_setting_types(cls, data, section)
-    return cls(**data)
-
-
-def load_config(path: str | Path | None) -> RunConfig:
-    """Read a ``.toml`` or ``.json`` config file (``None``: all defaults)."""
-    if path is None:
-        return RunConfig()
-    path = Path(path)
-    if path.suffix.lower() not in (".toml", ".json"):
-        raise ConfigError(f"config file {path} must end in .toml or .json")
-    try:
-        raw = path.read_bytes()
-    except OSError as exc:
-        raise ConfigError(f"config file {path} cannot be read ({exc})") from exc
-    if path.suffix.lower() == ".toml" and tomllib is None:
-        raise ConfigError(f"reading {path} needs Python >= 3.11 (tomllib); give a .json config")
-    try:
-        if path.suffix.lower() == ".toml":
-            data = tomllib.loads(raw.decode("utf-8"))
-        else:
-            data = json.loads(raw)
-    except (ValueError, UnicodeDecodeError) as exc:  # TOMLDecodeError, JSONDecodeError
-        raise ConfigError(f"config file {path} does not parse ({exc})") from exc
-    return RunConfig.from_dict(data)
-
-
-# -- checkpoints -----------------------------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class Checkpoint:
-    """A loaded checkpoint: configuration, vocabulary, states and progress."""
-
-    config: RunConfig
-    vocab: Labels
-    model_state: dict[str, torch.Tensor]
-    optimizer_state: dict[str, Any] | None
-    epoch: int
-    batch_in_epoch: int
-    step: int
-    elapsed_s: float
-    rng_state: torch.Tensor | None
-    history: list[dict[str, float]]
-
-
-def _atomic_save(obj: Any, path: Path) -> None:
-    atomic_write(Path(path), lambda tmp: torch.save(obj, tmp))
 
 
 def atomic_write_text(path: str | Path, text: str) -> None:
     """Write a text file whole or not at all (temp file in the same folder + ``os.replace``)."""
     _atomic_write_text(path, text)
-
-
-def save_checkpoint(
-    path: str | Path,
-    model: IRMTNet,
-    config: RunConfig,
-    vocab: Labels,
-    *,
-    optimizer: torch.optim.Optimizer | None = None,
-    epoch: int = 0,
-    batch_in_epoch: int = 0,
-    step: int = 0,
-    elapsed_s: float = 0.0,
-    history: list[dict[str, float]] | None = None,
-) -> Path:
-    """Write a checkpoint atomically (temp file + ``os.replace``); return its path."""
-    path = Path(path)
-    _atomic_save(
-        {
-            "format": CHECKPOINT_FORMAT,
-            "config": config.to_dict(),
-            "vocab": vocab.to_dict(),
-            "model": model.state_dict(),
-            "optimizer": None if optimizer is None else optimizer.state_dict(),
-            "epoch": int(epoch),
-            "batch_in_epoch": int(batch_in_epoch),
-            "step": int(step),
-            "elapsed_s": float(elapsed_s),
-            "rng": torch.get_rng_state(),
-            "history": list(history or []),
-        },
-        path,
-    )
-    return path
-
-
-def load_checkpoint(path: str | Path) -> Checkpoint:
-    """Read a checkpoint written by :func:`save_checkpoint` (tensors only, no pickled code).
-
-    A file that is not one, or one whose parts are missing or of the wrong type, raises
-    :class:`NetError` naming the file.
-    """
-    path = Path(path)
-    if not path.is_file():
-        raise NetError(f"checkpoint {path} not found; give the checkpoint.pt that irmt train wrote")
-    try:
-        raw = torch.load(path, map_location="cpu", weights_only=True)
-    except Exception as exc:  # torch raises several types for a bad file
-        raise NetError(
-            f"checkpoint {path} cannot be read ({type(exc).__name__}: {exc}); it is damaged or"
-            " not a checkpoint.pt of irmt train"
-        ) from exc
-    if not isinstance(raw, dict) or raw.get("format") != CHECKPOINT_FORMAT:
-        raise NetError(f"{path} is not an IRMT-Net checkpoint (format {CHECKPOINT_FORMAT})")
-    damaged = f"checkpoint {path} is damaged"
-    for key in ("config", "vocab", "model"):
-        if not isinstance(raw.get(key), dict):
-            raise NetError(
-                f"{damaged}: its {key!r} is {type(raw.get(key)).__name__}, not a mapping;"
-                " train again (irmt train) or use another checkpoint"
-            )
-    try:
-        config = RunConfig.from_dict(raw["config"])
-        vocab = Labels.from_dict(raw["vocab"])
-        return Checkpoint(
-            config=config,
-            vocab=vocab,
-            model_state=raw["model"],
-            optimizer_state=raw.get("optimizer"),
-            epoch=int(raw["epoch"]),
-            batch_in_epoch=int(raw["batch_in_epoch"]),
-            step=int(raw["step"]),
-            elapsed_s=float(raw.get("elapsed_s", 0.0)),
-            rng_state=raw.get("rng"),
-            history=list(raw.get("history", [])),
-        )
-    except NetError as exc:  # ConfigError: a setting of its stored configuration
-        raise NetError(f"{damaged}: its configuration: {exc}") from exc
-    except (KeyError, TypeError, ValueError) as exc:
-        what = f"no {exc}" if isinstance(exc, KeyError) else f"{type(exc).__name__}: {exc}"
-        raise NetError(
-            f"{damaged} ({what}); train again (irmt train) or use another checkpoint"
-        ) from exc
-
-
-def load_model(path: str | Path) -> tuple[IRMTNet, Labels, RunConfig]:
-    """The network of a checkpoint in eval mode, its vocabulary and configuration.
-
-    The backbone is built without loading ``backbone_weights`` (the checkpoint holds them).
-    Weights that do not fit the stored configuration, or that hold NaN or inf (a diverged
-    training), raise :class:`NetError` naming the file.
-    """
-    ckpt = load_checkpoint(path)
-    model = _quiet_model(ckpt.config.model)
-    try:
-        model.load_state_dict(ckpt.model_state)
-    except (RuntimeError, TypeError, AttributeError) as exc:
-        first = str(exc).strip().splitlines()
-        detail = " ".join(line.strip() for line in first[:3])
-        raise NetError(
-            f"checkpoint {path}: its weights do not fit its model configuration ({detail});"
-            " train again (irmt train) or use another checkpoint"
-        ) from exc
-    bad = [
-        name
-        for name, t in model.state_dict().items()
-        if t.is_floating_point() and not bool(torch.isfinite(t).all())
-    ]
-    if bad:
-        raise NetError(
-            f"checkpoint {path}: {len(bad)} weight tensor(s) hold NaN or inf ({bad[0]}, ...):"
-            " the training diverged; train again with a lower learning rate"
-        )
-    model.eval()
-    return model, ckpt.vocab, ckpt.config
-
-
-def _quiet_model(config: NetConfig) -> IRMTNet:
-    """Build a network whose weights are about to be overwritten (no random-init warning)."""
-    backbone_log = logging.getLogger("predictor.net.model")
-    level = backbone_log.level
-    backbone_log.setLevel(logging.ERROR)
-    try:
-        return IRMTNet(config.with_(backbone_weights=""))
-    finally:
-        backbone_log.setLevel(level)
 
 
 # -- the loop --------------------------------------------------------------------------------------
@@ -517,8 +215,6 @@ def _step(
     """Forward and backward of one batch (in ``train.accumulate`` micro-batches, under
     autocast for bf16 / fp16); returns the loss terms of the whole batch. The gradients are
     left in the parameters (scaled when fp16)."""
-    import contextlib
-
     tc, mc = config.train, config.model
     dtype = {"bf16": torch.bfloat16, "fp16": torch.float16}.get(tc.precision)
     use_negative = mc.video_branch and config.loss.margin != 0.0
@@ -550,47 +246,6 @@ def _step(
         for key, value in losses.items().items():
             sums[key] += weight * value
     return sums
-
-
-def _write_log(out: Path, history: list[dict[str, float]]) -> None:
-    buf = io.StringIO()
-    writer = csv.DictWriter(buf, fieldnames=list(LOG_COLUMNS), lineterminator="\n")
-    writer.writeheader()
-    for row in history:
-        writer.writerow({k: row.get(k, "") for k in LOG_COLUMNS})
-    atomic_write_text(out / "loss_log.csv", buf.getvalue())
-
-
-def _plot_curves(path: Path, history: list[dict[str, float]]) -> None:
-    if not history:
-        return
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(8, 4.5), dpi=100)
-    ax = fig.add_subplot(1, 1, 1)
-    steps = np.array([r["step"] for r in history])
-    window = max(1, len(history) // 50)
-    for key in ("total", "action", "margin", "object", "trajectory"):
-        values = np.array([r[key] for r in history], dtype=float)
-        if window > 1:
-            kernel = np.ones(window) / window
-            values = np.convolve(values, kernel, mode="valid")
-            xs = steps[window - 1 :]
-        else:
-            xs = steps
-        label = f"{key} (×10 in total)" if key == "trajectory" else key
-        ax.plot(xs, values, label=label, lw=1.2 if key == "total" else 0.9)
-    ax.set_xlabel("step")
-    ax.set_ylabel("loss")
-    ax.set_yscale("log")
-    ax.set_title("IRMT-Net training losses (eq. 7)" + (f", mean of {window}" if window > 1 else ""))
-    ax.grid(True, alpha=0.3)
-    ax.legend(loc="upper right", fontsize=8)
-    fig.tight_layout()
-    atomic_write(Path(path), lambda tmp: fig.savefig(tmp, format="png"))
 
 
 def train(
@@ -628,6 +283,27 @@ def train(
             dist.destroy_process_group()
 
 
+@dataclass
+class _Session:
+    """A run ready to loop: the data, the network, its optimiser and where training stands
+    (``epoch``, ``skip`` batches into it, ``step`` optimizer steps, ``elapsed0`` [s] before)."""
+
+    config: RunConfig
+    vocab: Labels
+    dataset: IRMTDataset
+    model: IRMTNet
+    net: nn.Module
+    device: torch.device
+    scaler: Any
+    optimizer: torch.optim.Optimizer
+    ckpt_path: Path
+    epoch: int
+    skip: int
+    step: int
+    elapsed0: float
+    history: list[dict[str, float]]
+
+
 def _train(
     data: Path,
     out: Path,
@@ -636,6 +312,29 @@ def _train(
     on_step: Callable[[StepInfo], None] | None,
     ddp: _Dist,
 ) -> TrainResult:
+    return _run(_start(data, out, config, resume, ddp), out, on_step, ddp)
+
+
+def _initial_model(
+    ckpt: Checkpoint | None, ckpt_path: Path, mc: Any, vocab: Labels, data: Path
+) -> IRMTNet:
+    """The checkpoint's network when resuming (its settings must match), else a new one."""
+    if ckpt is None:
+        return IRMTNet(mc)
+    if ckpt.config.model.with_(backbone_weights="") != mc.with_(backbone_weights=""):
+        raise ConfigError(
+            f"{ckpt_path} was trained with other [model] settings; use another --out folder "
+            "or the same config (or delete the checkpoint to start afresh)"
+        )
+    if ckpt.vocab != vocab:
+        raise ConfigError(f"{ckpt_path} was trained on another vocabulary than {data}")
+    model = model_for_weights(mc)
+    model.load_state_dict(ckpt.model_state)
+    return model
+
+
+def _start(data: Path, out: Path, config: RunConfig, resume: bool, ddp: _Dist) -> _Session:
+    """Seed, read the split, build (or resume) the network and optimiser, write config.json."""
     tc = config.train
     mc = config.model
     torch.manual_seed(tc.seed)
@@ -649,18 +348,7 @@ def _train(
     config = replace(config, model=mc)
     ckpt_path = out / CHECKPOINT_NAME
     ckpt = load_checkpoint(ckpt_path) if resume and ckpt_path.is_file() else None
-    if ckpt is not None:
-        if ckpt.config.model.with_(backbone_weights="") != mc.with_(backbone_weights=""):
-            raise ConfigError(
-                f"{ckpt_path} was trained with other [model] settings; use another --out folder "
-                "or the same config (or delete the checkpoint to start afresh)"
-            )
-        if ckpt.vocab != vocab:
-            raise ConfigError(f"{ckpt_path} was trained on another vocabulary than {data}")
-        model = _quiet_model(mc)
-        model.load_state_dict(ckpt.model_state)
-    else:
-        model = IRMTNet(mc)
+    model = _initial_model(ckpt, ckpt_path, mc, vocab, data)
     device = tc.torch_device()
     model.to(device)
     if tc.channels_last:
@@ -689,15 +377,58 @@ def _train(
     net: nn.Module = model
     if ddp.active:
         net = nn.parallel.DistributedDataParallel(model)
+    return _Session(
+        config, vocab, dataset, model, net, device, scaler, optimizer, ckpt_path,
+        epoch, skip, step, elapsed0, history,
+    )  # fmt: skip
+
+
+def _stop_reason(tc: TrainConfig, step: int, t0: float, ddp: _Dist) -> str:
+    """``"max_steps"``, ``"max_minutes"`` or ``""``, agreed by every DDP rank."""
+    reason = ""
+    if tc.max_steps and step >= tc.max_steps:
+        reason = "max_steps"
+    elif tc.max_minutes and time.monotonic() - t0 >= 60.0 * tc.max_minutes:
+        reason = "max_minutes"
+    if ddp.active:  # every rank must stop at the same step
+        flag = torch.tensor([0 if not reason else (1 if reason == "max_steps" else 2)])
+        dist.all_reduce(flag, op=dist.ReduceOp.MAX)
+        reason = ("", "max_steps", "max_minutes")[int(flag)]
+    return reason
+
+
+def _optimizer_step(s: _Session, batch: dict[str, torch.Tensor], ddp: _Dist) -> dict[str, float]:
+    """One optimizer step on ``batch``; the loss terms, averaged over the DDP ranks."""
+    tc = s.config.train
+    s.optimizer.zero_grad(set_to_none=True)
+    items = _step(s.net, batch, s.config, s.device, s.scaler, ddp)
+    if tc.grad_clip:
+        s.scaler.unscale_(s.optimizer)
+        nn.utils.clip_grad_norm_(s.model.parameters(), tc.grad_clip)
+    s.scaler.step(s.optimizer)
+    s.scaler.update()
+    if ddp.active:
+        vec = torch.tensor([items[k] for k in LOG_COLUMNS[4:]], dtype=torch.float64)
+        dist.all_reduce(vec)
+        items = dict(zip(LOG_COLUMNS[4:], (vec / ddp.world).tolist(), strict=True))
+    return items
+
+
+def _run(
+    s: _Session, out: Path, on_step: Callable[[StepInfo], None] | None, ddp: _Dist
+) -> TrainResult:
+    """The epochs from where ``s`` stands: checkpoints, loss log and the stop rules."""
+    tc, model, device, history = s.config.train, s.model, s.device, s.history
+    epoch, skip, step = s.epoch, s.skip, s.step
     per_rank = max(1, tc.batch_size // ddp.world)
     sampler = DistributedSampler(
-        dataset, num_replicas=ddp.world, rank=ddp.rank, shuffle=True, seed=tc.seed
+        s.dataset, num_replicas=ddp.world, rank=ddp.rank, shuffle=True, seed=tc.seed
     )
     batches_per_epoch = math.ceil(len(sampler) / per_rank)
     total_steps = tc.epochs * batches_per_epoch
     if tc.max_steps:
         total_steps = min(total_steps, tc.max_steps)
-    t0 = time.monotonic() - elapsed0
+    t0 = time.monotonic() - s.elapsed0
     stopped_by = "epochs"
 
     def checkpoint(e: int, b: int) -> None:
@@ -705,56 +436,34 @@ def _train(
         if ddp.rank != 0:
             return
         save_checkpoint(
-            ckpt_path,
+            s.ckpt_path,
             model,
-            config,
-            vocab,
-            optimizer=optimizer,
+            s.config,
+            s.vocab,
+            optimizer=s.optimizer,
             epoch=e,
             batch_in_epoch=b,
             step=step,
             elapsed_s=time.monotonic() - t0,
             history=history,
         )
-        _write_log(out, history)
+        write_loss_log(out, history)
 
-    def should_stop() -> str:
-        reason = ""
-        if tc.max_steps and step >= tc.max_steps:
-            reason = "max_steps"
-        elif tc.max_minutes and time.monotonic() - t0 >= 60.0 * tc.max_minutes:
-            reason = "max_minutes"
-        if ddp.active:  # every rank must stop at the same step
-            flag = torch.tensor([0 if not reason else (1 if reason == "max_steps" else 2)])
-            dist.all_reduce(flag, op=dist.ReduceOp.MAX)
-            reason = ("", "max_steps", "max_minutes")[int(flag)]
-        return reason
-
-    net.train()
-    stopped = should_stop() if step else ""
+    s.net.train()
+    stopped = _stop_reason(tc, step, t0, ddp) if step else ""
     while not stopped and epoch < tc.epochs:
         sampler.set_epoch(epoch)
         b = skip
         pin = device.type == "cuda"
-        for batch in _batches(dataset, sampler, per_rank, skip, tc.num_workers, pin):
-            optimizer.zero_grad(set_to_none=True)
-            items = _step(net, batch, config, device, scaler, ddp)
-            if tc.grad_clip:
-                scaler.unscale_(optimizer)
-                nn.utils.clip_grad_norm_(model.parameters(), tc.grad_clip)
-            scaler.step(optimizer)
-            scaler.update()
+        for batch in _batches(s.dataset, sampler, per_rank, skip, tc.num_workers, pin):
+            items = _optimizer_step(s, batch, ddp)
             step += 1
             b += 1
-            if ddp.active:
-                vec = torch.tensor([items[k] for k in LOG_COLUMNS[4:]], dtype=torch.float64)
-                dist.all_reduce(vec)
-                items = dict(zip(LOG_COLUMNS[4:], (vec / ddp.world).tolist(), strict=True))
             elapsed = time.monotonic() - t0
             history.append({"step": step, "epoch": epoch, "time_s": elapsed, "lr": tc.lr, **items})
             if on_step is not None and ddp.rank == 0:
                 on_step(StepInfo(step, total_steps, epoch, items, elapsed))
-            stopped = should_stop()
+            stopped = _stop_reason(tc, step, t0, ddp)
             if stopped:
                 break
         skip = 0
@@ -770,14 +479,14 @@ def _train(
     if device.type != "cpu":
         model.to("cpu")
     if ddp.rank == 0:
-        _plot_curves(out / "loss_curves.png", history)
+        plot_loss_curves(out / "loss_curves.png", history)
     model.eval()
     return TrainResult(
         model=model,
-        config=config,
-        vocab=vocab,
+        config=s.config,
+        vocab=s.vocab,
         history=history,
-        checkpoint=ckpt_path if ddp.rank == 0 else None,
+        checkpoint=s.ckpt_path if ddp.rank == 0 else None,
         steps=step,
         elapsed_s=time.monotonic() - t0,
         stopped_by=stopped_by,
