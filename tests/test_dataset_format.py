@@ -112,7 +112,7 @@ def test_full_sample_round_trip(folder):
     assert load_fixations(folder, loaded).dtype == np.int64
     assert verify_dataset(folder) == 1
     line = json.loads((folder / "samples.jsonl").read_text().splitlines()[0])
-    assert list(line) == list(ds._SAMPLE_KEYS)
+    assert list(line) == list(ds.SAMPLE_KEYS)
 
 
 def test_trajectory_only_sample_and_split_filter(folder):
@@ -224,14 +224,14 @@ def test_duplicate_and_out_of_vocabulary(folder):
 def test_failure_midway_leaves_nothing_half_written(folder, monkeypatch):
     append_sample(folder, _sample("ok"), trajectory=_traj())
     before = (folder / "samples.jsonl").read_bytes()
-    real = ds._save_npy
+    real = ds.writing._save_npy
 
     def failing(path, arr):
         if "heatmap" in path.name:
             raise OSError("disk full (simulated)")
         real(path, arr)
 
-    monkeypatch.setattr(ds, "_save_npy", failing)
+    monkeypatch.setattr(ds.writing, "_save_npy", failing)
     with pytest.raises(OSError, match="simulated"):
         append_sample(
             folder,
@@ -245,7 +245,7 @@ def test_failure_midway_leaves_nothing_half_written(folder, monkeypatch):
     assert (folder / "samples.jsonl").read_bytes() == before
     leftovers = sorted(str(p.relative_to(folder)) for p in folder.rglob("*") if p.is_file())
     assert leftovers == [".lock", "dataset.json", "samples.jsonl", "trajectories/ok.npy"]
-    monkeypatch.setattr(ds, "_save_npy", real)
+    monkeypatch.setattr(ds.writing, "_save_npy", real)
     # the id is free again after the failed attempt
     append_sample(folder, _sample("f"), trajectory=_traj())
     assert [s.id for s in load_samples(folder)] == ["ok", "f"]
@@ -314,17 +314,17 @@ def test_a_path_of_another_sample_is_not_overwritten(folder):
 
 
 def test_failed_add_keeps_earlier_queued_samples(folder, monkeypatch):
-    real = ds._save_npy
+    real = ds.writing._save_npy
     with DatasetWriter(folder, commit_every=100) as w:
         w.add(_sample("q1"), trajectory=_traj())
 
         def failing(path, arr):
             raise OSError("simulated")
 
-        monkeypatch.setattr(ds, "_save_npy", failing)
+        monkeypatch.setattr(ds.writing, "_save_npy", failing)
         with pytest.raises(OSError):
             w.add(_sample("q2"), trajectory=_traj())
-        monkeypatch.setattr(ds, "_save_npy", real)
+        monkeypatch.setattr(ds.writing, "_save_npy", real)
         w.add(_sample("q3"), trajectory=_traj())
     assert [s.id for s in load_samples(folder)] == ["q1", "q3"]
     assert verify_dataset(folder) == 2
