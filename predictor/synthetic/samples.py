@@ -109,6 +109,56 @@ def _hand_frames(
     return out
 
 
+def _choose(
+    rng: np.random.Generator,
+    pairs: dict[str, tuple[str, ...]],
+    motion: str | None,
+    obj: str | None,
+    motions: Sequence[str] | None,
+) -> tuple[str, str]:
+    """The motion and object given, checked against Table I, or drawn (motion first)."""
+    pool = list(MOTIONS if motions is None else motions)
+    for m in pool:
+        if m not in pairs:
+            raise DatasetError(f"motion {m!r} is not a Table I motion; choose from {list(MOTIONS)}")
+    if motion is None:
+        motion = pool[int(rng.integers(len(pool)))]
+    elif motion not in pairs:
+        raise DatasetError(
+            f"motion {motion!r} is not a Table I motion; choose from {list(MOTIONS)}"
+        )
+    if obj is None:
+        obj = pairs[motion][int(rng.integers(len(pairs[motion])))]
+    elif obj not in pairs[motion]:
+        raise DatasetError(
+            f"object {obj!r} is not listed for motion {motion!r} in Table I; use one of "
+            f"{list(pairs[motion])}"
+        )
+    return motion, obj
+
+
+def _region(
+    rng: np.random.Generator, cv: Canvas, built: Built, fixations: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The region heatmap (the part's mask blurred, peak 1), K fixation pixels of the part and
+    the start point's pixel (u, v)."""
+    h, w = cv.h, cv.w
+    mask = cv.part_mask(built.part)
+    start_uv = cv.uv(built.anchor)[0]
+    if not mask.any():  # a part too small for this resolution: mark its pixel
+        rr = int(np.clip(round(start_uv[1]), 0, h - 1))
+        cc = int(np.clip(round(start_uv[0]), 0, w - 1))
+        mask[rr, cc] = True
+    heat = gaussian_blur(mask.astype(np.float64), 0.02 * min(h, w))
+    heat = (heat / heat.max()).astype(np.float32)
+    rows, cols = np.nonzero(mask)
+    k = min(fixations, rows.size)
+    # a child generator, so that the draws after this do not depend on the part's pixel count
+    pick = np.random.default_rng(rng.integers(2**63)).choice(rows.size, size=k, replace=False)
+    fix = np.stack([rows[pick], cols[pick]], 1).astype(np.int64)
+    return heat, fix, start_uv
+
+
 def generate_sample(
     rng: np.random.Generator,
     *,
@@ -133,23 +183,7 @@ def generate_sample(
             smaller).
     """
     pairs = motion_objects()
-    pool = list(MOTIONS if motions is None else motions)
-    for m in pool:
-        if m not in pairs:
-            raise DatasetError(f"motion {m!r} is not a Table I motion; choose from {list(MOTIONS)}")
-    if motion is None:
-        motion = pool[int(rng.integers(len(pool)))]
-    elif motion not in pairs:
-        raise DatasetError(
-            f"motion {motion!r} is not a Table I motion; choose from {list(MOTIONS)}"
-        )
-    if obj is None:
-        obj = pairs[motion][int(rng.integers(len(pairs[motion])))]
-    elif obj not in pairs[motion]:
-        raise DatasetError(
-            f"object {obj!r} is not listed for motion {motion!r} in Table I; use one of "
-            f"{list(pairs[motion])}"
-        )
+    motion, obj = _choose(rng, pairs, motion, obj, motions)
     h, w = (int(v) for v in image_size)
     if h < 8 or w < 8 or frames < 1:
         raise DatasetError(
@@ -161,19 +195,7 @@ def generate_sample(
     traj = traj - traj[0]
     scene = cv.img
     positive = np.asarray(scene).copy()
-    mask = cv.part_mask(built.part)
-    start_uv = cv.uv(built.anchor)[0]
-    if not mask.any():  # a part too small for this resolution: mark its pixel
-        rr = int(np.clip(round(start_uv[1]), 0, h - 1))
-        cc = int(np.clip(round(start_uv[0]), 0, w - 1))
-        mask[rr, cc] = True
-    heat = gaussian_blur(mask.astype(np.float64), 0.02 * min(h, w))
-    heat = (heat / heat.max()).astype(np.float32)
-    rows, cols = np.nonzero(mask)
-    k = min(fixations, rows.size)
-    # a child generator, so that the draws after this do not depend on the part's pixel count
-    pick = np.random.default_rng(rng.integers(2**63)).choice(rows.size, size=k, replace=False)
-    fix = np.stack([rows[pick], cols[pick]], 1).astype(np.int64)
+    heat, fix, start_uv = _region(rng, cv, built, fixations)
     skin = jitter(rng, (224, 172, 140), 25)
     clip = _hand_frames(scene, cv, SPANS[obj], built, traj, frames, skin)
     others = [o for o in OBJECTS if o != obj]

@@ -10,7 +10,7 @@ import numpy as np
 
 from predictor.dataset import DatasetWriter, Sample, create_dataset
 from predictor.errors import DatasetError
-from predictor.synthetic.samples import generate_sample
+from predictor.synthetic.samples import SyntheticSample, generate_sample
 from predictor.vocabulary import ACTIONS, MOTIONS, OBJECTS
 
 __all__ = ["GENERATOR_VERSION", "MAX_CLIP_BYTES", "MAX_IMAGE_SIDE", "MAX_NOISE", "generate_dataset"]
@@ -24,6 +24,66 @@ MAX_IMAGE_SIDE = 4096
 """[px] The longest image side of :func:`generate_dataset` (a sample is drawn in memory)."""
 MAX_CLIP_BYTES = 1 << 30
 """The largest clip (frames × H × W × 3 bytes) of :func:`generate_dataset`."""
+
+
+def _check_options(
+    n_samples: int,
+    test_fraction: float,
+    noise: float,
+    image_size: tuple[int, int],
+    frames: int,
+    motions: Sequence[str] | None,
+) -> None:
+    """Raise :class:`DatasetError` for the first option out of its range."""
+    if n_samples < 0:
+        raise DatasetError(f"n_samples must be >= 0, got {n_samples}")
+    if not 0.0 <= test_fraction <= 1.0:
+        raise DatasetError(f"test_fraction must be in [0, 1], got {test_fraction}")
+    if not 0.0 <= noise <= MAX_NOISE:  # NaN too; checked before the folder is created
+        raise DatasetError(
+            f"noise must be a trajectory perturbation scale within 0..{MAX_NOISE:g} m, got {noise}"
+        )
+    h, w = (int(v) for v in image_size)
+    if not (0 < h <= MAX_IMAGE_SIDE and 0 < w <= MAX_IMAGE_SIDE):
+        raise DatasetError(
+            f"image_size must be HxW with sides of 1..{MAX_IMAGE_SIDE} px, got {h}x{w}"
+            " (the network reads 64..448 px)"
+        )
+    if not isinstance(frames, int) or frames < 1 or frames * h * w * 3 > MAX_CLIP_BYTES:
+        raise DatasetError(
+            f"frames must be a positive integer whose clip ({frames} x {h}x{w} RGB) fits in"
+            f" {MAX_CLIP_BYTES >> 20} MiB, got {frames}"
+        )
+    if motions is not None:
+        bad = [m for m in motions if m not in MOTIONS]
+        if bad:
+            raise DatasetError(
+                f"motions {bad} are not Table I motions; choose from {list(MOTIONS)}"
+            )
+
+
+def _add(writer: DatasetWriter, i: int, split: str, s: SyntheticSample) -> None:
+    """Queue sample ``i`` with its drawn parameters and start pixel under ``meta``."""
+    meta = dict(s.params)
+    meta["region_pixel"] = [round(v, 2) for v in s.region_pixel]
+    writer.add(
+        Sample(
+            id=f"syn{i:06d}",
+            split=split,
+            action=s.action,
+            object=s.object,
+            motion=s.motion,
+            negative_object=s.negative_object,
+            source="synthetic",
+            meta=meta,
+        ),
+        trajectory=s.trajectory,
+        clip=s.clip,
+        positive=s.positive,
+        negative=s.negative,
+        heatmap=s.heatmap,
+        fixations=s.fixations,
+    )
 
 
 def generate_dataset(
@@ -60,31 +120,7 @@ def generate_dataset(
     Returns:
         The number of samples written.
     """
-    if n_samples < 0:
-        raise DatasetError(f"n_samples must be >= 0, got {n_samples}")
-    if not 0.0 <= test_fraction <= 1.0:
-        raise DatasetError(f"test_fraction must be in [0, 1], got {test_fraction}")
-    if not 0.0 <= noise <= MAX_NOISE:  # NaN too; checked before the folder is created
-        raise DatasetError(
-            f"noise must be a trajectory perturbation scale within 0..{MAX_NOISE:g} m, got {noise}"
-        )
-    h, w = (int(v) for v in image_size)
-    if not (0 < h <= MAX_IMAGE_SIDE and 0 < w <= MAX_IMAGE_SIDE):
-        raise DatasetError(
-            f"image_size must be HxW with sides of 1..{MAX_IMAGE_SIDE} px, got {h}x{w}"
-            " (the network reads 64..448 px)"
-        )
-    if not isinstance(frames, int) or frames < 1 or frames * h * w * 3 > MAX_CLIP_BYTES:
-        raise DatasetError(
-            f"frames must be a positive integer whose clip ({frames} x {h}x{w} RGB) fits in"
-            f" {MAX_CLIP_BYTES >> 20} MiB, got {frames}"
-        )
-    if motions is not None:
-        bad = [m for m in motions if m not in MOTIONS]
-        if bad:
-            raise DatasetError(
-                f"motions {bad} are not Table I motions; choose from {list(MOTIONS)}"
-            )
+    _check_options(n_samples, test_fraction, noise, image_size, frames, motions)
     create_dataset(
         folder,
         image_size=tuple(image_size),  # type: ignore[arg-type]
@@ -110,25 +146,6 @@ def generate_dataset(
             s = generate_sample(
                 rng, image_size=image_size, frames=frames, noise=noise, motions=motions
             )
-            meta = dict(s.params)
-            meta["region_pixel"] = [round(v, 2) for v in s.region_pixel]
-            writer.add(
-                Sample(
-                    id=f"syn{i:06d}",
-                    split=split,
-                    action=s.action,
-                    object=s.object,
-                    motion=s.motion,
-                    negative_object=s.negative_object,
-                    source="synthetic",
-                    meta=meta,
-                ),
-                trajectory=s.trajectory,
-                clip=s.clip,
-                positive=s.positive,
-                negative=s.negative,
-                heatmap=s.heatmap,
-                fixations=s.fixations,
-            )
+            _add(writer, i, split, s)
     logger.info("wrote %d synthetic samples to %s", n_samples, folder)
     return n_samples

@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from predictor.synthetic.canvas import Canvas, jitter, shade
-from predictor.synthetic.objects.built import Built, random_side, uniform
+from predictor.synthetic.objects.built import Builder, Built, random_side, uniform
 from predictor.synthetic.scenery import (
     TABLES,
     WALLS,
@@ -70,7 +70,95 @@ _DOOR_SPECS = {
 }
 
 
-def door_builder(obj: str) -> Callable[[Canvas, np.random.Generator, str], Built]:
+@dataclass(frozen=True)
+class _Leaf:
+    """A door leaf from the hinge edge ``yh`` to the free edge ``yf`` [m] (y of the closed
+    door), hinged on ``side`` (+1 = left, +y), ``width`` [m] wide, opened by ``ajar`` [rad]."""
+
+    yh: float
+    yf: float
+    side: int
+    width: float
+    ajar: float
+
+    def at(self, dist: float, z: float) -> np.ndarray:
+        """The point ``dist`` [m] from the hinge along the leaf, at height ``z`` [m]."""
+        phi = self.ajar
+        return np.array([-dist * math.sin(phi), self.yh - self.side * dist * math.cos(phi), z])
+
+
+def _door_handle(rng: np.random.Generator, obj: str, h: float) -> tuple[float, float]:
+    """Handle length and height [m] on a door ``h`` [m] tall."""
+    if obj == "fridge":
+        return uniform(rng, 0.25, 0.5), uniform(rng, 0.45, 0.7) * h
+    if obj == "cupboard":
+        return uniform(rng, 0.08, 0.18), uniform(rng, 0.25, 0.75) * h
+    return 0.6 * h, 0.5 * h
+
+
+def _draw_leaf(
+    cv: Canvas,
+    rng: np.random.Generator,
+    obj: str,
+    leaf: _Leaf,
+    h: float,
+    door_c: tuple[int, ...],
+    knob: tuple[float, float, float],
+    knob_r: float,
+) -> None:
+    """The opening behind an ajar door, the leaf, a microwave's window and knob, hinge marks."""
+    yh, yf, wd = leaf.yh, leaf.yf, leaf.width
+    if leaf.ajar:
+        cv.poly([(0, yh, 0), (0, yf, 0), (0, yf, h), (0, yh, h)], (28, 26, 24))
+    corners = [leaf.at(0, 0), leaf.at(wd, 0), leaf.at(wd, h), leaf.at(0, h)]
+    cv.poly(corners, door_c, outline=shade(door_c, 0.6))
+    if obj == "microwave":
+        win = [
+            leaf.at(0.2 * wd, 0.2 * h),
+            leaf.at(0.75 * wd, 0.2 * h),
+            leaf.at(0.75 * wd, 0.8 * h),
+            leaf.at(0.2 * wd, 0.8 * h),
+        ]
+        cv.poly(win, (20, 22, 25))
+        cv.vdisc(knob, knob_r, jitter(rng, (200, 200, 200), 20), "knob")
+        cv.line([knob, (knob[0] - 0.001, knob[1], knob[2] + knob_r)], 0.004, (40, 40, 40))
+    for zf in (0.12, 0.88):  # hinge marks
+        cv.line(
+            [leaf.at(0.005, zf * h - 0.03), leaf.at(0.005, zf * h + 0.03)],
+            0.018,
+            (35, 35, 35),
+        )
+
+
+def _door_motion(
+    motion: str,
+    open_angle: float,
+    leaf: _Leaf,
+    knob: tuple[float, float, float],
+    knob_r: float,
+    hdl: list[np.ndarray],
+    params: dict[str, Any],
+) -> Built:
+    """A microwave knob's turn, or the handle's arc about the hinge (open or close)."""
+    if motion in ("turn-on", "turn-off"):
+        anchor = np.array(knob)
+        ang = math.pi / 2 if motion == "turn-on" else -math.pi / 2
+        traj = arc((0, 0, knob_r), (1, 0, 0), ang)
+        params["knob_radius_m"] = knob_r
+        return Built("knob", anchor, traj, params)
+    anchor = (hdl[0] + hdl[1]) / 2
+    hinge = np.array([0.0, leaf.yh, 0.0])
+    start = anchor - hinge
+    start[2] = 0.0
+    if motion == "revolute open":
+        traj = arc(start, (0, 0, 1), -leaf.side * open_angle)
+    else:
+        traj = arc(start, (0, 0, 1), leaf.side * leaf.ajar)
+    return Built("handle", anchor, traj, params)
+
+
+def door_builder(obj: str) -> Builder:
+    """cupboard, fridge, microwave: a body with a hinged door (a microwave: and a knob)."""
     spec = _DOOR_SPECS[obj]
 
     def build(cv: Canvas, rng: np.random.Generator, motion: str) -> Built:
@@ -84,15 +172,11 @@ def door_builder(obj: str) -> Callable[[Canvas, np.random.Generator, str], Built
         wd = abs(yh - yf)
         inset = uniform(rng, 0.03, 0.1) if obj != "microwave" else uniform(rng, 0.015, 0.04)
         r = wd - inset
-        if obj == "fridge":
-            hl, hz = uniform(rng, 0.25, 0.5), uniform(rng, 0.45, 0.7) * h
-        elif obj == "cupboard":
-            hl, hz = uniform(rng, 0.08, 0.18), uniform(rng, 0.25, 0.75) * h
-        else:
-            hl, hz = 0.6 * h, 0.5 * h
+        hl, hz = _door_handle(rng, obj, h)
         ajar = (
             uniform(rng, math.radians(35), math.radians(80)) if motion == "revolute close" else 0.0
         )
+        leaf = _Leaf(yh, yf, side, wd, ajar)
         knob_r = uniform(rng, 0.014, 0.028)
         knob = (0.0, -side * (w / 2 - panel / 2), uniform(rng, 0.35, 0.7) * h)
         pts = [(0, -w / 2, 0), (0, w / 2, h), (depth, -w / 2, h), (depth, w / 2, 0)]
@@ -111,37 +195,8 @@ def door_builder(obj: str) -> Callable[[Canvas, np.random.Generator, str], Built
             if obj != "fridge"
             else jitter(rng, (150, 150, 155), 15)
         )
-
-        def on_door(phi: float, dist: float, z: float) -> np.ndarray:
-            # a point `dist` from the hinge along the door leaf, leaf opened by phi
-            return np.array([-dist * math.sin(phi), yh - side * dist * math.cos(phi), z])
-
-        if ajar:
-            cv.poly([(0, yh, 0), (0, yf, 0), (0, yf, h), (0, yh, h)], (28, 26, 24))
-        leaf = [
-            on_door(ajar, 0, 0),
-            on_door(ajar, wd, 0),
-            on_door(ajar, wd, h),
-            on_door(ajar, 0, h),
-        ]
-        cv.poly(leaf, door_c, outline=shade(door_c, 0.6))
-        if obj == "microwave":
-            win = [
-                on_door(ajar, 0.2 * wd, 0.2 * h),
-                on_door(ajar, 0.75 * wd, 0.2 * h),
-                on_door(ajar, 0.75 * wd, 0.8 * h),
-                on_door(ajar, 0.2 * wd, 0.8 * h),
-            ]
-            cv.poly(win, (20, 22, 25))
-            cv.vdisc(knob, knob_r, jitter(rng, (200, 200, 200), 20), "knob")
-            cv.line([knob, (knob[0] - 0.001, knob[1], knob[2] + knob_r)], 0.004, (40, 40, 40))
-        for zf in (0.12, 0.88):  # hinge marks
-            cv.line(
-                [on_door(ajar, 0.005, zf * h - 0.03), on_door(ajar, 0.005, zf * h + 0.03)],
-                0.018,
-                (35, 35, 35),
-            )
-        hdl = [on_door(ajar, r, hz - hl / 2), on_door(ajar, r, hz + hl / 2)]
+        _draw_leaf(cv, rng, obj, leaf, h, door_c, knob, knob_r)
+        hdl = [leaf.at(r, hz - hl / 2), leaf.at(r, hz + hl / 2)]
         hdl = [
             p + np.array([-0.015 * math.cos(ajar), -side * 0.015 * math.sin(ajar), 0]) for p in hdl
         ]
@@ -152,21 +207,7 @@ def door_builder(obj: str) -> Callable[[Canvas, np.random.Generator, str], Built
             "radius_m": r,
             "ajar_rad": ajar,
         }
-        if motion in ("turn-on", "turn-off"):
-            anchor = np.array(knob)
-            ang = math.pi / 2 if motion == "turn-on" else -math.pi / 2
-            traj = arc((0, 0, knob_r), (1, 0, 0), ang)
-            params["knob_radius_m"] = knob_r
-            return Built("knob", anchor, traj, params)
-        anchor = (hdl[0] + hdl[1]) / 2
-        hinge = np.array([0.0, yh, 0.0])
-        start = anchor - hinge
-        start[2] = 0.0
-        if motion == "revolute open":
-            traj = arc(start, (0, 0, 1), -side * spec["open"])
-        else:
-            traj = arc(start, (0, 0, 1), side * ajar)
-        return Built("handle", anchor, traj, params)
+        return _door_motion(motion, spec["open"], leaf, knob, knob_r, hdl, params)
 
     return build
 

@@ -3,13 +3,12 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
 from predictor.synthetic.canvas import CIRCLE, Canvas, jitter, shade
-from predictor.synthetic.objects.built import Built, random_side, uniform
+from predictor.synthetic.objects.built import Builder, Built, random_side, uniform
 from predictor.synthetic.scenery import (
     draw_bin,
     draw_mat,
@@ -18,30 +17,129 @@ from predictor.synthetic.scenery import (
 from predictor.synthetic.trajectories import POINTS, PROGRESS, arc, hop, strokes
 
 
-def flat_builder(obj: str) -> Callable[[Canvas, np.random.Generator, str], Built]:
+def _flat_size(rng: np.random.Generator, obj: str) -> tuple[dict[str, float], float, float]:
+    """The drawn sizes [m] (``r``; ``bl``, ``hl``; or ``hl``, ``br``) and the half extents
+    along y and x [m]."""
+    if obj in ("plate", "lid"):
+        r = uniform(rng, 0.09, 0.14) if obj == "plate" else uniform(rng, 0.08, 0.13)
+        return {"r": r}, r, r
+    if obj == "knife":
+        bl, hl = uniform(rng, 0.1, 0.2), uniform(rng, 0.08, 0.11)
+        return {"bl": bl, "hl": hl}, bl + hl, 0.02
+    hl, br = uniform(rng, 0.08, 0.14), uniform(rng, 0.018, 0.028)  # spoon
+    return {"hl": hl, "br": br}, hl + 2 * br, br
+
+
+def _flat_target(
+    rng: np.random.Generator, motion: str, ext_x: float, ext_y: float
+) -> tuple[float, float, float] | None:
+    """Where a put / remove / throw goes [m]; ``None`` for the other motions."""
+    if motion == "put":
+        return (uniform(rng, 0.15, 0.35) + ext_x, uniform(rng, -0.08, 0.08), 0.0)
+    if motion == "remove":
+        return (uniform(rng, -0.04, 0.04), -(ext_y + uniform(rng, 0.08, 0.25)), 0.0)
+    if motion == "throw":
+        return (ext_x + uniform(rng, 0.12, 0.3), uniform(rng, -0.15, 0.15), 0.0)
+    return None
+
+
+def _draw_round(cv: Canvas, rng: np.random.Generator, obj: str, r: float) -> float:
+    """A plate (face, rim) or a lid (knob, rim) of radius ``r``; its top height [m]."""
+    zt = 0.012 if obj == "plate" else 0.02
+    col = jitter(rng, (238, 238, 232), 12) if obj == "plate" else jitter(rng, (150, 150, 158), 20)
+    cv.cylinder((0, 0, 0), r, zt, shade(col, 0.8), top=col)
+    sector = np.linspace(math.pi - 0.9, math.pi + 0.9, 12)
+    rim = np.concatenate(
+        [
+            np.stack([r * np.cos(sector), r * np.sin(sector), np.full(12, zt)], 1),
+            np.stack(
+                [
+                    0.72 * r * np.cos(sector[::-1]),
+                    0.72 * r * np.sin(sector[::-1]),
+                    np.full(12, zt),
+                ],
+                1,
+            ),
+        ]
+    )
+    if obj == "plate":
+        cv.hdisc((0, 0, zt + 0.001), 0.68 * r, shade(col, 0.94), "face")
+        cv.poly(rim, col, "rim")
+    else:
+        cv.hdisc((0, 0, zt + 0.004), 0.8 * r, shade(col, 1.1))
+        cv.cylinder((0, 0, zt + 0.004), 0.018, 0.02, (40, 40, 40), part="knob", top_part="knob")
+        cv.poly(rim, col, "rim")
+    return zt
+
+
+def _round_motion(
+    obj: str, motion: str, r: float, zt: float, target: Any, bin_h: float, params: dict[str, Any]
+) -> Built | None:
+    """A lid's throw or turn, a plate's wash or dry; ``None`` when the rim is carried."""
+    grip = np.array([-0.86 * r, 0.0, zt])
+    if obj == "lid" and motion == "throw":
+        anchor = np.array([0.0, 0.0, zt + 0.024])
+        end = np.array([target[0], target[1], bin_h + 0.06]) - anchor
+        params["target_m"] = list(target)
+        return Built("knob", anchor, hop(end, 0.3 * float(np.hypot(end[0], end[1]))), params)
+    if obj == "lid":  # turn
+        return Built("rim", grip, arc((-0.86 * r, 0, 0), (0, 0, 1), -math.pi / 2), params)
+    if motion in ("wash", "dry"):
+        anchor = np.array([0.0, 0.0, zt])
+        d = (0, 0.5 * r, 0) if motion == "wash" else (0.5 * r, 0, 0)
+        return Built("face", anchor, strokes(d, 2), params)
+    return None
+
+
+def _draw_long(
+    cv: Canvas,
+    rng: np.random.Generator,
+    obj: str,
+    side: int,
+    size: dict[str, float],
+    params: dict[str, Any],
+) -> None:
+    """A knife (blade, handle) or a spoon (handle, bowl), the handle on ``side``."""
+    hl = size["hl"]
+    steel, handle_c = jitter(rng, (200, 202, 208), 15), jitter(rng, (50, 35, 25), 20)
+    if obj == "knife":
+        bl = size["bl"]
+        # handle on `side` (+y = left), blade towards the other side
+        blade = [
+            (-0.012, 0, 0.004),
+            (0.012, 0, 0.004),
+            (0.004, -side * bl, 0.004),
+            (-0.012, -side * bl * 0.9, 0.004),
+        ]
+        cv.poly(blade, steel)
+        cv.line([(0, 0, 0.01), (0, side * hl, 0.01)], 0.022, handle_c, "handle")
+        params["blade_m"] = bl
+    else:
+        br = size["br"]
+        cv.line([(0, 0, 0.006), (0, side * hl, 0.006)], 0.01, steel, "handle")
+        c = (0, -side * br, 0.006)
+        pts_b = np.stack(
+            [
+                c[0] + br * 0.75 * np.cos(CIRCLE),
+                c[1] + br * np.sin(CIRCLE),
+                np.full(28, 0.006),
+            ],
+            1,
+        )
+        cv.poly(pts_b, shade(steel, 0.9))
+    params["handle_side"] = "left" if side > 0 else "right"
+
+
+def flat_builder(obj: str) -> Builder:
     """plate, knife, spoon, lid: flat things on the table."""
 
     def build(cv: Canvas, rng: np.random.Generator, motion: str) -> Built:
         side = random_side(rng)
-        if obj in ("plate", "lid"):
-            r = uniform(rng, 0.09, 0.14) if obj == "plate" else uniform(rng, 0.08, 0.13)
-            ext_y, ext_x = r, r
-        elif obj == "knife":
-            bl, hl = uniform(rng, 0.1, 0.2), uniform(rng, 0.08, 0.11)
-            ext_y, ext_x = bl + hl, 0.02
-        else:  # spoon
-            hl, br = uniform(rng, 0.08, 0.14), uniform(rng, 0.018, 0.028)
-            ext_y, ext_x = hl + 2 * br, br
+        size, ext_y, ext_x = _flat_size(rng, obj)
         gap = uniform(rng, 0.03, 0.08) if motion == "put" else uniform(rng, 0.05, 0.3)
         x_front = -ext_x - gap
         pts = [(-ext_x, -ext_y, 0), (ext_x, ext_y, 0.05), (x_front, 0, 0)]
-        target = None
-        if motion == "put":
-            target = (uniform(rng, 0.15, 0.35) + ext_x, uniform(rng, -0.08, 0.08), 0.0)
-        elif motion == "remove":
-            target = (uniform(rng, -0.04, 0.04), -(ext_y + uniform(rng, 0.08, 0.25)), 0.0)
-        elif motion == "throw":
-            target = (ext_x + uniform(rng, 0.12, 0.3), uniform(rng, -0.15, 0.15), 0.0)
+        target = _flat_target(rng, motion, ext_x, ext_y)
         if target is not None:
             pts += [
                 (target[0] - 0.08, target[1] - 0.08, 0),
@@ -57,83 +155,20 @@ def flat_builder(obj: str) -> Callable[[Canvas, np.random.Generator, str], Built
             draw_mat(cv, rng, target, 0.08)
         params: dict[str, Any] = {"gap_m": gap}
         if obj in ("plate", "lid"):
+            r = size["r"]
             params["radius_m"] = r
-            zt = 0.012 if obj == "plate" else 0.02
-            col = (
-                jitter(rng, (238, 238, 232), 12)
-                if obj == "plate"
-                else jitter(rng, (150, 150, 158), 20)
-            )
-            cv.cylinder((0, 0, 0), r, zt, shade(col, 0.8), top=col)
-            sector = np.linspace(math.pi - 0.9, math.pi + 0.9, 12)
-            rim = np.concatenate(
-                [
-                    np.stack([r * np.cos(sector), r * np.sin(sector), np.full(12, zt)], 1),
-                    np.stack(
-                        [
-                            0.72 * r * np.cos(sector[::-1]),
-                            0.72 * r * np.sin(sector[::-1]),
-                            np.full(12, zt),
-                        ],
-                        1,
-                    ),
-                ]
-            )
-            if obj == "plate":
-                cv.hdisc((0, 0, zt + 0.001), 0.68 * r, shade(col, 0.94), "face")
-                cv.poly(rim, col, "rim")
-            else:
-                cv.hdisc((0, 0, zt + 0.004), 0.8 * r, shade(col, 1.1))
-                cv.cylinder(
-                    (0, 0, zt + 0.004), 0.018, 0.02, (40, 40, 40), part="knob", top_part="knob"
-                )
-                cv.poly(rim, col, "rim")
-            grip = np.array([-0.86 * r, 0.0, zt])
-            if obj == "lid" and motion == "throw":
-                anchor = np.array([0.0, 0.0, zt + 0.024])
-                end = np.array([target[0], target[1], bin_h + 0.06]) - anchor
-                params["target_m"] = list(target)
-                return Built(
-                    "knob", anchor, hop(end, 0.3 * float(np.hypot(end[0], end[1]))), params
-                )
-            if obj == "lid":  # turn
-                return Built("rim", grip, arc((-0.86 * r, 0, 0), (0, 0, 1), -math.pi / 2), params)
-            if motion in ("wash", "dry"):
-                anchor = np.array([0.0, 0.0, zt])
-                d = (0, 0.5 * r, 0) if motion == "wash" else (0.5 * r, 0, 0)
-                return Built("face", anchor, strokes(d, 2), params)
-            part, anchor = "rim", grip
+            zt = _draw_round(cv, rng, obj, r)
+            done = _round_motion(obj, motion, r, zt, target, bin_h, params)
+            if done is not None:
+                return done
+            part, anchor = "rim", np.array([-0.86 * r, 0.0, zt])
         else:
-            steel, handle_c = jitter(rng, (200, 202, 208), 15), jitter(rng, (50, 35, 25), 20)
-            if obj == "knife":
-                # handle on `side` (+y = left), blade towards the other side
-                blade = [
-                    (-0.012, 0, 0.004),
-                    (0.012, 0, 0.004),
-                    (0.004, -side * bl, 0.004),
-                    (-0.012, -side * bl * 0.9, 0.004),
-                ]
-                cv.poly(blade, steel)
-                cv.line([(0, 0, 0.01), (0, side * hl, 0.01)], 0.022, handle_c, "handle")
-                params["blade_m"] = bl
-            else:
-                cv.line([(0, 0, 0.006), (0, side * hl, 0.006)], 0.01, steel, "handle")
-                c = (0, -side * br, 0.006)
-                pts_b = np.stack(
-                    [
-                        c[0] + br * 0.75 * np.cos(CIRCLE),
-                        c[1] + br * np.sin(CIRCLE),
-                        np.full(28, 0.006),
-                    ],
-                    1,
-                )
-                cv.poly(pts_b, shade(steel, 0.9))
-            params["handle_side"] = "left" if side > 0 else "right"
-            part, anchor = "handle", np.array([0.0, side * hl * 0.6, 0.01])
+            _draw_long(cv, rng, obj, side, size, params)
+            part, anchor = "handle", np.array([0.0, side * size["hl"] * 0.6, 0.01])
             if motion == "wash":
-                return Built(part, anchor, strokes((0, -side * 0.4 * bl, 0), 2), params)
+                return Built(part, anchor, strokes((0, -side * 0.4 * size["bl"], 0), 2), params)
             if motion == "dry":
-                return Built(part, anchor, strokes((0.04 + 0.2 * bl, 0, 0), 2), params)
+                return Built(part, anchor, strokes((0.04 + 0.2 * size["bl"], 0, 0), 2), params)
         if motion == "take":
             end = (x_front - 0.04 - anchor[0], 0.0, 0.0)
             return Built(part, anchor, hop(end, 0.05), params)
@@ -144,7 +179,7 @@ def flat_builder(obj: str) -> Callable[[Canvas, np.random.Generator, str], Built
     return build
 
 
-def stick_builder(obj: str) -> Callable[[Canvas, np.random.Generator, str], Built]:
+def stick_builder(obj: str) -> Builder:
     """carrot, sausage: lying on the table, pointing away (along +x)."""
 
     def build(cv: Canvas, rng: np.random.Generator, motion: str) -> Built:
