@@ -1,0 +1,393 @@
+"""Importing an interaction-hotspots EPIC layout into a new ``irmt.dataset/1`` folder."""
+
+from __future__ import annotations
+
+import json
+import logging
+import math
+import os
+import shutil
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from predictor import dataset as ds
+from predictor.atomic import atomic_write_text
+from predictor.datasets.demonstrations import Demonstrations
+from predictor.datasets.hotspots.annotations import (
+    AnnotationFormatError,
+    HotspotsAnnotations,
+    read_annotations,
+)
+from predictor.datasets.hotspots.heatmap import hotspots_heatmap
+from predictor.datasets.hotspots.layout import (
+    SAMPLE_RATE,
+    clip_frame_ids,
+    find_image,
+    frame_indices,
+    frame_path,
+    image_name,
+    inactive_crop,
+    noun_from_name,
+    open_rgb,
+    unreadable_frame,
+)
+from predictor.datasets.hotspots.report import REPORT_FILE, ImportReport
+from predictor.errors import DatasetError, DatasetFormatError, MissingDataError
+from predictor.metrics import resize_bilinear
+from predictor.vocabulary import ACTIONS, MOTIONS, motion_for
+
+__all__ = ["MAX_CLIP_FRAMES", "MAX_FRAMES", "MissingFramesError", "import_hotspots"]
+
+log = logging.getLogger(__package__)
+
+MAX_FRAMES = 1024
+"""Largest T (frames per stored clip) an import writes (the paper: 16)."""
+MAX_CLIP_FRAMES = 100_000
+"""Largest number of frames a clip may read (``(stop - start) // sample_rate + 1``): EPIC's
+longest actions, every frame read, stay far below; more is a broken start / stop."""
+
+
+class MissingFramesError(MissingDataError):
+    """Frames of a clip are missing (raised in strict mode; the message lists them)."""
+
+
+def import_hotspots(
+    root: str | os.PathLike[str],
+    out: str | os.PathLike[str],
+    *,
+    demonstrations: Demonstrations | None = None,
+    annotations: str | os.PathLike[str] | None = None,
+    frames: int = 16,
+    seed: int = 0,
+    sample_rate: int = SAMPLE_RATE,
+    expand: float = 0.0,
+    strict: bool = False,
+    max_clips: int = 0,
+    name: str = "epic-hotspots",
+) -> ImportReport:
+    """Import an interaction-hotspots EPIC layout into a new ``irmt.dataset/1`` folder.
+
+    Args:
+        root: the folder of the layout (frames, detection images, images, annotations.json).
+        out: the data set folder to create (absent or an empty folder); it is written in a
+            hidden folder beside it and renamed at the end, so a failure leaves none.
+        demonstrations: trajectories by motion to attach (``None``: samples without
+            trajectories, each counted under ``no_demonstration``).
+        annotations: the annotations file if not ``<root>/annotations.json``.
+        frames: T, frames per stored clip.
+        seed: seeds the choice of inactive images and demonstrations.
+        sample_rate: every how many frames a clip is read (Hotspots: 10).
+        expand: fraction of the box added around inactive crops (0: the box).
+        strict: stop at the first entry that cannot be imported (missing frames, no motion,
+            unreadable image) instead of reporting it.
+        max_clips: import at most this many clips per split (0: all).
+        name: recorded in ``dataset.json``.
+
+    Returns:
+        The :class:`ImportReport` (also written to ``<out>/import_report.json``).
+
+    Raises:
+        AnnotationFormatError: the annotations are of another layout.
+        DatasetError: an option out of range, or ``out`` holds files.
+        MissingFramesError: (``strict``) a clip's frames are missing; lists them.
+        DatasetError: (``strict``) an entry without a motion, or unreadable.
+    """
+    _check_options(
+        frames=frames, seed=seed, sample_rate=sample_rate, expand=expand, max_clips=max_clips
+    )
+    base = Path(root)
+    ann = read_annotations(annotations if annotations is not None else base)
+    for key in ("train_clips", "test_clips"):
+        for i, e in enumerate(getattr(ann, key)):
+            n = (int(e["stop"]) - int(e["start"])) // int(sample_rate) + 1
+            if n > MAX_CLIP_FRAMES:
+                raise AnnotationFormatError(
+                    f"{ann.path}: {key}[{i}] (start {e['start']}, stop {e['stop']}) reads {n} "
+                    f"frames at sample rate {sample_rate}, more than {MAX_CLIP_FRAMES}; check "
+                    "its start and stop"
+                )
+    target = Path(out)
+    if (target / "dataset.json").exists():
+        raise DatasetError(f"{target / 'dataset.json'} already exists; pick a new --out folder")
+    if target.exists() and (not target.is_dir() or any(target.iterdir())):
+        raise DatasetError(
+            f"{target} exists and is not an empty folder; the import writes a new data set "
+            "folder: pick another --out"
+        )
+    target.parent.mkdir(parents=True, exist_ok=True)
+    # Everything goes to a hidden folder beside OUT, renamed to OUT at the end: a failure
+    # (strict, a bad entry, Ctrl-C) leaves no half-written data set.
+    stage = Path(tempfile.mkdtemp(dir=target.parent, prefix=f".tmp-{target.name}-"))
+    try:
+        report = _import(
+            base,
+            stage,
+            ann,
+            demonstrations=demonstrations,
+            frames=frames,
+            seed=seed,
+            sample_rate=sample_rate,
+            expand=expand,
+            strict=strict,
+            max_clips=max_clips,
+            name=name,
+            out_name=str(out),
+        )
+        if target.exists():
+            target.rmdir()
+        os.replace(stage, target)
+    except BaseException:
+        shutil.rmtree(stage, ignore_errors=True)
+        raise
+    return report
+
+
+def _check_options(
+    *, frames: Any, seed: Any, sample_rate: Any, expand: Any, max_clips: Any
+) -> None:
+    def whole(value: Any) -> bool:
+        return isinstance(value, (int, np.integer)) and not isinstance(value, bool)
+
+    if not (whole(frames) and 1 <= frames <= MAX_FRAMES):
+        raise DatasetError(f"frames={frames!r} must be a whole number within 1..{MAX_FRAMES}")
+    if not (whole(sample_rate) and sample_rate >= 1):
+        raise DatasetError(
+            f"sample_rate={sample_rate!r} must be a whole number >= 1 (read every n-th clip "
+            f"frame; Hotspots: {SAMPLE_RATE})"
+        )
+    if not (whole(seed) and seed >= 0):
+        raise DatasetError(f"seed={seed!r} must be a whole number >= 0")
+    if not (whole(max_clips) and max_clips >= 0):
+        raise DatasetError(f"max_clips={max_clips!r} must be a whole number >= 0 (0: all)")
+    try:
+        ok = math.isfinite(float(expand)) and float(expand) >= 0
+    except (TypeError, ValueError):
+        ok = False
+    if not ok:
+        raise DatasetError(
+            f"expand={expand!r} must be a finite box fraction >= 0 (0: the box itself)"
+        )
+
+
+def _import(
+    base: Path,
+    out: Path,
+    ann: HotspotsAnnotations,
+    *,
+    demonstrations: Demonstrations | None,
+    frames: int,
+    seed: int,
+    sample_rate: int,
+    expand: float,
+    strict: bool,
+    max_clips: int,
+    name: str,
+    out_name: str,
+) -> ImportReport:
+    demos = demonstrations or Demonstrations({}, source="none")
+    actions = tuple(dict.fromkeys((*ann.verbs, *ACTIONS)))
+    ds.create_dataset(
+        out,
+        image_size=(256, 456),  # EPIC-KITCHENS frames; consumers resize
+        frames=frames,
+        actions=actions,
+        objects=ann.nouns,
+        motions=MOTIONS,
+        name=name,
+        description="imported from the EPIC-KITCHENS interaction-hotspots layout",
+        meta={
+            "importer": "predictor.datasets.hotspots",
+            "root": str(base),
+            "annotations": ann.path,
+            "seed": int(seed),
+            "sample_rate": int(sample_rate),
+            "expand": float(expand),
+            "demonstrations": demos.source,
+        },
+    )
+    imported = {k: 0 for k in ("train_clips", "test_clips", "train_images", "test_images")}
+    with_traj = dict(imported)
+    no_motion: list[dict[str, Any]] = []
+    missing: list[dict[str, Any]] = []
+    no_demo: dict[str, int] = {}
+    unreadable: list[dict[str, Any]] = []
+    no_object: list[dict[str, Any]] = []
+    no_inactive: list[dict[str, Any]] = []
+    nouns_with_images = [n for n in ann.inactive_images if ann.inactive_images[n]]
+    stray = [n for n in nouns_with_images if n not in ann.nouns]
+    if stray:
+        log.warning("inactive_images of nouns outside 'nouns' are not used: %s", stray)
+        nouns_with_images = [n for n in nouns_with_images if n in ann.nouns]
+
+    def trajectory_for(motion: str, rng: np.random.Generator) -> tuple[np.ndarray | None, Any]:
+        got = demos.pick(motion, rng)
+        if got is None:
+            no_demo[motion] = no_demo.get(motion, 0) + 1
+            return None, None
+        return got[1], got[0]
+
+    def problem(kind: str, message: str) -> None:
+        if strict:
+            cls = MissingFramesError if kind == "frames" else DatasetError
+            raise cls(message + " (run without --strict to import the rest and report this)")
+        log.info("import: %s", message)
+
+    counter = 0
+    with ds.DatasetWriter(out, commit_every=256) as writer:
+        for key, split in (("train_clips", "train"), ("test_clips", "test")):
+            entries = getattr(ann, key)
+            if max_clips:
+                entries = entries[:max_clips]
+            for i, e in enumerate(entries):
+                counter += 1
+                label = f"{key}[{i}]"
+                verb, noun = e["verb_name"], e["noun_name"]
+                motion = motion_for(verb, noun)
+                if motion is None:
+                    no_motion.append({"entry": label, "verb": verb, "noun": noun})
+                    problem("motion", f"{label}: ({verb}, {noun}) has no Table I motion")
+                    continue
+                ids = clip_frame_ids(e, sample_rate)
+                paths = [frame_path(base, str(e["v_id"]), f) for f in ids]
+                absent = [str(p.relative_to(base)) for p in paths if not p.is_file()]
+                if absent or not paths:
+                    missing.append({"entry": label, "frames": absent})
+                    problem(
+                        "frames",
+                        f"{label}: {len(absent)} of {len(paths)} frames missing: "
+                        + ", ".join(absent[:5])
+                        + (" ..." if len(absent) > 5 else ""),
+                    )
+                    continue
+                chosen = [paths[k] for k in frame_indices(len(paths), frames)]
+                bad_frame = unreadable_frame(chosen)
+                if bad_frame is not None:
+                    unreadable.append({"entry": label, "reason": bad_frame})
+                    problem("read", f"{label}: {bad_frame}")
+                    continue
+                rng = np.random.default_rng([int(seed), counter])
+                positive = negative = neg_noun = None
+                pos_ref: Any = None
+                try:
+                    if ann.inactive_images.get(noun):
+                        items = ann.inactive_images[noun]
+                        k = int(rng.integers(len(items)))
+                        positive = inactive_crop(base, items[k], expand)
+                        pos_ref = {"v_id": items[k]["v_id"], "f_id": items[k]["f_id"]}
+                        others = [n for n in nouns_with_images if n != noun]
+                        if others:
+                            neg_noun = others[int(rng.integers(len(others)))]
+                            neg_items = ann.inactive_images[neg_noun]
+                            negative = inactive_crop(
+                                base, neg_items[int(rng.integers(len(neg_items)))], expand
+                            )
+                    else:
+                        no_inactive.append({"entry": label, "noun": noun})
+                except (OSError, DatasetFormatError) as exc:
+                    unreadable.append({"entry": label, "reason": str(exc)})
+                    problem("read", f"{label}: inactive image unreadable ({exc})")
+                    continue
+                traj, demo_k = trajectory_for(motion, rng)
+                if traj is None and positive is None:
+                    unreadable.append(
+                        {"entry": label, "reason": "no inactive image and no demonstration"}
+                    )
+                    problem("read", f"{label}: neither an inactive image nor a demonstration")
+                    continue
+                writer.add(
+                    ds.Sample(
+                        id=f"{split}-clip{i:05d}",
+                        split=split,
+                        action=verb,
+                        object=noun,
+                        motion=motion,
+                        negative_object=neg_noun,
+                        source="epic-hotspots",
+                        meta={
+                            "v_id": e["v_id"],
+                            "start": e["start"],
+                            "stop": e["stop"],
+                            "frame_ids": [ids[k] for k in frame_indices(len(ids), frames)],
+                            "inactive": pos_ref,
+                            "demonstration": demo_k,
+                        },
+                    ),
+                    clip_files=chosen,
+                    positive=positive,
+                    negative=negative,
+                    trajectory=traj,
+                )
+                imported[key] += 1
+                with_traj[key] += traj is not None
+        for key, split in (("train_images", "train"), ("test_images", "test")):
+            for i, e in enumerate(getattr(ann, key)):
+                counter += 1
+                label = f"{key}[{i}]"
+                verb = e["verb_name"]
+                name_ = image_name(e)
+                noun = e.get("noun_name") or noun_from_name(name_, ann.inactive_images)
+                if noun is None:
+                    no_object.append({"entry": label, "image": name_})
+                    problem("object", f"{label}: image {name_!r} has no noun; add 'noun'")
+                    continue
+                motion = motion_for(verb, noun)
+                if motion is None:
+                    no_motion.append({"entry": label, "verb": verb, "noun": noun})
+                    problem("motion", f"{label}: ({verb}, {noun}) has no Table I motion")
+                    continue
+                path = find_image(base, name_)
+                try:
+                    if path is None:
+                        raise OSError(f"images/{name_} not found")
+                    img = open_rgb(path)
+                except OSError as exc:
+                    unreadable.append({"entry": label, "reason": str(exc)})
+                    problem("read", f"{label}: {exc}")
+                    continue
+                heat = hotspots_heatmap(e["points"], e["shape"])
+                h, w = img.shape[:2]
+                pts = np.asarray(e["points"], dtype=np.float64).reshape(-1, 2)
+                sy, sx = 1.0, 1.0
+                if heat.shape != (h, w):
+                    sy, sx = h / heat.shape[0], w / heat.shape[1]
+                    heat = resize_bilinear(heat.astype(np.float64), (h, w))
+                    heat = heat / heat.sum() if heat.sum() > 0 else heat
+                rows = np.clip((pts[:, 1].astype(int) * sy).astype(int), 0, h - 1)
+                cols = np.clip((pts[:, 0].astype(int) * sx).astype(int), 0, w - 1)
+                fix = np.unique(np.stack([rows, cols], 1), axis=0) if len(pts) else None
+                rng = np.random.default_rng([int(seed), counter])
+                traj, demo_k = trajectory_for(motion, rng)
+                writer.add(
+                    ds.Sample(
+                        id=f"{split}-img{i:05d}",
+                        split=split,
+                        action=verb,
+                        object=noun,
+                        motion=motion,
+                        source="epic-hotspots",
+                        meta={"image": name_, "demonstration": demo_k},
+                    ),
+                    positive=img,
+                    heatmap=heat,
+                    fixations=fix,
+                    trajectory=traj,
+                )
+                imported[key] += 1
+                with_traj[key] += traj is not None
+    report = ImportReport(
+        out=out_name,
+        imported=imported,
+        with_trajectory={k: int(v) for k, v in with_traj.items()},
+        no_motion=no_motion,
+        missing_frames=missing,
+        no_demonstration=no_demo,
+        unreadable=unreadable,
+        no_object=no_object,
+        no_inactive_image=no_inactive,
+        demonstrations={m: int(a.shape[0]) for m, a in demos.by_motion.items()},
+    )
+    atomic_write_text(Path(out) / REPORT_FILE, json.dumps(report.to_json(), indent=1) + "\n")
+    return report
