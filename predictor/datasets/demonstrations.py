@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from predictor import dataset as ds
 from predictor.errors import DatasetFormatError, MissingDataError
 
 __all__ = ["Demonstrations", "load_demonstrations"]
@@ -94,8 +95,6 @@ def load_demonstrations(path: str | os.PathLike[str]) -> Demonstrations:
     """
     p = Path(path)
     if p.is_dir():
-        from predictor import dataset as ds
-
         groups: dict[str, list[np.ndarray]] = {}
         for s in ds.load_samples(p):
             if s.trajectory is not None:

@@ -117,6 +117,92 @@ MAX_HEATMAP_SIDE = 4096
 """Largest side of a region image's annotated ``shape`` (EPIC: 456 x 256)."""
 
 
+def _clips(
+    data: Mapping[str, Any], key: str, verbs: tuple[str, ...], nouns: tuple[str, ...], where: str
+) -> tuple[Mapping[str, Any], ...]:
+    """The clip entries of ``key``, checked, with verb and noun names."""
+    entries = _entries(data, key, CLIP_KEYS, where)
+    for i, e in enumerate(entries):
+        w = f"{where}: {key}[{i}]"
+        e["verb_name"] = _name(e["verb"], verbs, w, "verb")
+        e["noun_name"] = _name(e["noun"], nouns, w, "noun")
+        if not (isinstance(e["start"], int) and isinstance(e["stop"], int)):
+            raise AnnotationFormatError(f"{w}: start and stop must be frame numbers")
+        if not 0 <= e["start"] <= e["stop"]:
+            raise AnnotationFormatError(
+                f"{w}: start {e['start']} and stop {e['stop']} must be frame numbers with "
+                "0 <= start <= stop"
+            )
+        if not _safe_name(e["v_id"]):
+            raise AnnotationFormatError(
+                f"{w}: v_id {e['v_id']!r} must be a video name like 'P01_01' (no path)"
+            )
+    return tuple(entries)
+
+
+def _inactive(data: Mapping[str, Any], where: str) -> dict[str, tuple[Mapping[str, Any], ...]]:
+    """The inactive images by noun, checked."""
+    inactive_raw = data["inactive_images"]
+    if not isinstance(inactive_raw, Mapping):
+        raise AnnotationFormatError(f"{where}: 'inactive_images' must map nouns to lists")
+    inactive: dict[str, tuple[Mapping[str, Any], ...]] = {}
+    for noun, items in inactive_raw.items():
+        entries = _entries({noun: items}, noun, INACTIVE_KEYS, f"{where}: inactive_images")
+        for i, e in enumerate(entries):
+            box = e["box"]
+            w = f"{where}: inactive_images[{noun!r}][{i}]"
+            if not (isinstance(box, (list, tuple)) and len(box) == 4 and all(map(_number, box))):
+                raise AnnotationFormatError(
+                    f"{w} box {box!r} must be [x1, y1, x2, y2], four finite numbers [px]"[:400]
+                )
+            if not (_int(e["f_id"]) and e["f_id"] >= 0):
+                raise AnnotationFormatError(f"{w}: f_id {e['f_id']!r} must be a frame number")
+            if not _safe_name(e["v_id"]):
+                raise AnnotationFormatError(
+                    f"{w}: v_id {e['v_id']!r} must be a video name like 'P01_01' (no path)"
+                )
+        inactive[str(noun)] = tuple(entries)
+    return inactive
+
+
+def _images(
+    data: Mapping[str, Any], key: str, verbs: tuple[str, ...], nouns: tuple[str, ...], where: str
+) -> tuple[Mapping[str, Any], ...]:
+    """The region image entries of ``key``, checked, with verb (and noun) names."""
+    entries = _entries(data, key, IMAGE_KEYS, where)
+    for i, e in enumerate(entries):
+        w = f"{where}: {key}[{i}]"
+        e["verb_name"] = _name(e["verb"], verbs, w, "verb")
+        image = e["image"]
+        first = image[0] if isinstance(image, list) and image else image
+        if not _safe_name(first):
+            raise AnnotationFormatError(
+                f"{w}: image {image!r} must be a file name under images/ (or a list whose "
+                "first item is one), without '..' or an absolute path"[:400]
+            )
+        pts = e["points"]
+        if not (
+            isinstance(pts, list)
+            and all(isinstance(q, list) and len(q) == 2 and all(map(_number, q)) for q in pts)
+        ):
+            raise AnnotationFormatError(
+                f"{w}: points {pts!r} must be a list of [x, y] finite numbers [px]"[:400]
+            )
+        shape = e["shape"]
+        if not (
+            isinstance(shape, list)
+            and len(shape) == 2
+            and all(_number(v) and v == int(v) and 1 <= v <= MAX_HEATMAP_SIDE for v in shape)
+        ):
+            raise AnnotationFormatError(
+                f"{w}: shape {shape!r} must be [width, height], whole numbers of "
+                f"1..{MAX_HEATMAP_SIDE} px"[:400]
+            )
+        if e.get("noun") is not None:
+            e["noun_name"] = _name(e["noun"], nouns, w, "noun")
+    return tuple(entries)
+
+
 def read_annotations(path: str | os.PathLike[str]) -> HotspotsAnnotations:
     """Read and check an interaction-hotspots ``annotations.json`` (a file or its folder).
 
@@ -152,79 +238,11 @@ def read_annotations(path: str | os.PathLike[str]) -> HotspotsAnnotations:
             raise AnnotationFormatError(f"{where}: {key!r} must be a list of names (strings)")
     verbs = tuple(data["verbs"])
     nouns = tuple(data["nouns"])
-    clips: dict[str, tuple[Mapping[str, Any], ...]] = {}
-    for key in ("train_clips", "test_clips"):
-        entries = _entries(data, key, CLIP_KEYS, where)
-        for i, e in enumerate(entries):
-            w = f"{where}: {key}[{i}]"
-            e["verb_name"] = _name(e["verb"], verbs, w, "verb")
-            e["noun_name"] = _name(e["noun"], nouns, w, "noun")
-            if not (isinstance(e["start"], int) and isinstance(e["stop"], int)):
-                raise AnnotationFormatError(f"{w}: start and stop must be frame numbers")
-            if not 0 <= e["start"] <= e["stop"]:
-                raise AnnotationFormatError(
-                    f"{w}: start {e['start']} and stop {e['stop']} must be frame numbers with "
-                    "0 <= start <= stop"
-                )
-            if not _safe_name(e["v_id"]):
-                raise AnnotationFormatError(
-                    f"{w}: v_id {e['v_id']!r} must be a video name like 'P01_01' (no path)"
-                )
-        clips[key] = tuple(entries)
-    inactive_raw = data["inactive_images"]
-    if not isinstance(inactive_raw, Mapping):
-        raise AnnotationFormatError(f"{where}: 'inactive_images' must map nouns to lists")
-    inactive: dict[str, tuple[Mapping[str, Any], ...]] = {}
-    for noun, items in inactive_raw.items():
-        entries = _entries({noun: items}, noun, INACTIVE_KEYS, f"{where}: inactive_images")
-        for i, e in enumerate(entries):
-            box = e["box"]
-            w = f"{where}: inactive_images[{noun!r}][{i}]"
-            if not (isinstance(box, (list, tuple)) and len(box) == 4 and all(map(_number, box))):
-                raise AnnotationFormatError(
-                    f"{w} box {box!r} must be [x1, y1, x2, y2], four finite numbers [px]"[:400]
-                )
-            if not (_int(e["f_id"]) and e["f_id"] >= 0):
-                raise AnnotationFormatError(f"{w}: f_id {e['f_id']!r} must be a frame number")
-            if not _safe_name(e["v_id"]):
-                raise AnnotationFormatError(
-                    f"{w}: v_id {e['v_id']!r} must be a video name like 'P01_01' (no path)"
-                )
-        inactive[str(noun)] = tuple(entries)
-    images: dict[str, tuple[Mapping[str, Any], ...]] = {}
-    for key in ("train_images", "test_images"):
-        entries = _entries(data, key, IMAGE_KEYS, where)
-        for i, e in enumerate(entries):
-            w = f"{where}: {key}[{i}]"
-            e["verb_name"] = _name(e["verb"], verbs, w, "verb")
-            image = e["image"]
-            first = image[0] if isinstance(image, list) and image else image
-            if not _safe_name(first):
-                raise AnnotationFormatError(
-                    f"{w}: image {image!r} must be a file name under images/ (or a list whose "
-                    "first item is one), without '..' or an absolute path"[:400]
-                )
-            pts = e["points"]
-            if not (
-                isinstance(pts, list)
-                and all(isinstance(q, list) and len(q) == 2 and all(map(_number, q)) for q in pts)
-            ):
-                raise AnnotationFormatError(
-                    f"{w}: points {pts!r} must be a list of [x, y] finite numbers [px]"[:400]
-                )
-            shape = e["shape"]
-            if not (
-                isinstance(shape, list)
-                and len(shape) == 2
-                and all(_number(v) and v == int(v) and 1 <= v <= MAX_HEATMAP_SIDE for v in shape)
-            ):
-                raise AnnotationFormatError(
-                    f"{w}: shape {shape!r} must be [width, height], whole numbers of "
-                    f"1..{MAX_HEATMAP_SIDE} px"[:400]
-                )
-            if e.get("noun") is not None:
-                e["noun_name"] = _name(e["noun"], nouns, w, "noun")
-        images[key] = tuple(entries)
+    clips = {key: _clips(data, key, verbs, nouns, where) for key in ("train_clips", "test_clips")}
+    inactive = _inactive(data, where)
+    images = {
+        key: _images(data, key, verbs, nouns, where) for key in ("train_images", "test_images")
+    }
     return HotspotsAnnotations(
         verbs=verbs,
         nouns=nouns,

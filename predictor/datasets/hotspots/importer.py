@@ -100,23 +100,9 @@ def import_hotspots(
     )
     base = Path(root)
     ann = read_annotations(annotations if annotations is not None else base)
-    for key in ("train_clips", "test_clips"):
-        for i, e in enumerate(getattr(ann, key)):
-            n = (int(e["stop"]) - int(e["start"])) // int(sample_rate) + 1
-            if n > MAX_CLIP_FRAMES:
-                raise AnnotationFormatError(
-                    f"{ann.path}: {key}[{i}] (start {e['start']}, stop {e['stop']}) reads {n} "
-                    f"frames at sample rate {sample_rate}, more than {MAX_CLIP_FRAMES}; check "
-                    "its start and stop"
-                )
+    _check_clip_lengths(ann, sample_rate)
     target = Path(out)
-    if (target / "dataset.json").exists():
-        raise DatasetError(f"{target / 'dataset.json'} already exists; pick a new --out folder")
-    if target.exists() and (not target.is_dir() or any(target.iterdir())):
-        raise DatasetError(
-            f"{target} exists and is not an empty folder; the import writes a new data set "
-            "folder: pick another --out"
-        )
+    _check_target(target)
     target.parent.mkdir(parents=True, exist_ok=True)
     # Everything goes to a hidden folder beside OUT, renamed to OUT at the end: a failure
     # (strict, a bad entry, Ctrl-C) leaves no half-written data set.
@@ -143,6 +129,30 @@ def import_hotspots(
         shutil.rmtree(stage, ignore_errors=True)
         raise
     return report
+
+
+def _check_clip_lengths(ann: HotspotsAnnotations, sample_rate: int) -> None:
+    """No clip reads more than :data:`MAX_CLIP_FRAMES` frames (a broken start / stop)."""
+    for key in ("train_clips", "test_clips"):
+        for i, e in enumerate(getattr(ann, key)):
+            n = (int(e["stop"]) - int(e["start"])) // int(sample_rate) + 1
+            if n > MAX_CLIP_FRAMES:
+                raise AnnotationFormatError(
+                    f"{ann.path}: {key}[{i}] (start {e['start']}, stop {e['stop']}) reads {n} "
+                    f"frames at sample rate {sample_rate}, more than {MAX_CLIP_FRAMES}; check "
+                    "its start and stop"
+                )
+
+
+def _check_target(target: Path) -> None:
+    """``target`` is absent or an empty folder."""
+    if (target / "dataset.json").exists():
+        raise DatasetError(f"{target / 'dataset.json'} already exists; pick a new --out folder")
+    if target.exists() and (not target.is_dir() or any(target.iterdir())):
+        raise DatasetError(
+            f"{target} exists and is not an empty folder; the import writes a new data set "
+            "folder: pick another --out"
+        )
 
 
 def _check_options(
@@ -208,186 +218,260 @@ def _import(
             "demonstrations": demos.source,
         },
     )
-    imported = {k: 0 for k in ("train_clips", "test_clips", "train_images", "test_images")}
-    with_traj = dict(imported)
-    no_motion: list[dict[str, Any]] = []
-    missing: list[dict[str, Any]] = []
-    no_demo: dict[str, int] = {}
-    unreadable: list[dict[str, Any]] = []
-    no_object: list[dict[str, Any]] = []
-    no_inactive: list[dict[str, Any]] = []
-    nouns_with_images = [n for n in ann.inactive_images if ann.inactive_images[n]]
-    stray = [n for n in nouns_with_images if n not in ann.nouns]
-    if stray:
-        log.warning("inactive_images of nouns outside 'nouns' are not used: %s", stray)
-        nouns_with_images = [n for n in nouns_with_images if n in ann.nouns]
-
-    def trajectory_for(motion: str, rng: np.random.Generator) -> tuple[np.ndarray | None, Any]:
-        got = demos.pick(motion, rng)
-        if got is None:
-            no_demo[motion] = no_demo.get(motion, 0) + 1
-            return None, None
-        return got[1], got[0]
-
-    def problem(kind: str, message: str) -> None:
-        if strict:
-            cls = MissingFramesError if kind == "frames" else DatasetError
-            raise cls(message + " (run without --strict to import the rest and report this)")
-        log.info("import: %s", message)
-
-    counter = 0
+    imp = _Importer(
+        base,
+        ann,
+        demos,
+        frames=frames,
+        seed=seed,
+        sample_rate=sample_rate,
+        expand=expand,
+        strict=strict,
+    )
     with ds.DatasetWriter(out, commit_every=256) as writer:
         for key, split in (("train_clips", "train"), ("test_clips", "test")):
             entries = getattr(ann, key)
             if max_clips:
                 entries = entries[:max_clips]
             for i, e in enumerate(entries):
-                counter += 1
-                label = f"{key}[{i}]"
-                verb, noun = e["verb_name"], e["noun_name"]
-                motion = motion_for(verb, noun)
-                if motion is None:
-                    no_motion.append({"entry": label, "verb": verb, "noun": noun})
-                    problem("motion", f"{label}: ({verb}, {noun}) has no Table I motion")
-                    continue
-                ids = clip_frame_ids(e, sample_rate)
-                paths = [frame_path(base, str(e["v_id"]), f) for f in ids]
-                absent = [str(p.relative_to(base)) for p in paths if not p.is_file()]
-                if absent or not paths:
-                    missing.append({"entry": label, "frames": absent})
-                    problem(
-                        "frames",
-                        f"{label}: {len(absent)} of {len(paths)} frames missing: "
-                        + ", ".join(absent[:5])
-                        + (" ..." if len(absent) > 5 else ""),
-                    )
-                    continue
-                chosen = [paths[k] for k in frame_indices(len(paths), frames)]
-                bad_frame = unreadable_frame(chosen)
-                if bad_frame is not None:
-                    unreadable.append({"entry": label, "reason": bad_frame})
-                    problem("read", f"{label}: {bad_frame}")
-                    continue
-                rng = np.random.default_rng([int(seed), counter])
-                positive = negative = neg_noun = None
-                pos_ref: Any = None
-                try:
-                    if ann.inactive_images.get(noun):
-                        items = ann.inactive_images[noun]
-                        k = int(rng.integers(len(items)))
-                        positive = inactive_crop(base, items[k], expand)
-                        pos_ref = {"v_id": items[k]["v_id"], "f_id": items[k]["f_id"]}
-                        others = [n for n in nouns_with_images if n != noun]
-                        if others:
-                            neg_noun = others[int(rng.integers(len(others)))]
-                            neg_items = ann.inactive_images[neg_noun]
-                            negative = inactive_crop(
-                                base, neg_items[int(rng.integers(len(neg_items)))], expand
-                            )
-                    else:
-                        no_inactive.append({"entry": label, "noun": noun})
-                except (OSError, DatasetFormatError) as exc:
-                    unreadable.append({"entry": label, "reason": str(exc)})
-                    problem("read", f"{label}: inactive image unreadable ({exc})")
-                    continue
-                traj, demo_k = trajectory_for(motion, rng)
-                if traj is None and positive is None:
-                    unreadable.append(
-                        {"entry": label, "reason": "no inactive image and no demonstration"}
-                    )
-                    problem("read", f"{label}: neither an inactive image nor a demonstration")
-                    continue
-                writer.add(
-                    ds.Sample(
-                        id=f"{split}-clip{i:05d}",
-                        split=split,
-                        action=verb,
-                        object=noun,
-                        motion=motion,
-                        negative_object=neg_noun,
-                        source="epic-hotspots",
-                        meta={
-                            "v_id": e["v_id"],
-                            "start": e["start"],
-                            "stop": e["stop"],
-                            "frame_ids": [ids[k] for k in frame_indices(len(ids), frames)],
-                            "inactive": pos_ref,
-                            "demonstration": demo_k,
-                        },
-                    ),
-                    clip_files=chosen,
-                    positive=positive,
-                    negative=negative,
-                    trajectory=traj,
-                )
-                imported[key] += 1
-                with_traj[key] += traj is not None
+                imp.clip(writer, key, split, i, e)
         for key, split in (("train_images", "train"), ("test_images", "test")):
             for i, e in enumerate(getattr(ann, key)):
-                counter += 1
-                label = f"{key}[{i}]"
-                verb = e["verb_name"]
-                name_ = image_name(e)
-                noun = e.get("noun_name") or noun_from_name(name_, ann.inactive_images)
-                if noun is None:
-                    no_object.append({"entry": label, "image": name_})
-                    problem("object", f"{label}: image {name_!r} has no noun; add 'noun'")
-                    continue
-                motion = motion_for(verb, noun)
-                if motion is None:
-                    no_motion.append({"entry": label, "verb": verb, "noun": noun})
-                    problem("motion", f"{label}: ({verb}, {noun}) has no Table I motion")
-                    continue
-                path = find_image(base, name_)
-                try:
-                    if path is None:
-                        raise OSError(f"images/{name_} not found")
-                    img = open_rgb(path)
-                except OSError as exc:
-                    unreadable.append({"entry": label, "reason": str(exc)})
-                    problem("read", f"{label}: {exc}")
-                    continue
-                heat = hotspots_heatmap(e["points"], e["shape"])
-                h, w = img.shape[:2]
-                pts = np.asarray(e["points"], dtype=np.float64).reshape(-1, 2)
-                sy, sx = 1.0, 1.0
-                if heat.shape != (h, w):
-                    sy, sx = h / heat.shape[0], w / heat.shape[1]
-                    heat = resize_bilinear(heat.astype(np.float64), (h, w))
-                    heat = heat / heat.sum() if heat.sum() > 0 else heat
-                rows = np.clip((pts[:, 1].astype(int) * sy).astype(int), 0, h - 1)
-                cols = np.clip((pts[:, 0].astype(int) * sx).astype(int), 0, w - 1)
-                fix = np.unique(np.stack([rows, cols], 1), axis=0) if len(pts) else None
-                rng = np.random.default_rng([int(seed), counter])
-                traj, demo_k = trajectory_for(motion, rng)
-                writer.add(
-                    ds.Sample(
-                        id=f"{split}-img{i:05d}",
-                        split=split,
-                        action=verb,
-                        object=noun,
-                        motion=motion,
-                        source="epic-hotspots",
-                        meta={"image": name_, "demonstration": demo_k},
-                    ),
-                    positive=img,
-                    heatmap=heat,
-                    fixations=fix,
-                    trajectory=traj,
-                )
-                imported[key] += 1
-                with_traj[key] += traj is not None
-    report = ImportReport(
-        out=out_name,
-        imported=imported,
-        with_trajectory={k: int(v) for k, v in with_traj.items()},
-        no_motion=no_motion,
-        missing_frames=missing,
-        no_demonstration=no_demo,
-        unreadable=unreadable,
-        no_object=no_object,
-        no_inactive_image=no_inactive,
-        demonstrations={m: int(a.shape[0]) for m, a in demos.by_motion.items()},
-    )
+                imp.image(writer, key, split, i, e)
+    report = imp.report(out_name)
     atomic_write_text(Path(out) / REPORT_FILE, json.dumps(report.to_json(), indent=1) + "\n")
     return report
+
+
+class _Importer:
+    """One import under way: the layout, the options, the running entry count (it seeds each
+    entry's draws) and every entry not imported, by reason."""
+
+    def __init__(
+        self,
+        base: Path,
+        ann: HotspotsAnnotations,
+        demos: Demonstrations,
+        *,
+        frames: int,
+        seed: int,
+        sample_rate: int,
+        expand: float,
+        strict: bool,
+    ) -> None:
+        self.base, self.ann, self.demos = base, ann, demos
+        self.frames, self.seed, self.sample_rate = frames, seed, sample_rate
+        self.expand, self.strict = expand, strict
+        self.imported = {k: 0 for k in ("train_clips", "test_clips", "train_images", "test_images")}
+        self.with_traj = dict(self.imported)
+        self.no_motion: list[dict[str, Any]] = []
+        self.missing: list[dict[str, Any]] = []
+        self.no_demo: dict[str, int] = {}
+        self.unreadable: list[dict[str, Any]] = []
+        self.no_object: list[dict[str, Any]] = []
+        self.no_inactive: list[dict[str, Any]] = []
+        nouns_with_images = [n for n in ann.inactive_images if ann.inactive_images[n]]
+        stray = [n for n in nouns_with_images if n not in ann.nouns]
+        if stray:
+            log.warning("inactive_images of nouns outside 'nouns' are not used: %s", stray)
+            nouns_with_images = [n for n in nouns_with_images if n in ann.nouns]
+        self.nouns_with_images = nouns_with_images
+        self.counter = 0
+
+    def trajectory_for(
+        self, motion: str, rng: np.random.Generator
+    ) -> tuple[np.ndarray | None, Any]:
+        """A demonstration of ``motion`` and its key, or (None, None) counted as missing."""
+        got = self.demos.pick(motion, rng)
+        if got is None:
+            self.no_demo[motion] = self.no_demo.get(motion, 0) + 1
+            return None, None
+        return got[1], got[0]
+
+    def problem(self, kind: str, message: str) -> None:
+        """Raise in strict mode, else log (the entry is already listed in the report)."""
+        if self.strict:
+            cls = MissingFramesError if kind == "frames" else DatasetError
+            raise cls(message + " (run without --strict to import the rest and report this)")
+        log.info("import: %s", message)
+
+    def _motion(self, label: str, verb: str, noun: str) -> str | None:
+        motion = motion_for(verb, noun)
+        if motion is None:
+            self.no_motion.append({"entry": label, "verb": verb, "noun": noun})
+            self.problem("motion", f"{label}: ({verb}, {noun}) has no Table I motion")
+        return motion
+
+    def _clip_frames(self, label: str, e: dict[str, Any]) -> tuple[list[int], list[Path]] | None:
+        """The clip's frame ids and the T frame files to copy; ``None`` (reported) when frames
+        are missing or unreadable."""
+        ids = clip_frame_ids(e, self.sample_rate)
+        paths = [frame_path(self.base, str(e["v_id"]), f) for f in ids]
+        absent = [str(p.relative_to(self.base)) for p in paths if not p.is_file()]
+        if absent or not paths:
+            self.missing.append({"entry": label, "frames": absent})
+            self.problem(
+                "frames",
+                f"{label}: {len(absent)} of {len(paths)} frames missing: "
+                + ", ".join(absent[:5])
+                + (" ..." if len(absent) > 5 else ""),
+            )
+            return None
+        chosen = [paths[k] for k in frame_indices(len(paths), self.frames)]
+        bad_frame = unreadable_frame(chosen)
+        if bad_frame is not None:
+            self.unreadable.append({"entry": label, "reason": bad_frame})
+            self.problem("read", f"{label}: {bad_frame}")
+            return None
+        return ids, chosen
+
+    def _inactive_pair(
+        self, label: str, noun: str, rng: np.random.Generator
+    ) -> tuple[np.ndarray | None, np.ndarray | None, str | None, Any]:
+        """Positive crop (of ``noun``), negative crop, the negative's noun, the positive's
+        source; without an inactive image of ``noun`` all ``None`` (and reported)."""
+        positive = negative = neg_noun = None
+        pos_ref: Any = None
+        if self.ann.inactive_images.get(noun):
+            items = self.ann.inactive_images[noun]
+            k = int(rng.integers(len(items)))
+            positive = inactive_crop(self.base, items[k], self.expand)
+            pos_ref = {"v_id": items[k]["v_id"], "f_id": items[k]["f_id"]}
+            others = [n for n in self.nouns_with_images if n != noun]
+            if others:
+                neg_noun = others[int(rng.integers(len(others)))]
+                neg_items = self.ann.inactive_images[neg_noun]
+                negative = inactive_crop(
+                    self.base, neg_items[int(rng.integers(len(neg_items)))], self.expand
+                )
+        else:
+            self.no_inactive.append({"entry": label, "noun": noun})
+        return positive, negative, neg_noun, pos_ref
+
+    def clip(self, writer: ds.DatasetWriter, key: str, split: str, i: int, e: Any) -> None:
+        """Import clip entry ``i`` of ``key``, or report why not."""
+        self.counter += 1
+        label = f"{key}[{i}]"
+        verb, noun = e["verb_name"], e["noun_name"]
+        motion = self._motion(label, verb, noun)
+        if motion is None:
+            return
+        frames = self._clip_frames(label, e)
+        if frames is None:
+            return
+        ids, chosen = frames
+        rng = np.random.default_rng([int(self.seed), self.counter])
+        try:
+            positive, negative, neg_noun, pos_ref = self._inactive_pair(label, noun, rng)
+        except (OSError, DatasetFormatError) as exc:
+            self.unreadable.append({"entry": label, "reason": str(exc)})
+            self.problem("read", f"{label}: inactive image unreadable ({exc})")
+            return
+        traj, demo_k = self.trajectory_for(motion, rng)
+        if traj is None and positive is None:
+            self.unreadable.append(
+                {"entry": label, "reason": "no inactive image and no demonstration"}
+            )
+            self.problem("read", f"{label}: neither an inactive image nor a demonstration")
+            return
+        writer.add(
+            ds.Sample(
+                id=f"{split}-clip{i:05d}",
+                split=split,
+                action=verb,
+                object=noun,
+                motion=motion,
+                negative_object=neg_noun,
+                source="epic-hotspots",
+                meta={
+                    "v_id": e["v_id"],
+                    "start": e["start"],
+                    "stop": e["stop"],
+                    "frame_ids": [ids[k] for k in frame_indices(len(ids), self.frames)],
+                    "inactive": pos_ref,
+                    "demonstration": demo_k,
+                },
+            ),
+            clip_files=chosen,
+            positive=positive,
+            negative=negative,
+            trajectory=traj,
+        )
+        self.imported[key] += 1
+        self.with_traj[key] += traj is not None
+
+    def image(self, writer: ds.DatasetWriter, key: str, split: str, i: int, e: Any) -> None:
+        """Import region image entry ``i`` of ``key``, or report why not."""
+        self.counter += 1
+        label = f"{key}[{i}]"
+        verb = e["verb_name"]
+        name_ = image_name(e)
+        noun = e.get("noun_name") or noun_from_name(name_, self.ann.inactive_images)
+        if noun is None:
+            self.no_object.append({"entry": label, "image": name_})
+            self.problem("object", f"{label}: image {name_!r} has no noun; add 'noun'")
+            return
+        motion = self._motion(label, verb, noun)
+        if motion is None:
+            return
+        path = find_image(self.base, name_)
+        try:
+            if path is None:
+                raise OSError(f"images/{name_} not found")
+            img = open_rgb(path)
+        except OSError as exc:
+            self.unreadable.append({"entry": label, "reason": str(exc)})
+            self.problem("read", f"{label}: {exc}")
+            return
+        heat, fix = _region(img, e)
+        rng = np.random.default_rng([int(self.seed), self.counter])
+        traj, demo_k = self.trajectory_for(motion, rng)
+        writer.add(
+            ds.Sample(
+                id=f"{split}-img{i:05d}",
+                split=split,
+                action=verb,
+                object=noun,
+                motion=motion,
+                source="epic-hotspots",
+                meta={"image": name_, "demonstration": demo_k},
+            ),
+            positive=img,
+            heatmap=heat,
+            fixations=fix,
+            trajectory=traj,
+        )
+        self.imported[key] += 1
+        self.with_traj[key] += traj is not None
+
+    def report(self, out_name: str) -> ImportReport:
+        """What was imported and what was not."""
+        return ImportReport(
+            out=out_name,
+            imported=self.imported,
+            with_trajectory={k: int(v) for k, v in self.with_traj.items()},
+            no_motion=self.no_motion,
+            missing_frames=self.missing,
+            no_demonstration=self.no_demo,
+            unreadable=self.unreadable,
+            no_object=self.no_object,
+            no_inactive_image=self.no_inactive,
+            demonstrations={m: int(a.shape[0]) for m, a in self.demos.by_motion.items()},
+        )
+
+
+def _region(img: np.ndarray, e: Any) -> tuple[np.ndarray, np.ndarray | None]:
+    """The entry's heatmap (resized to the image, mass 1) and its points as (row, col)
+    fixations of the image (``None`` without points)."""
+    heat = hotspots_heatmap(e["points"], e["shape"])
+    h, w = img.shape[:2]
+    pts = np.asarray(e["points"], dtype=np.float64).reshape(-1, 2)
+    sy, sx = 1.0, 1.0
+    if heat.shape != (h, w):
+        sy, sx = h / heat.shape[0], w / heat.shape[1]
+        heat = resize_bilinear(heat.astype(np.float64), (h, w))
+        heat = heat / heat.sum() if heat.sum() > 0 else heat
+    rows = np.clip((pts[:, 1].astype(int) * sy).astype(int), 0, h - 1)
+    cols = np.clip((pts[:, 0].astype(int) * sx).astype(int), 0, w - 1)
+    fix = np.unique(np.stack([rows, cols], 1), axis=0) if len(pts) else None
+    return heat, fix
