@@ -29,7 +29,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from predictor.errors import AmbiguousCommandError, PredictionError, UnknownWordError
-from predictor.vocabulary import Vocabulary, closest, default_vocabulary
+from predictor.vocabulary import MotionSpec, Vocabulary, closest, default_vocabulary
 
 __all__ = ["STOPWORDS", "SYNONYMS", "Command"]
 
@@ -147,13 +147,19 @@ def _suggest(word: str, vocab: Vocabulary) -> list[str]:
     return out[:3]
 
 
-def _parse(text: str, vocab: Vocabulary) -> Command:
+def _tokens(text: str) -> list[str]:
+    """The command's words, lower case, without punctuation and stop words."""
     cleaned = re.sub(r"[^a-z0-9\- ]+", " ", text.lower())
     tokens = [t for t in cleaned.split() if t.strip("-") and t not in STOPWORDS]
     if not tokens:
         raise AmbiguousCommandError(
             f"command {text!r} is empty; say a motion and an object, e.g. 'pull open drawer'"
         )
+    return tokens
+
+
+def _phrases_in(tokens: list[str], text: str, vocab: Vocabulary) -> list[tuple[str, str]]:
+    """(kind, name) of each phrase, longest first from the left; particles as ``"particle"``."""
     table = _phrases(vocab)
     found: list[tuple[str, str]] = []
     i = 0
@@ -171,45 +177,44 @@ def _parse(text: str, vocab: Vocabulary) -> Command:
                 i += 1
                 continue
             raise UnknownWordError(word, _suggest(word, vocab), text=text)
-    motions = list(dict.fromkeys(v for k, v in found if k == "motion"))
-    actions = list(dict.fromkeys(v for k, v in found if k == "action"))
-    objects = list(dict.fromkeys(v for k, v in found if k == "object"))
-    particles = [v for k, v in found if k == "particle"]
+    return found
 
-    if particles:  # "turn the tap on" -> turn-on
-        if len(particles) == 1 and (motions == ["turn"] or (not motions and actions == ["turn"])):
-            target = f"turn-{particles[0]}"
-            if target in vocab:
-                motions = [target]
-                actions = [a for a in actions if a != "turn"]
-            else:
-                raise UnknownWordError(particles[0], [], text=text)
-        else:
-            raise UnknownWordError(
-                particles[0],
-                [m for m in vocab.motion_names if m.endswith(particles[0])],
-                text=text,
-                hint=" (on/off only follow 'turn' or 'switch')",
-            )
-    if len(motions) > 1:
-        raise AmbiguousCommandError(f"command {text!r} names several motions {motions}; keep one")
-    if len(objects) > 1:
-        raise AmbiguousCommandError(f"command {text!r} names several objects {objects}; keep one")
-    if len(actions) > 1:
-        raise AmbiguousCommandError(f"command {text!r} names several actions {actions}; keep one")
-    if not objects:
-        if motions:
-            listed = vocab.motion(motions[0]).objects
-        elif actions:
-            specs = vocab.motions_for_action(actions[0])
-            listed = tuple(dict.fromkeys(o for spec in specs for o in spec.objects))
-        else:
-            listed = vocab.objects
-        raise AmbiguousCommandError(
-            f"command {text!r} names no object; add one of {', '.join(listed)}"
-        )
-    obj = objects[0]
 
+def _with_particles(
+    particles: list[str], motions: list[str], actions: list[str], text: str, vocab: Vocabulary
+) -> tuple[list[str], list[str]]:
+    """Motions and actions once "on" / "off" joined "turn": "turn the tap on" -> turn-on."""
+    if len(particles) == 1 and (motions == ["turn"] or (not motions and actions == ["turn"])):
+        target = f"turn-{particles[0]}"
+        if target in vocab:
+            return [target], [a for a in actions if a != "turn"]
+        raise UnknownWordError(particles[0], [], text=text)
+    raise UnknownWordError(
+        particles[0],
+        [m for m in vocab.motion_names if m.endswith(particles[0])],
+        text=text,
+        hint=" (on/off only follow 'turn' or 'switch')",
+    )
+
+
+def _no_object(motions: list[str], actions: list[str], text: str, vocab: Vocabulary) -> Exception:
+    """The error for a command without an object, listing the objects that would fit."""
+    if motions:
+        listed = vocab.motion(motions[0]).objects
+    elif actions:
+        specs = vocab.motions_for_action(actions[0])
+        listed = tuple(dict.fromkeys(o for spec in specs for o in spec.objects))
+    else:
+        listed = vocab.objects
+    return AmbiguousCommandError(
+        f"command {text!r} names no object; add one of {', '.join(listed)}"
+    )
+
+
+def _motion_spec(
+    motions: list[str], actions: list[str], obj: str, text: str, vocab: Vocabulary
+) -> MotionSpec:
+    """The motion named, or the one motion of the action named that lists ``obj``."""
     if motions:
         spec = vocab.motion(motions[0])
         if actions and actions[0] != spec.action:
@@ -217,25 +222,44 @@ def _parse(text: str, vocab: Vocabulary) -> Command:
                 f"command {text!r}: action {actions[0]!r} contradicts motion {spec.name!r} "
                 f"(whose action is {spec.action!r}); drop one of them"
             )
-    elif actions:
+        return spec
+    if actions:
         candidates = vocab.motions_for_action(actions[0])
         if len(candidates) == 1:
-            spec = candidates[0]
-        else:
-            listing = [s for s in candidates if obj in s.objects]
-            if len(listing) != 1:
-                options = "; ".join(f"{s.name} ({', '.join(s.objects)})" for s in candidates)
-                why = "none" if not listing else "several"
-                raise AmbiguousCommandError(
-                    f"command {text!r}: {why} of the motions of action {actions[0]!r} list "
-                    f"{obj!r}; say the motion, one of: {options}"
-                )
-            spec = listing[0]
-    else:
-        raise AmbiguousCommandError(
-            f"command {text!r} names no action or motion; start with one of "
-            f"{', '.join(vocab.motion_names)}"
-        )
+            return candidates[0]
+        listing = [s for s in candidates if obj in s.objects]
+        if len(listing) != 1:
+            options = "; ".join(f"{s.name} ({', '.join(s.objects)})" for s in candidates)
+            why = "none" if not listing else "several"
+            raise AmbiguousCommandError(
+                f"command {text!r}: {why} of the motions of action {actions[0]!r} list "
+                f"{obj!r}; say the motion, one of: {options}"
+            )
+        return listing[0]
+    raise AmbiguousCommandError(
+        f"command {text!r} names no action or motion; start with one of "
+        f"{', '.join(vocab.motion_names)}"
+    )
+
+
+def _parse(text: str, vocab: Vocabulary) -> Command:
+    found = _phrases_in(_tokens(text), text, vocab)
+    motions = list(dict.fromkeys(v for k, v in found if k == "motion"))
+    actions = list(dict.fromkeys(v for k, v in found if k == "action"))
+    objects = list(dict.fromkeys(v for k, v in found if k == "object"))
+    particles = [v for k, v in found if k == "particle"]
+    if particles:  # "turn the tap on" -> turn-on
+        motions, actions = _with_particles(particles, motions, actions, text, vocab)
+    if len(motions) > 1:
+        raise AmbiguousCommandError(f"command {text!r} names several motions {motions}; keep one")
+    if len(objects) > 1:
+        raise AmbiguousCommandError(f"command {text!r} names several objects {objects}; keep one")
+    if len(actions) > 1:
+        raise AmbiguousCommandError(f"command {text!r} names several actions {actions}; keep one")
+    if not objects:
+        raise _no_object(motions, actions, text, vocab)
+    obj = objects[0]
+    spec = _motion_spec(motions, actions, obj, text, vocab)
     if obj not in spec.objects:
         logger.warning(
             "command %r: object %r is not listed for motion %r in the vocabulary (%s); "

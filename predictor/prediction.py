@@ -142,67 +142,13 @@ class Prediction:
     source: str = "unknown"
 
     def __post_init__(self) -> None:
-        traj = _array(self.trajectory, "trajectory")
-        if traj.shape != (TRAJECTORY_POINTS, 3):
-            raise InvalidPredictionError(
-                f"trajectory must have shape (31, 3) [m], got {traj.shape}; a prediction holds "
-                "the 31 points after the start point"
-            )
-        if not np.all(np.isfinite(traj)):
-            bad = np.argwhere(~np.isfinite(traj))[:, 0]
-            raise InvalidPredictionError(
-                f"trajectory holds NaN or inf at point(s) {sorted(set(bad.tolist()))}"
-            )
-        extent = float(np.abs(traj).max())
-        if extent > MAX_TRAJECTORY_EXTENT:
-            row = int(np.argmax(np.abs(traj).max(axis=1)))
-            raise InvalidPredictionError(
-                f"trajectory[{row}] = {traj[row].tolist()} lies {extent:.3g} m from the start;"
-                f" a trajectory is in metres and spans about a metre (cap"
-                f" {MAX_TRAJECTORY_EXTENT:g} m): check its units"
-            )
-        offset = float(np.linalg.norm(traj[0]))
-        if offset > START_TOLERANCE:
-            raise InvalidPredictionError(
-                f"trajectory[0] = {traj[0].tolist()} is {offset * 1000:.1f} mm from 0 (more than "
-                "1 mm); subtract the first point: trajectory - trajectory[0]"
-            )
-        traj.setflags(write=False)
-        object.__setattr__(self, "trajectory", traj)
-
+        object.__setattr__(self, "trajectory", self._checked_trajectory())
         if not isinstance(self.command, Command):
             raise InvalidPredictionError(
                 f"command must be a Command, got {self.command!r}; use Command.parse(text)"
             )
         if self.heatmap is not None:
-            cap = max_heatmap_pixels()
-            size = getattr(self.heatmap, "size", None)
-            if isinstance(size, (int, np.integer)) and size > cap:
-                raise InvalidPredictionError(
-                    f"heatmap has {int(size):,} cells (shape {np.shape(self.heatmap)}), more than"
-                    f" the cap of {cap:,}; downsample it, or raise IRMT_MAX_HEATMAP_PIXELS"
-                )
-            if isinstance(self.heatmap, (list, tuple)):
-                _checked_list(self.heatmap, "heatmap", 2, None, cap)
-            heat = _array(self.heatmap, "heatmap")
-            if heat.ndim != 2 or min(heat.shape) < 1:
-                raise InvalidPredictionError(
-                    f"heatmap must be a non-empty 2-D (H, W) array, got shape {heat.shape}"
-                )
-            if not np.all(np.isfinite(heat)):
-                raise InvalidPredictionError("heatmap holds NaN or inf")
-            if heat.min() < 0:
-                raise InvalidPredictionError(
-                    f"heatmap has negative values (min {heat.min():.3g}); a region heatmap is "
-                    ">= 0 (clip or apply a softmax/sigmoid first)"
-                )
-            if not heat.any():
-                raise EmptyHeatmapError(
-                    f"heatmap of shape {heat.shape} is all zero, so it marks no interaction "
-                    "region; check the model output (or pass heatmap=None)"
-                )
-            heat.setflags(write=False)
-            object.__setattr__(self, "heatmap", heat)
+            object.__setattr__(self, "heatmap", self._checked_heatmap())
         if self.crop_box is not None:
             if self.heatmap is None:
                 raise InvalidPredictionError("crop_box given without a heatmap; drop one or both")
@@ -232,6 +178,67 @@ class Prediction:
             raise InvalidPredictionError(f"source must be a string, got {self.source!r}")
         if len(self.source) > 10 * _TEXT_LIMIT:
             object.__setattr__(self, "source", self.source[: 10 * _TEXT_LIMIT])
+
+    def _checked_trajectory(self) -> np.ndarray:
+        """The trajectory as a read-only (31, 3) float array [m] starting at 0, or raise."""
+        traj = _array(self.trajectory, "trajectory")
+        if traj.shape != (TRAJECTORY_POINTS, 3):
+            raise InvalidPredictionError(
+                f"trajectory must have shape (31, 3) [m], got {traj.shape}; a prediction holds "
+                "the 31 points after the start point"
+            )
+        if not np.all(np.isfinite(traj)):
+            bad = np.argwhere(~np.isfinite(traj))[:, 0]
+            raise InvalidPredictionError(
+                f"trajectory holds NaN or inf at point(s) {sorted(set(bad.tolist()))}"
+            )
+        extent = float(np.abs(traj).max())
+        if extent > MAX_TRAJECTORY_EXTENT:
+            row = int(np.argmax(np.abs(traj).max(axis=1)))
+            raise InvalidPredictionError(
+                f"trajectory[{row}] = {traj[row].tolist()} lies {extent:.3g} m from the start;"
+                f" a trajectory is in metres and spans about a metre (cap"
+                f" {MAX_TRAJECTORY_EXTENT:g} m): check its units"
+            )
+        offset = float(np.linalg.norm(traj[0]))
+        if offset > START_TOLERANCE:
+            raise InvalidPredictionError(
+                f"trajectory[0] = {traj[0].tolist()} is {offset * 1000:.1f} mm from 0 (more than "
+                "1 mm); subtract the first point: trajectory - trajectory[0]"
+            )
+        traj.setflags(write=False)
+        return traj
+
+    def _checked_heatmap(self) -> np.ndarray:
+        """The heatmap as a read-only non-empty (H, W) array >= 0 with a region, or raise."""
+        cap = max_heatmap_pixels()
+        size = getattr(self.heatmap, "size", None)
+        if isinstance(size, (int, np.integer)) and size > cap:
+            raise InvalidPredictionError(
+                f"heatmap has {int(size):,} cells (shape {np.shape(self.heatmap)}), more than"
+                f" the cap of {cap:,}; downsample it, or raise IRMT_MAX_HEATMAP_PIXELS"
+            )
+        if isinstance(self.heatmap, (list, tuple)):
+            _checked_list(self.heatmap, "heatmap", 2, None, cap)
+        heat = _array(self.heatmap, "heatmap")
+        if heat.ndim != 2 or min(heat.shape) < 1:
+            raise InvalidPredictionError(
+                f"heatmap must be a non-empty 2-D (H, W) array, got shape {heat.shape}"
+            )
+        if not np.all(np.isfinite(heat)):
+            raise InvalidPredictionError("heatmap holds NaN or inf")
+        if heat.min() < 0:
+            raise InvalidPredictionError(
+                f"heatmap has negative values (min {heat.min():.3g}); a region heatmap is "
+                ">= 0 (clip or apply a softmax/sigmoid first)"
+            )
+        if not heat.any():
+            raise EmptyHeatmapError(
+                f"heatmap of shape {heat.shape} is all zero, so it marks no interaction "
+                "region; check the model output (or pass heatmap=None)"
+            )
+        heat.setflags(write=False)
+        return heat
 
     # --- derived -----------------------------------------------------------------------------
 

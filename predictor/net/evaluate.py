@@ -239,6 +239,120 @@ def _mean_scores(rows: list[tuple[float, float, float]]) -> RegionScores:
     return RegionScores(*means, count=int(np.isfinite(arr).all(axis=1).sum()))
 
 
+@dataclass(frozen=True)
+class _Batch:
+    """One forward pass over a chunk of samples: the positive images, which samples have
+    labels the model knows, the eq. 4 heatmaps by variant, the trajectories (N, 31, 3) [m]
+    and the classification counts."""
+
+    images: list[np.ndarray]
+    known: torch.Tensor
+    motion: torch.Tensor
+    heat: dict[Variant, torch.Tensor]
+    traj: np.ndarray
+    classified: int
+    correct_obj: int
+    correct_act: int
+
+
+def _forward(
+    model: IRMTNet, labels: Labels, root: Path, chunk: list[ds.Sample], variants: Sequence[Variant]
+) -> _Batch:
+    size = model.config.image_size
+    images = [ds.load_positive(root, s) for s in chunk]
+    x = torch.stack([to_tensor_image(img, size) for img in images])
+    action = torch.tensor([_lookup(labels.actions, s.action) for s in chunk])
+    obj = torch.tensor([_lookup(labels.objects, s.object) for s in chunk])
+    motion = torch.tensor([_lookup(labels.motions, s.motion) for s in chunk])
+    with torch.no_grad():
+        o_p = model.features(x)
+        out = model.static_from_features(o_p)
+    known = (action >= 0) & (obj >= 0)
+    classified = int(known.sum())
+    correct_obj = int(((out.y_o.argmax(1) == obj) & known).sum())
+    correct_act = int(((out.y_v.argmax(1) == action) & known).sum())
+    heat = {
+        v: heatmap_from_features(model, o_p, action.clamp_min(0), obj.clamp_min(0), v)
+        for v in variants
+    }
+    with torch.no_grad():
+        traj = model.trajectory(out.h, motion.clamp_min(0)).double().numpy()
+    return _Batch(images, known, motion, heat, traj, classified, correct_obj, correct_act)
+
+
+def _score_region(
+    root: Path,
+    s: ds.Sample,
+    i: int,
+    batch: _Batch,
+    variants: Sequence[Variant],
+    protocol: str,
+    region_rows: dict[str, list[tuple[float, float, float]]],
+) -> None:
+    """Center bias and each variant on sample ``i`` of the batch, when it has a ground truth."""
+    hw = batch.images[i].shape[:2]
+    gt = ds.load_heatmap(root, s) if s.heatmap is not None else None
+    fix = _fixations(root, s, gt, hw)
+    if gt is None and fix is None:
+        return
+    cb = (
+        metrics.resize_bilinear(metrics.hotspots_center_bias(), hw)
+        if protocol == "hotspots"
+        else metrics.center_bias(hw)
+    )
+    region_rows[CENTER_BIAS].append(_region_scores(cb, gt, fix, protocol))
+    for v in variants:
+        if not batch.known[i]:
+            continue
+        pred = resize_heatmap(batch.heat[v][i : i + 1], hw)[0].double().numpy()
+        region_rows[METHOD_NAMES[v]].append(_region_scores(pred, gt, fix, protocol))
+
+
+def _score_trajectory(
+    root: Path,
+    s: ds.Sample,
+    i: int,
+    batch: _Batch,
+    means: dict[str, np.ndarray],
+    overall: np.ndarray | None,
+    traj_rows: dict[str, list[tuple[str, float, float]]],
+) -> None:
+    """RMS_t and RMS_p of the network (and of the mean baseline) on sample ``i``."""
+    truth = ds.load_trajectory(root, s)
+    if batch.motion[i] >= 0:
+        p = batch.traj[i] - batch.traj[i, 0]
+        traj_rows[NET].append((s.motion, metrics.rms_t(p, truth), metrics.rms_p(p, truth)))
+    if means:
+        base = means.get(s.motion, overall)
+        traj_rows[MEAN_BASELINE].append(
+            (s.motion, metrics.rms_t(base, truth), metrics.rms_p(base, truth))
+        )
+
+
+def _trajectory_tables(
+    traj_rows: dict[str, list[tuple[str, float, float]]], labels: Labels
+) -> tuple[dict[str, TrajectoryScores], dict[str, dict[str, float]], dict[str, int]]:
+    """Means by method, RMS_p by motion and method (Table V), samples by motion."""
+    trajectory: dict[str, TrajectoryScores] = {}
+    per_motion: dict[str, dict[str, float]] = {}
+    counts: dict[str, int] = {}
+    for name, rows in traj_rows.items():
+        if not rows:
+            continue
+        trajectory[name] = TrajectoryScores(
+            rms_t=float(np.mean([r[1] for r in rows])),
+            rms_p=float(np.mean([r[2] for r in rows])),
+            count=len(rows),
+        )
+        for m in sorted({r[0] for r in rows}, key=_motion_order(labels)):
+            vals = [r[2] for r in rows if r[0] == m]
+            per_motion.setdefault(m, {})[name] = float(np.mean(vals))
+            if name == NET:
+                counts[m] = len(vals)
+    per_motion = dict(sorted(per_motion.items(), key=lambda kv: _motion_order(labels)(kv[0])))
+    return trajectory, per_motion, counts
+
+
 def evaluate(
     model: IRMTNet,
     labels: Labels,
@@ -271,7 +385,6 @@ def evaluate(
         raise NetError(f"{root} split {split!r} has no sample with a positive image to score")
     means = per_motion_mean_trajectories(root, reference_split) if reference_split else {}
     overall = np.mean(list(means.values()), axis=0) if means else None
-    size = model.config.image_size
     region_rows: dict[str, list[tuple[float, float, float]]] = {CENTER_BIAS: []}
     region_rows.update({METHOD_NAMES[v]: [] for v in variants})
     traj_rows: dict[str, list[tuple[str, float, float]]] = {NET: []}
@@ -283,73 +396,19 @@ def evaluate(
     try:
         for start in range(0, len(samples), batch_size):
             chunk = samples[start : start + batch_size]
-            images = [ds.load_positive(root, s) for s in chunk]
-            x = torch.stack([to_tensor_image(img, size) for img in images])
-            action = torch.tensor([_lookup(labels.actions, s.action) for s in chunk])
-            obj = torch.tensor([_lookup(labels.objects, s.object) for s in chunk])
-            motion = torch.tensor([_lookup(labels.motions, s.motion) for s in chunk])
-            with torch.no_grad():
-                o_p = model.features(x)
-                out = model.static_from_features(o_p)
-            known = (action >= 0) & (obj >= 0)
-            classified += int(known.sum())
-            correct_obj += int(((out.y_o.argmax(1) == obj) & known).sum())
-            correct_act += int(((out.y_v.argmax(1) == action) & known).sum())
-            heat = {
-                v: heatmap_from_features(model, o_p, action.clamp_min(0), obj.clamp_min(0), v)
-                for v in variants
-            }
-            with torch.no_grad():
-                traj = model.trajectory(out.h, motion.clamp_min(0)).double().numpy()
+            batch = _forward(model, labels, root, chunk, variants)
+            classified += batch.classified
+            correct_obj += batch.correct_obj
+            correct_act += batch.correct_act
             for i, s in enumerate(chunk):
-                hw = images[i].shape[:2]
-                gt = ds.load_heatmap(root, s) if s.heatmap is not None else None
-                fix = _fixations(root, s, gt, hw)
-                if gt is not None or fix is not None:
-                    cb = (
-                        metrics.resize_bilinear(metrics.hotspots_center_bias(), hw)
-                        if protocol == "hotspots"
-                        else metrics.center_bias(hw)
-                    )
-                    region_rows[CENTER_BIAS].append(_region_scores(cb, gt, fix, protocol))
-                    for v in variants:
-                        if not known[i]:
-                            continue
-                        pred = resize_heatmap(heat[v][i : i + 1], hw)[0].double().numpy()
-                        region_rows[METHOD_NAMES[v]].append(_region_scores(pred, gt, fix, protocol))
+                _score_region(root, s, i, batch, variants, protocol, region_rows)
                 if s.trajectory is None:
                     continue
-                truth = ds.load_trajectory(root, s)
-                if motion[i] >= 0:
-                    p = traj[i] - traj[i, 0]
-                    traj_rows[NET].append(
-                        (s.motion, metrics.rms_t(p, truth), metrics.rms_p(p, truth))
-                    )
-                if means:
-                    base = means.get(s.motion, overall)
-                    traj_rows[MEAN_BASELINE].append(
-                        (s.motion, metrics.rms_t(base, truth), metrics.rms_p(base, truth))
-                    )
+                _score_trajectory(root, s, i, batch, means, overall, traj_rows)
     finally:
         model.train(was_training)
     region = {name: _mean_scores(rows) for name, rows in region_rows.items()}
-    trajectory: dict[str, TrajectoryScores] = {}
-    per_motion: dict[str, dict[str, float]] = {}
-    counts: dict[str, int] = {}
-    for name, rows in traj_rows.items():
-        if not rows:
-            continue
-        trajectory[name] = TrajectoryScores(
-            rms_t=float(np.mean([r[1] for r in rows])),
-            rms_p=float(np.mean([r[2] for r in rows])),
-            count=len(rows),
-        )
-        for m in sorted({r[0] for r in rows}, key=_motion_order(labels)):
-            vals = [r[2] for r in rows if r[0] == m]
-            per_motion.setdefault(m, {})[name] = float(np.mean(vals))
-            if name == NET:
-                counts[m] = len(vals)
-    per_motion = dict(sorted(per_motion.items(), key=lambda kv: _motion_order(labels)(kv[0])))
+    trajectory, per_motion, counts = _trajectory_tables(traj_rows, labels)
     return Evaluation(
         split=split,
         protocol=protocol,

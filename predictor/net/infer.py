@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 import torch
+from PIL import Image
 from torch.nn import functional as F
 
 from predictor.atomic import atomic_write
@@ -26,7 +27,7 @@ from predictor.net.data import Labels, to_tensor_image
 from predictor.net.heatmap import Variant, heatmap_from_features
 from predictor.net.model import IRMTNet, NetError
 from predictor.prediction import Prediction
-from predictor.region import CropBox, crop_image
+from predictor.region import CropBox, crop_image, region_centre
 
 __all__ = ["Predictor", "overlay_heatmap", "save_overlay"]
 
@@ -187,10 +188,6 @@ def save_overlay(
 ) -> Path:
     """Write a PNG of the prediction's heatmap over the image (the crop region only when the
     prediction has a crop box), atomically.  A white cross marks the region centre."""
-    from PIL import Image
-
-    from predictor.region import region_centre
-
     rgb = np.asarray(image, dtype=np.uint8)
     if prediction.heatmap is None:
         raise NetError("this prediction has no heatmap to draw")

@@ -26,6 +26,7 @@ is the softmax inside the cross entropy).
 from __future__ import annotations
 
 import logging
+import math
 from dataclasses import asdict, dataclass, fields, replace
 from pathlib import Path
 from typing import Any
@@ -77,12 +78,10 @@ class ConfigError(NetError):
 def check_setting_types(cls: type, data: dict[str, Any], section: str) -> None:
     """Refuse a value of ``data`` whose type is not that of the field's default in dataclass
     ``cls``: ``epochs = "3"``, ``seed = "abc"``, ``lr = nan``, ``cache = "no"``, ``betas = 5``
-    (before the comparisons of ``__post_init__`` raised TypeError, or the value went through).
+    (on which the comparisons of ``__post_init__`` would raise TypeError, or pass).
 
     Raises :class:`ConfigError` naming ``section.key``, the value and the type expected.
     """
-    import math
-
     defaults = {f.name: f.default for f in fields(cls)}
     for key, value in data.items():
         default = defaults.get(key)

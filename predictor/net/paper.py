@@ -137,15 +137,8 @@ def _tick(flag: bool) -> str:
     return "✓" if flag else "✗"
 
 
-def paper_tables(runs: Sequence[Evaluation]) -> list[Table]:
-    """Tables II, III, V, VI as (title, header, rows) of strings (see the module docstring)."""
-    if not runs:
-        return []
-    full = next((ev for ev in runs if _is_full(ev)), None)
-    lstm = next((ev for ev in runs if run_flags(ev)["head"] == "lstm"), None)
-    first = runs[0]
-    tables: list[Table] = []
-    # Table II
+def _table_ii(first: Evaluation, full: Evaluation | None) -> Table:
+    """Table II: the interaction region scores of the full run beside the paper's."""
     ours: dict[str, Any] = {CENTER_BIAS: first.region.get(CENTER_BIAS)}
     if full is not None:
         for v in ("v", "v+c"):
@@ -157,14 +150,15 @@ def paper_tables(runs: Sequence[Evaluation]) -> list[Table]:
             [_DASH] * 4 if s is None else [_f(s.kld, 3), _f(s.sim, 3), _f(s.auc_j, 3), str(s.count)]
         )
         rows.append([name, *got, f"{paper[0]:.3f}", f"{paper[1]:.3f}", f"{paper[2]:.3f}"])
-    tables.append(
-        (
-            f"Table II — interaction region ({first.split} split, {first.protocol} protocol)",
-            ["method", "KLD ↓", "SIM ↑", "AUC-J ↑", "n", "paper KLD", "paper SIM", "paper AUC-J"],
-            rows,
-        )
+    return (
+        f"Table II — interaction region ({first.split} split, {first.protocol} protocol)",
+        ["method", "KLD ↓", "SIM ↑", "AUC-J ↑", "n", "paper KLD", "paper SIM", "paper AUC-J"],
+        rows,
     )
-    # Table III
+
+
+def _table_iii(first: Evaluation, full: Evaluation | None, lstm: Evaluation | None) -> Table:
+    """Table III: trajectory errors of the LSTM and MLP heads and of the mean baseline."""
     rows = []
     for name, ev in ((LSTM, lstm), (NET, full)):
         s = None if ev is None else ev.trajectory.get(NET)
@@ -185,21 +179,22 @@ def paper_tables(runs: Sequence[Evaluation]) -> list[Table]:
                 _DASH,
             ]
         )
-    tables.append(
-        (
-            f"Table III — trajectory ({first.split} split)",
-            [
-                "method",
-                "Avg. RMS_t (cm)",
-                "Avg. RMS_p (cm)",
-                "n",
-                "paper RMS_t",
-                "paper RMS_p",
-            ],
-            rows,
-        )
+    return (
+        f"Table III — trajectory ({first.split} split)",
+        [
+            "method",
+            "Avg. RMS_t (cm)",
+            "Avg. RMS_p (cm)",
+            "n",
+            "paper RMS_t",
+            "paper RMS_p",
+        ],
+        rows,
     )
-    # Table V
+
+
+def _table_v(full: Evaluation | None) -> Table:
+    """Table V: the full run's RMS_p by motion."""
     rows = []
     per = {} if full is None else full.per_motion
     counts = {} if full is None else full.motion_counts
@@ -213,14 +208,15 @@ def paper_tables(runs: Sequence[Evaluation]) -> list[Table]:
                 f"{paper:.2f}",
             ]
         )
-    tables.append(
-        (
-            "Table V — avg. RMS_p (cm) of IRMT-Net per motion",
-            ["motion", "Avg. RMS_p (cm)", "n", "paper"],
-            rows,
-        )
+    return (
+        "Table V — avg. RMS_p (cm) of IRMT-Net per motion",
+        ["motion", "Avg. RMS_p (cm)", "n", "paper"],
+        rows,
     )
-    # Table VI
+
+
+def _table_vi(runs: Sequence[Evaluation]) -> Table:
+    """Table VI: the region scores of every MLP-head run, by its ablation flags."""
     rows = []
     variants = [v for v in ("v+c", "c", "v") if any(METHOD_NAMES[v] in ev.region for ev in runs)]
     for v in variants:
@@ -243,22 +239,34 @@ def paper_tables(runs: Sequence[Evaluation]) -> list[Table]:
                     *([_DASH] * 3 if paper is None else [f"{x:.3f}" for x in paper]),
                 ]
             )
-    tables.append(
-        (
-            "Table VI — ablation study",
-            [
-                "gradient",
-                "video branch",
-                "margin loss",
-                "object loss",
-                "KLD ↓",
-                "SIM ↑",
-                "AUC-J ↑",
-                "paper KLD",
-                "paper SIM",
-                "paper AUC-J",
-            ],
-            rows,
-        )
+    return (
+        "Table VI — ablation study",
+        [
+            "gradient",
+            "video branch",
+            "margin loss",
+            "object loss",
+            "KLD ↓",
+            "SIM ↑",
+            "AUC-J ↑",
+            "paper KLD",
+            "paper SIM",
+            "paper AUC-J",
+        ],
+        rows,
     )
-    return tables
+
+
+def paper_tables(runs: Sequence[Evaluation]) -> list[Table]:
+    """Tables II, III, V, VI as (title, header, rows) of strings (see the module docstring)."""
+    if not runs:
+        return []
+    full = next((ev for ev in runs if _is_full(ev)), None)
+    lstm = next((ev for ev in runs if run_flags(ev)["head"] == "lstm"), None)
+    first = runs[0]
+    return [
+        _table_ii(first, full),
+        _table_iii(first, full, lstm),
+        _table_v(full),
+        _table_vi(runs),
+    ]
