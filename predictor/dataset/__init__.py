@@ -40,6 +40,7 @@ from predictor.dataset.arrays import (
     load_trajectory,
     verify_dataset,
 )
+from predictor.dataset.create import create_dataset
 from predictor.dataset.reading import load_info, load_samples
 from predictor.dataset.schema import (
     DATASET_FILE,
@@ -53,7 +54,7 @@ from predictor.dataset.schema import (
     DatasetInfo,
     Sample,
 )
-from predictor.dataset.writing import DatasetWriter, append_sample, create_dataset
+from predictor.dataset.writing import DatasetWriter, append_sample
 from predictor.errors import (
     DatasetError,
     DatasetFormatError,
