@@ -15,10 +15,12 @@ OBLIQUE = 0.35  # oblique projection: +x (away from the robot) recedes up-right 
 
 
 def jitter(rng: np.random.Generator, base: Sequence[int], amount: int = 22) -> tuple[int, ...]:
+    """The colour ``base`` with each channel moved by a draw in [-amount, amount]."""
     return tuple(int(np.clip(c + rng.integers(-amount, amount + 1), 0, 255)) for c in base)
 
 
 def shade(color: Sequence[int], f: float) -> tuple[int, ...]:
+    """The colour scaled by ``f`` (darker below 1), clipped to 0..255."""
     return tuple(int(np.clip(c * f, 0, 255)) for c in color)
 
 

@@ -18,11 +18,13 @@ PROGRESS = 10 * PHASE**3 - 15 * PHASE**4 + 6 * PHASE**5  # minimum-jerk progress
 
 
 def linear(d: Sequence[float]) -> np.ndarray:
+    """A straight move by ``d`` [m]."""
     return PROGRESS[:, None] * np.asarray(d, dtype=np.float64)[None, :]
 
 
 def arc(start_from_centre: Sequence[float], axis: Sequence[float], angle: float) -> np.ndarray:
-    """The start point rotated about ``axis`` (through the centre) by ``angle * S``, re-based."""
+    """The start point rotated about ``axis`` (through the centre) by ``angle * PROGRESS``,
+    re-based to start at 0."""
     v = np.asarray(start_from_centre, dtype=np.float64)
     a = np.asarray(axis, dtype=np.float64)
     a = a / np.linalg.norm(a)
@@ -38,6 +40,7 @@ def strokes(d: Sequence[float], cycles: int) -> np.ndarray:
 
 
 def hop(end: Sequence[float], height: float) -> np.ndarray:
+    """A move to ``end`` [m] lifted by up to ``height`` [m] half-way."""
     j = linear(end)
     j[:, 2] += height * np.sin(np.pi * PROGRESS)
     return j
