@@ -10,7 +10,7 @@ import pytest
 from typer.testing import CliRunner
 
 from irmt.cli import app
-from irmt.viz._synthetic import synthetic_plan
+from irmt.viz.synthetic import synthetic_plan
 from irmt.viz.live import port_is_free, start_viewer
 from robots import load_robot
 

@@ -7,7 +7,7 @@ import pytest
 from PIL import Image
 
 from irmt.viz import PlanInputError, write_plan_outputs
-from irmt.viz._synthetic import synthetic_plan
+from irmt.viz.synthetic import synthetic_plan
 from irmt.viz.plots import plot_heatmap, plot_joints, plot_plan, plot_waypoints
 from predictor.region import region_box, region_centre
 from robots import load_robot

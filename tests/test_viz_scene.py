@@ -13,7 +13,7 @@ import pytest
 import umsgpack
 
 from irmt.viz import PlanInputError, PlanRobotError
-from irmt.viz._synthetic import synthetic_plan
+from irmt.viz.synthetic import synthetic_plan
 from irmt.viz.animation import animation_duration, plan_animation
 from irmt.viz.compare import add_plans, lane_offsets, plan_caption
 from irmt.viz.meshes import cluster_vertices

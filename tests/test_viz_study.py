@@ -15,7 +15,7 @@ from typer.testing import CliRunner
 
 from irmt.cli import app
 from irmt.reach import COLUMNS, StudyGrid, read_results, study
-from irmt.viz._synthetic import synthetic_plan
+from irmt.viz.synthetic import synthetic_plan
 from irmt.viz.planio import ViewRobot
 from irmt.viz.static import recording_visualizer
 from irmt.viz.study import (

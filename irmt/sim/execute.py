@@ -47,7 +47,9 @@ from irmt.sim.model import (
 )
 from irmt.sim.phases import PHASES, plan_phases, reference
 from irmt.sim.result import SimResult
-from irmt.sim.tasks import measure_task
+from irmt.sim.tasks import RULES, measure_task, task_rule_for
+from retarget.objects import Fixture, FixtureError, build_fixture
+from retarget.planfile.reader import PlanFile, PlanFileError
 
 __all__ = ["BINDING_ERROR", "load_fixture", "retreat_path", "simulate"]
 
@@ -60,8 +62,6 @@ CONTACT_EVERY = 2  # steps between contact checks (500 Hz; the controller runs e
 
 def load_fixture(plan: Mapping[str, Any]) -> Any:
     """The plan's fixture: its ``fixture`` entry, else one built from its command and start."""
-    from retarget.objects import Fixture, FixtureError, build_fixture
-
     _check_fields(plan)
     try:
         if plan.get("fixture"):
@@ -85,17 +85,14 @@ def load_fixture(plan: Mapping[str, Any]) -> Any:
 
 
 def _check_fields(plan: Mapping[str, Any]) -> None:
-    """The fields the simulator reads, by path, before any model is built: the viewer's checks
-    (schema, types, finite numbers, times that do not decrease, q rows as wide as the joint
-    names), then the command, the waypoints and the phases."""
-    from irmt.viz.errors import PlanInputError
-    from irmt.viz.planio import read_plan
-
+    """The fields the simulator reads, by path, before any model is built: the plan file's
+    checks (schema, types, finite numbers, times that do not decrease, q rows as wide as the
+    joint names), then the command, the waypoints and the phases."""
     if not isinstance(plan, Mapping) or "joint_names" not in plan:
         raise SimInputError("not a plan.json (no joint_names); give the file `irmt plan` wrote")
     try:
-        read_plan(plan, origin="plan")
-    except PlanInputError as exc:
+        PlanFile.from_json(plan, origin="plan")
+    except PlanFileError as exc:
         raise SimInputError(str(exc).removeprefix("plan: ")) from None
     if not isinstance(plan.get("success"), bool):
         raise SimInputError(
@@ -571,8 +568,6 @@ def _finish(
     if outcome is not None:
         summary.update(outcome.to_json())
     else:
-        from irmt.sim.tasks import RULES, task_rule_for
-
         rule = task_rule_for(fx, str((plan.get("command") or {}).get("motion", "")))
         summary.update(
             {

@@ -15,6 +15,8 @@ import os
 from collections.abc import Sequence
 from pathlib import Path
 
+import trimesh
+
 from irmt.sim.errors import MeshCompileError
 
 __all__ = ["MUJOCO_MESH_FORMATS", "cache_dir", "mujoco_mesh", "resolve_mesh"]
@@ -78,8 +80,6 @@ def mujoco_mesh(path: Path, link: str) -> Path:
     if out.is_file():
         return out
     try:
-        import trimesh
-
         mesh = trimesh.load(path, force="mesh")
         if len(getattr(mesh, "faces", ())) == 0:
             raise ValueError("no triangles")

@@ -49,6 +49,8 @@ import numpy as np
 
 from irmt.sim.errors import MeshCompileError, SimError, SimInputError, SimUnavailableError
 from irmt.sim.meshes import mujoco_mesh, resolve_mesh
+from retarget.world.obstacles import Obstacle, ObstacleError
+from robots.reference import urdf_sha256
 
 __all__ = [
     "GEOM_ARM",
@@ -380,8 +382,6 @@ def plan_obstacles(plan: Mapping[str, Any]) -> list[Any]:
     """The plan's obstacles (``obstacles``: [] for a plan without), each read as the planner
     reads an obstacle file; a malformed one is refused (SimInputError naming it): simulating
     without an obstacle the plan was checked against would judge another world."""
-    from retarget.world.obstacles import Obstacle, ObstacleError
-
     entries = plan.get("obstacles") or []
     if not isinstance(entries, list):
         raise SimInputError(
@@ -440,8 +440,6 @@ def build_model(plan: Mapping[str, Any], fixture: Any, opts: SimOptions | None =
         raise SimInputError(f"plan's urdf {str(urdf)!r}: no such file; re-plan on this machine")
     sha = plan.get("urdf_sha256")
     if sha:  # an edited URDF would be simulated as if it were the arm planned for
-        from robots.reference import urdf_sha256
-
         got = urdf_sha256(urdf)
         if got != sha:
             raise SimInputError(

@@ -26,6 +26,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from scipy.interpolate import CubicHermiteSpline
 
 from irmt.sim.errors import SimInputError
 
@@ -158,8 +159,6 @@ def _warp(duration: float, ease: float, ease_in: bool, ease_out: bool, dt: float
 
 
 def _hermite(t: np.ndarray, q: np.ndarray, qd: np.ndarray):
-    from scipy.interpolate import CubicHermiteSpline
-
     keep = np.concatenate([[True], np.diff(t) > 1e-9])
     return CubicHermiteSpline(t[keep], q[keep], qd[keep], axis=0)
 

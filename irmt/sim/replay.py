@@ -14,12 +14,16 @@ joint (or the grasped body's height) against time, and the tracking errors again
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from irmt.sim.result import SimResult
+from irmt.viz.gripper import finger_rig
+from irmt.viz.planio import load_plan_robot
+from predictor.atomic import atomic_write_text
 
 __all__ = ["perturbed_fixture", "replay_html", "write_replay"]
 
@@ -76,9 +80,6 @@ def _recorded_phases(t: np.ndarray, phase: list[str]) -> list[dict] | None:
 def _recorded_gripper(result: SimResult, plan: dict, t: np.ndarray):
     """``(view robot, (times [s], closure))`` from the finger openings physics recorded, or
     ``(None, None)``: a trial that held the object by attachment left the fingers open."""
-    from irmt.viz.gripper import finger_rig
-    from irmt.viz.planio import load_plan_robot
-
     grip = result.states.get("gripper")
     if grip is None or len(grip) != len(t):
         return None, None
@@ -94,8 +95,6 @@ def _recorded_gripper(result: SimResult, plan: dict, t: np.ndarray):
 
 def perturbed_fixture(result: SimResult, fixture: Any) -> Any:
     """``fixture`` where physics had it: its pose carried by the trial's perturbation mount."""
-    from dataclasses import replace
-
     mount = np.asarray(result.summary["model"]["mount"], float)
     return replace(fixture, pose=mount @ np.asarray(fixture.pose, float))
 
@@ -232,13 +231,11 @@ def write_replay(
     result: SimResult, fixture: Any, out: str | Path, *, html: bool = True, plots: bool = True
 ) -> list[Path]:
     """Write ``out/sim.html`` and the plots (``sim_object.png``, ``sim_tracking.png``)."""
-    from irmt.viz._io import write_text_atomic
-
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     files = []
     if html:
-        files.append(write_text_atomic(out / "sim.html", replay_html(result, fixture)))
+        files.append(atomic_write_text(out / "sim.html", replay_html(result, fixture)))
     if plots:
         files += _plots(result, fixture, out)
     return files

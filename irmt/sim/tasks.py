@@ -132,8 +132,9 @@ def measure_task(
         joint = fixture.task_joint
         pts = commanded_points(plan)
         if plan.get("start_point") is not None:
-            # The tool point may sit a grasp depth past the feature (retarget.plan.pipeline.grasp_depth):
-            # the motion is measured from the feature itself, where the fixture's joint is 0.
+            # The tool point may sit a grasp depth past the feature
+            # (retarget.plan.pipeline.grasp_depth): the motion is measured from the feature
+            # itself, where the fixture's joint is 0.
             pts = pts - pts[0] + np.asarray(plan["start_point"], float)
         a = fixture.joint_from_grasp(pts[0])
         b = fixture.joint_from_grasp(pts[-1])

@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from irmt.sim.execute import load_fixture, simulate
 from irmt.sim.model import SimOptions
 
 __all__ = [
@@ -68,8 +69,6 @@ def run_trials(
     plan: Mapping[str, Any], trials: int = 3, seed: int = 0, base: SimOptions | None = None
 ) -> list[dict[str, Any]]:
     """Simulate ``plan`` ``trials`` times, perturbed; one summary (sim.json's top level) each."""
-    from irmt.sim.execute import load_fixture, simulate
-
     fixture = load_fixture(plan)
     out = []
     for k in range(trials):

@@ -8,8 +8,9 @@ submodules do: :mod:`~irmt.viz.scene` (one plan into a Meshcat scene),
 page), :mod:`~irmt.viz.compare` (several plans side by side), :mod:`~irmt.viz.live`
 (a live viewer on a free port), :mod:`~irmt.viz.plots` (matplotlib PNGs).
 :mod:`~irmt.viz.gripper` moves the finger links with a phased plan's gripper command.
-:mod:`~irmt.viz.study` shows a reachability study's folder (``irmt reach --out DIR``): each
-robot at home and every run as a sphere at its start point, coloured by outcome.
+:mod:`irmt.reach.view` shows a reachability study's folder (``irmt reach --out DIR``) with
+these parts: each robot at home and every run as a sphere at its start point, coloured by
+outcome.
 """
 
 from __future__ import annotations
@@ -18,8 +19,9 @@ import os
 from pathlib import Path
 from typing import Any
 
-from irmt.viz.errors import PlanInputError, PlanRobotError, VizError
-from irmt.viz.study import StudyInputError
+from irmt.viz.errors import PlanInputError, PlanRobotError, StudyInputError, VizError
+from irmt.viz.planio import load_plan_robot, read_plan
+from irmt.viz.plots import plot_plan
 
 __all__ = [
     "PlanInputError",
@@ -55,8 +57,6 @@ def write_plan_outputs(
     Raises :class:`PlanInputError` for a plan that is not ``irmt.plan/1`` and
     :class:`PlanRobotError` when its robot cannot be loaded; missing meshes only warn.
     """
-    from irmt.viz.planio import load_plan_robot, read_plan
-
     plan = read_plan(plan_json)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -68,8 +68,6 @@ def write_plan_outputs(
         page, _ = plans_html(plan, image=image, view_robots=[view_robot])
         written.append(write_text_atomic(out / "plan.html", page))
     if plots:
-        from irmt.viz.plots import plot_plan
-
         for info in plot_plan(plan, out, robot=view_robot.robot, image=image).values():
             written.append(Path(info["path"]))
     return written

@@ -17,12 +17,11 @@ import meshcat
 import numpy as np
 
 from irmt.viz.animation import add_animation
+from irmt.viz.geometry import scaled, translation
 from irmt.viz.meshes import DEFAULT_RESOLUTION
 from irmt.viz.planio import ViewRobot, read_plan
 from irmt.viz.scene import (
     PlanScene,
-    _scaled,
-    _translation,
     add_plan,
     label_scale,
     set_camera,
@@ -143,7 +142,7 @@ def add_plans(
             node = vis[s.root]["title"]
             node.set_object(text_sprite(label))
             node.set_transform(
-                _scaled(_translation(top + np.array([0.0, 0.0, 0.12])), label_scale(label))
+                scaled(translation(top + np.array([0.0, 0.0, 0.12])), label_scale(label))
             )
     lo = np.min([s.world_bounds[0] for s in scenes], axis=0)
     hi = np.max([s.world_bounds[1] for s in scenes], axis=0)

@@ -25,6 +25,8 @@ from typing import Any
 import meshcat.geometry as mg
 import numpy as np
 
+from retarget.objects import Fixture, FixtureError
+
 __all__ = [
     "FIXTURE_COLORS",
     "GRAB_DISTANCE",
@@ -61,8 +63,6 @@ def plan_fixture(plan: Mapping[str, Any]) -> Any:
     entry = plan.get("fixture")
     if not entry:
         return None
-    from retarget.objects import Fixture, FixtureError
-
     try:
         return Fixture.from_json(entry)
     except (FixtureError, KeyError, TypeError, ValueError) as exc:

@@ -25,6 +25,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
+import coal
 import numpy as np
 import pinocchio as pin
 
@@ -322,7 +323,5 @@ def contact_closure(
 
 
 def _transform(m: np.ndarray):
-    import coal
-
     m = np.asarray(m, float)
     return coal.Transform3s(m[:3, :3].copy(), m[:3, 3].copy())

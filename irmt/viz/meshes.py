@@ -18,9 +18,11 @@ import warnings
 from functools import lru_cache
 from typing import Any
 
+import coal
 import meshcat.geometry as mg
 import numpy as np
 import pinocchio as pin
+import trimesh
 import umsgpack
 from pinocchio.visualize import MeshcatVisualizer
 
@@ -29,6 +31,7 @@ __all__ = [
     "CompactMesh",
     "CompactMeshcatVisualizer",
     "cluster_vertices",
+    "compact_mesh_arrays",
     "link_shapes",
     "load_robot_meshes",
     "read_mesh_file",
@@ -124,8 +127,6 @@ def read_mesh_file(path: str) -> tuple[np.ndarray, np.ndarray, np.ndarray | None
     """Triangles of a mesh file in its own units: (vertices, faces, colors or None); colours
     per vertex from the file's materials (COLLADA) when it has any. ``None`` if unreadable."""
     try:
-        import trimesh
-
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             loaded = trimesh.load(path)
@@ -167,7 +168,12 @@ def _color(m) -> np.ndarray | None:
 
 
 @lru_cache(maxsize=256)
-def _compact(path: str, scale: tuple[float, float, float], resolution: float, rgb: tuple | None):
+def compact_mesh_arrays(
+    path: str, scale: tuple[float, float, float], resolution: float, rgb: tuple | None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """(float32 vertices [file units], faces, colours in [0, 1]) of the mesh file ``path``,
+    merged on a ``resolution`` [m] grid at ``scale``; every vertex ``rgb`` when given (else the
+    file's colours, grey without). ``None`` if trimesh cannot read it. Cached."""
     read = read_mesh_file(path)
     if read is None:
         return None
@@ -196,7 +202,7 @@ class CompactMeshcatVisualizer(MeshcatVisualizer):
         scale = tuple(float(s) for s in np.asarray(geometry_object.meshScale).reshape(-1)[:3])
         override = geometry_object.overrideMaterial or path.lower().endswith((".stl", ".obj"))
         rgb = tuple(float(x) for x in geometry_object.meshColor[:3]) if override else None
-        got = _compact(path, scale, self.resolution, rgb)
+        got = compact_mesh_arrays(path, scale, self.resolution, rgb)
         if got is None:
             return super().loadMeshFromFile(geometry_object)
         v, f, c = got
@@ -226,8 +232,6 @@ def link_shapes(
 ) -> pin.GeometryModel:
     """A stand-in geometry: a sphere at each joint, a cylinder from each joint to its children
     (and to the tool frame), ``radius`` [m]. For URDFs whose meshes cannot be found."""
-    import coal
-
     geom = pin.GeometryModel()
     rgba = np.asarray(color, float)
 

@@ -15,6 +15,8 @@ import meshcat.geometry as mg
 import numpy as np
 
 from irmt.viz.fixture import box_corners, primitive_half, primitive_object
+from irmt.viz.meshes import CompactMesh, compact_mesh_arrays
+from retarget.world.obstacles import Obstacle, ObstacleError
 
 __all__ = ["OBSTACLE_COLOR", "OBSTACLE_OPACITY", "draw_obstacles", "plan_obstacles"]
 
@@ -28,8 +30,6 @@ OBSTACLE_OPACITY = 0.55
 def plan_obstacles(plan: Mapping[str, Any]) -> list[Any]:
     """The plan's :class:`retarget.world.Obstacle` s (its ``obstacles`` entry; [] for an older
     plan). An entry that does not read is left out and logged: the rest are still drawn."""
-    from retarget.world.obstacles import Obstacle, ObstacleError
-
     entries = plan.get("obstacles") or []
     if not isinstance(entries, Sequence) or isinstance(entries, (str, bytes)):
         log.warning("%s: obstacles not drawn (not a list)", plan.get("_origin", "plan"))
@@ -71,10 +71,8 @@ def _geometry(ob: Any, resolution: float):
     if ob.kind != "mesh":
         geom, inner = primitive_object(ob.kind, ob.size)
         return geom, inner, primitive_half(ob.kind, ob.size), np.zeros(3)
-    from irmt.viz.meshes import CompactMesh, _compact
-
     scale = tuple(float(v) for v in ob.scale)
-    got = _compact(str(ob.mesh), scale, float(resolution), (0.5, 0.55, 0.6))
+    got = compact_mesh_arrays(str(ob.mesh), scale, float(resolution), (0.5, 0.55, 0.6))
     if got is None:
         return None
     v, f, c = got

@@ -16,9 +16,12 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from scipy.interpolate import CubicHermiteSpline
 
 from irmt.viz.errors import PlanInputError, PlanRobotError
-from predictor import jsonfile
+from retarget.planfile.reader import PLAN_SCHEMA, PlanFile, PlanFileError
+from robots import MeshNotFoundError, RobotError, builtin_arms, load_robot
+from robots.reference import UrdfReferenceError, resolve_urdf
 
 __all__ = [
     "PLAN_SCHEMA",
@@ -31,137 +34,26 @@ __all__ = [
 
 log = logging.getLogger(__name__)
 
-PLAN_SCHEMA = "irmt.plan/1"
-_REQUIRED = ("robot", "waypoints")
-
-MAX_DURATION = 3600.0
-"""[s] Longest trajectory the viewer replays (it samples every frame; an hour at 30 fps)."""
-
-MAX_SAMPLES = 2_000_000
-"""Most trajectory samples a plan file may hold."""
-
-
-def _check_plan(data: Any, origin: str) -> None:
-    """Check the fields a viewer reads, by path (``trajectory.q[3][1]``), before any array is
-    built or any motion resampled; raises :class:`PlanInputError`."""
-
-    def err(msg: str) -> PlanInputError:
-        return PlanInputError(f"{origin}: {msg}")
-
-    class _E(PlanInputError):
-        def __init__(self, msg: str) -> None:
-            super().__init__(f"{origin}: {msg}; write the plan with `irmt plan`")
-
-    for key in ("robot", "urdf", "tool_frame"):
-        v = data.get(key)
-        if v is not None and not isinstance(v, str):
-            raise err(f"{key}: expected text, got {type(v).__name__}")
-    pdirs = data.get("package_dirs")
-    if pdirs is not None and (
-        not isinstance(pdirs, list) or not all(isinstance(p, str) for p in pdirs)
-    ):
-        raise err("package_dirs: expected a list of folder paths (text)")
-    names = data.get("joint_names")
-    if names is not None:
-        if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
-            raise err("joint_names: expected a list of joint names (text)")
-        if len(set(names)) != len(names):
-            raise err(f"joint_names: names repeat ({names})")
-    nj = len(names) if names else None
-    wps = data["waypoints"]
-    if not isinstance(wps, list):
-        raise err("'waypoints' must be a list of waypoint objects")
-    for i, w in enumerate(wps):
-        if not isinstance(w, Mapping):
-            raise err(f"waypoints[{i}]: expected an object, got {type(w).__name__}")
-        for key, n in (("position", 3), ("quaternion", 4)):
-            if key in w:
-                jsonfile.numbers(w[key], f"waypoints[{i}].{key}", _E, ndim=1, shape=(n,))
-    for key in ("start_point",):
-        if data.get(key) is not None:
-            jsonfile.numbers(data[key], key, _E, ndim=1, shape=(3,))
-    if data.get("bearing") is not None:
-        jsonfile.number(data["bearing"], "bearing", _E, unit="rad")
-    qw = data.get("q_waypoints")
-    if qw is not None:
-        jsonfile.numbers(qw, "q_waypoints", _E, ndim=2, shape=(None, nj), max_size=10**6)
-    traj = data.get("trajectory")
-    if traj is None:
-        return
-    if not isinstance(traj, Mapping) or "t" not in traj or "q" not in traj:
-        raise err("'trajectory' must be an object holding numeric 't' and 'q' (or null)")
-    dims = jsonfile.shape_of(traj["t"], "trajectory.t", _E, 1)
-    if not dims or dims[0] == 0:
-        raise err("trajectory.t is empty; expected (N,) times [s] with N >= 1")
-    if dims[0] > MAX_SAMPLES:
-        raise err(f"trajectory.t holds {dims[0]:,} samples, more than {MAX_SAMPLES:,}")
-    jsonfile.numbers(traj["t"], "trajectory.t", _E, ndim=1)
-    n = dims[0]
-    qdims = jsonfile.shape_of(traj["q"], "trajectory.q", _E, 2)
-    if qdims[0] != n or len(qdims) < 2:
-        raise err(
-            f"trajectory t has shape ({n},) and q {qdims}; expected (N,) and (N, joints) with"
-            " N >= 1"
-        )
-    for key in ("q", "qd", "qdd"):
-        if traj.get(key) is None and key != "q":
-            continue
-        jsonfile.numbers(traj[key], f"trajectory.{key}", _E, ndim=2, shape=(n, nj))
-    t = np.asarray(traj["t"], float)
-    back = np.flatnonzero(np.diff(t) < 0)
-    if back.size:
-        k = int(back[0]) + 1
-        raise err(
-            f"trajectory.t[{k}] = {t[k]:g} s comes before trajectory.t[{k - 1}]; times must"
-            " not decrease"
-        )
-    if t[-1] - t[0] > MAX_DURATION:
-        raise err(
-            f"trajectory lasts {t[-1] - t[0]:.3g} s, more than the {MAX_DURATION:g} s the"
-            " viewer replays; check its times (seconds)"
-        )
-    if nj is None:
-        width = len(traj["q"][0])
-        if qw and len(qw[0]) != width:
-            raise err(f"q_waypoints rows hold {len(qw[0])} joints, trajectory.q rows {width}")
-
 
 def read_plan(plan: Any, *, origin: str | None = None) -> dict[str, Any]:
     """The plan as an ``irmt.plan/1`` dict (not copied deeply; never modified here).
 
     ``plan`` is a dict, an object with ``to_json()`` (a ``retarget.Plan``), or a path to a JSON
-    file. Raises :class:`PlanInputError` naming the file when it cannot be read, is not JSON, or
-    lacks the schema or the keys a viewer needs.
+    file; it is checked by :class:`retarget.planfile.reader.PlanFile`. Raises
+    :class:`PlanInputError` naming the file when it cannot be read, is not JSON, or lacks the
+    schema or the keys a viewer needs.
     """
-    if isinstance(plan, (str, os.PathLike)):
-        path = Path(plan)
-        origin = origin or str(path)
-        if not path.is_file() and not path.is_dir():
-            raise PlanInputError(
-                f"{origin}: cannot read the plan file (it does not exist); give the plan.json"
-                " written by `irmt plan` (Plan.save)"
-            )
-        data = jsonfile.read_json(path, what="plan file", error=PlanInputError, label=origin)
-    elif hasattr(plan, "to_json") and not isinstance(plan, Mapping):
-        data = plan.to_json()
-        origin = origin or "plan"
-    else:
-        data = plan
-        origin = origin or "plan"
-    if not isinstance(data, Mapping):
-        raise PlanInputError(f"{origin}: a plan is a JSON object, got {type(data).__name__}")
-    schema = data.get("schema")
-    if schema != PLAN_SCHEMA:
-        raise PlanInputError(
-            f"{origin}: schema is {schema!r}, this version of irmt reads {PLAN_SCHEMA!r}; write"
-            " the plan with this version of irmt (`irmt plan`)"
-        )
-    missing = [k for k in _REQUIRED if k not in data]
-    if missing:
-        raise PlanInputError(f"{origin}: missing key(s) {missing} of an irmt.plan/1 plan")
-    _check_plan(data, origin)
-    out = dict(data)
-    out.setdefault("_origin", origin)
+    try:
+        if isinstance(plan, (str, os.PathLike)):
+            checked = PlanFile.read(plan, origin=origin)
+        elif hasattr(plan, "to_json") and not isinstance(plan, Mapping):
+            checked = PlanFile.from_json(plan.to_json(), origin=origin or "plan")
+        else:
+            checked = PlanFile.from_json(plan, origin=origin or "plan")
+    except PlanFileError as exc:
+        raise PlanInputError(str(exc)) from None
+    out = dict(checked.data)
+    out.setdefault("_origin", checked.origin)
     return out
 
 
@@ -188,16 +80,12 @@ def load_plan_robot(plan: Mapping[str, Any]) -> ViewRobot:
     collision geometry, missing collision meshes to simple shapes, each with a warning (logged
     and returned); a robot that cannot be loaded at all raises :class:`PlanRobotError`.
     """
-    from robots import MeshNotFoundError, RobotError, builtin_arms, load_robot
-
     origin = plan.get("_origin", "plan")
     name = plan.get("robot")
     urdf = plan.get("urdf")
     arms = builtin_arms()
     source: str | None
-    if plan.get("urdf_ref"):  # a portable reference (irmt >= round 2): resolved here
-        from robots.reference import UrdfReferenceError, resolve_urdf
-
+    if plan.get("urdf_ref"):  # a portable reference: resolved here
         where = Path(str(origin))
         try:
             path, builtin = resolve_urdf(
@@ -313,8 +201,6 @@ def plan_motion(plan: Mapping[str, Any], fps: float = 30.0) -> Motion | None:
     if ts[-1] < duration - 1e-9:
         ts = np.append(ts, duration)
     if qd is not None and np.shape(qd) == q.shape:
-        from scipy.interpolate import CubicHermiteSpline
-
         keep = np.r_[True, np.diff(t) > 1e-12]
         spline = CubicHermiteSpline(t[keep], q[keep], np.asarray(qd, float)[keep], axis=0)
         a = spline(ts)

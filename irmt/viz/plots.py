@@ -27,6 +27,7 @@ import numpy as np
 
 from irmt.viz.planio import read_plan
 from predictor.atomic import atomic_write
+from predictor.region import region_box, region_centre
 
 __all__ = ["plot_heatmap", "plot_joints", "plot_plan", "plot_title", "plot_waypoints"]
 
@@ -244,8 +245,6 @@ def plot_heatmap(
     pred = plan.get("prediction") or {}
     if pred.get("heatmap") is None:
         return None
-    from predictor.region import region_box, region_centre
-
     heat = np.asarray(pred["heatmap"], float)
     h, w = heat.shape
     size = pred.get("image_size")

@@ -28,6 +28,7 @@ Colours are chosen so a gap between the blue plan and the orange execution shows
 
 from __future__ import annotations
 
+import io
 import logging
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -37,9 +38,17 @@ import meshcat
 import meshcat.geometry as mg
 import numpy as np
 import pinocchio as pin
+from PIL import Image
+from pinocchio.visualize.meshcat_visualizer import Plane  # meshcat-python has none
 
+from irmt.viz.errors import PlanInputError
+from irmt.viz.fixture import draw_fixture, fixture_frames, plan_fixture
+from irmt.viz.geometry import link_origins, pose_matrix, scaled, translation
+from irmt.viz.gripper import contact_closure, finger_rig, gripper_closure
 from irmt.viz.meshes import DEFAULT_RESOLUTION, CompactMeshcatVisualizer, load_robot_meshes
+from irmt.viz.obstacles import draw_obstacles, plan_obstacles
 from irmt.viz.planio import Motion, ViewRobot, load_plan_robot, plan_motion, read_plan
+from robots.reach import reach_bound
 
 __all__ = [
     "COLORS",
@@ -150,27 +159,6 @@ def tube(points: np.ndarray, radius: float, sides: int = 8) -> mg.TriangularMesh
     return mg.TriangularMeshGeometry(verts, np.asarray(faces))
 
 
-def _pose_matrix(position: Sequence[float], quaternion_xyzw: Sequence[float] | None) -> np.ndarray:
-    m = np.eye(4)
-    m[:3, 3] = np.asarray(position, float)
-    if quaternion_xyzw is not None:
-        x, y, z, w = (float(v) for v in quaternion_xyzw)
-        m[:3, :3] = pin.Quaternion(w, x, y, z).normalized().toRotationMatrix()
-    return m
-
-
-def _translation(p: Sequence[float]) -> np.ndarray:
-    m = np.eye(4)
-    m[:3, 3] = np.asarray(p, float)
-    return m
-
-
-def _scaled(m: np.ndarray, s: float) -> np.ndarray:
-    out = m.copy()
-    out[:3, :3] *= s
-    return out
-
-
 def executed_path(robot, motion: Motion | None) -> np.ndarray:
     """Tool-frame origins (N, 3) [m, base frame] along the motion (forward kinematics)."""
     if motion is None:
@@ -179,17 +167,6 @@ def executed_path(robot, motion: Motion | None) -> np.ndarray:
     return np.array(
         [robot.tool_pose(robot.configuration(a), data).translation for a in motion.angles]
     )
-
-
-def _link_origins(robot, motion: Motion | None, q0: np.ndarray) -> np.ndarray:
-    data = robot.new_data()
-    configs = [q0] if motion is None else [robot.configuration(a) for a in motion.angles[::5]]
-    pts = []
-    for q in configs:
-        pin.framesForwardKinematics(robot.model, data, q)
-        pts.extend(d.translation.copy() for d in data.oMi)
-        pts.append(data.oMf[robot.tool_frame_id].translation.copy())
-    return np.array(pts)
 
 
 @dataclass(eq=False)
@@ -249,7 +226,7 @@ class PlanScene:
     def place(self, offset: Sequence[float]) -> None:
         """Move the whole plan (robot, object, paths) to ``offset`` [m] in the scene."""
         self.offset = np.asarray(offset, float).reshape(3).copy()
-        self.visualizer.viewer.set_transform(_translation(self.offset))
+        self.visualizer.viewer.set_transform(translation(self.offset))
 
 
 def add_plan(
@@ -286,119 +263,25 @@ def add_plan(
     robot = vr.robot
     warn = list(vr.warnings)
     node = vis[root]
-
-    # -- the robot -----------------------------------------------------------------------
-    viz = load_robot_meshes(node, vr, resolution)
-    motion = plan_motion(plan, fps=fps)
-    if motion is not None:
-        q0 = robot.configuration(motion.angles[0])
-    elif plan.get("q_waypoints"):
-        q0 = robot.configuration(np.asarray(plan["q_waypoints"][0], float))
-    else:
-        q0 = robot.q_home.copy()
-    viz.display(q0)
-    pts = [_link_origins(robot, motion, q0)]
-    from irmt.viz.fixture import draw_fixture, fixture_frames, plan_fixture
-
+    viz, motion, q0 = _draw_robot(node, plan, vr, resolution, fps)
+    pts = [link_origins(robot, motion, q0)]
     fixture = plan_fixture(plan)
     rig, closure = _fingers(plan, robot, viz, motion, gripper, fixture)
-
-    # -- the object, its image, the start point --------------------------------------------
-    obj = plan.get("object")
-    if fixture is not None:
-        pts.append(draw_fixture(node, fixture))
-        if obj and image is not None:
-            pts.append(_draw_object(node, obj, image, solid=False))
-    elif obj:
-        pts.append(_draw_object(node, obj, image))
-    from irmt.viz.obstacles import draw_obstacles, plan_obstacles
-
-    obstacles = plan_obstacles(plan)
-    if obstacles:
-        pts.append(draw_obstacles(node, obstacles))
+    pts += _draw_surroundings(node, plan, fixture, image)
     start = plan.get("start_point")
-    if start is not None:
-        node["start"].set_object(mg.Sphere(0.015), mg.MeshPhongMaterial(color=COLORS["start"]))
-        node["start"].set_transform(_translation(start))
-        pts.append(np.asarray(start, float)[None, :])
-
-    # -- waypoints, labels, target triads ---------------------------------------------------
-    wps = plan.get("waypoints") or []
-    diags = plan.get("diagnostics") or []
-    positions = np.array([w["position"] for w in wps], float).reshape(-1, 3)
+    positions = _draw_waypoints(node, plan, triads, label_every)
     if len(positions):
         pts.append(positions)
-        n = len(positions)
-        every = label_every or max(1, int(np.ceil((n - 1) / 5)))
-        for i, w in enumerate(wps):
-            reached = diags[i].get("reached", True) if i < len(diags) else True
-            label = w.get("label", "motion")
-            color = (
-                COLORS["unreached"]
-                if not reached
-                else COLORS["pregrasp"]
-                if label == "pregrasp"
-                else COLORS["waypoint"]
-            )
-            p = node["waypoints/points"][str(i)]
-            p.set_object(mg.Sphere(0.007), mg.MeshPhongMaterial(color=color))
-            p.set_transform(_translation(positions[i]))
-            if i % every == 0 or i == n - 1:
-                lab = node["waypoints/labels"][str(i)]
-                lab.set_object(text_sprite(str(i)))
-                # The pregrasp's number goes below its point, clear of the motion's numbers.
-                dz = -0.025 if w.get("label") == "pregrasp" else 0.025
-                lab.set_transform(_scaled(_translation(positions[i] + np.array([0, 0, dz])), 0.06))
-        line = tube(positions, 0.0025)
-        if line is not None:
-            node["waypoints/path"].set_object(
-                line, mg.MeshPhongMaterial(color=COLORS["planned"], opacity=0.8)
-            )
-        for i in _triad_indices(wps, triads):
-            w = wps[i]
-            _draw_triad(node["targets"][str(i)], _pose_matrix(w["position"], w.get("quaternion")))
-
-    # -- the executed tool path ----------------------------------------------------------
     executed = executed_path(robot, motion)
-    frames = None
-    if fixture is not None and motion is not None:
-        data = robot.new_data()
-        tool = [robot.tool_pose(robot.configuration(a), data).homogeneous for a in motion.angles]
-        try:
-            frames = fixture_frames(fixture, tool, times=motion.t, fixture_q=fixture_q)
-        except ValueError as exc:
-            from irmt.viz.errors import PlanInputError
-
-            raise PlanInputError(f"{plan.get('_origin', 'plan')}: {exc}") from exc
+    frames = _fixture_frames(plan, robot, motion, fixture, fixture_q)
     if len(executed) > 1:
         path = tube(executed, 0.004)
         if path is not None:
             node["executed"].set_object(path, mg.MeshPhongMaterial(color=COLORS["executed"]))
         pts.append(executed)
-
-    # -- the failure ---------------------------------------------------------------------
     failure = plan.get("failure")
     if failure:
-        k = failure.get("waypoint")
-        reason = str(failure.get("reason", "failed"))
-        if isinstance(k, int) and 0 <= k < len(positions):
-            at = positions[k]
-        elif len(executed):
-            at = executed[-1]
-            warn.append(f"failure waypoint {k!r} is not a waypoint index; marked at the path end")
-        else:
-            at = np.asarray(start if start is not None else robot.tool_pose(q0).translation)
-        node["failure/marker"].set_object(
-            mg.Sphere(0.018), mg.MeshPhongMaterial(color=COLORS["failure"], opacity=0.85)
-        )
-        node["failure/marker"].set_transform(_translation(at))
-        text = f"{k}: {reason}" if isinstance(k, int) else reason
-        node["failure/label"].set_object(text_sprite(text, color=0xFFFFFF))
-        node["failure/label"].set_transform(
-            _scaled(_translation(at + np.array([0.0, 0.0, 0.06])), 0.3)
-        )
-        pts.append(at[None, :])
-
+        pts.append(_draw_failure(node, failure, positions, executed, start, robot, q0, warn))
     allp = np.vstack([p for p in pts if len(p)])
     bounds = np.array([allp.min(axis=0), allp.max(axis=0)])
     bounds[0, 2] = min(bounds[0, 2], 0.0)
@@ -426,19 +309,142 @@ def add_plan(
     return scene
 
 
+def _draw_robot(node, plan: Mapping[str, Any], vr: ViewRobot, resolution: float, fps: float):
+    """(visualizer, motion or None, q0): the robot's meshes under ``node``, shown at the
+    trajectory's first posture, else the first joint waypoint, else home."""
+    robot = vr.robot
+    viz = load_robot_meshes(node, vr, resolution)
+    motion = plan_motion(plan, fps=fps)
+    if motion is not None:
+        q0 = robot.configuration(motion.angles[0])
+    elif plan.get("q_waypoints"):
+        q0 = robot.configuration(np.asarray(plan["q_waypoints"][0], float))
+    else:
+        q0 = robot.q_home.copy()
+    viz.display(q0)
+    return viz, motion, q0
+
+
+def _draw_surroundings(
+    node, plan: Mapping[str, Any], fixture: Any, image: np.ndarray | None
+) -> list[np.ndarray]:
+    """The fixture (or the object's solid), its image, the obstacles and the start point;
+    the points [m, base frame] each adds to the bounds."""
+    pts = []
+    obj = plan.get("object")
+    if fixture is not None:
+        pts.append(draw_fixture(node, fixture))
+        if obj and image is not None:
+            pts.append(_draw_object(node, obj, image, solid=False))
+    elif obj:
+        pts.append(_draw_object(node, obj, image))
+    obstacles = plan_obstacles(plan)
+    if obstacles:
+        pts.append(draw_obstacles(node, obstacles))
+    start = plan.get("start_point")
+    if start is not None:
+        node["start"].set_object(mg.Sphere(0.015), mg.MeshPhongMaterial(color=COLORS["start"]))
+        node["start"].set_transform(translation(start))
+        pts.append(np.asarray(start, float)[None, :])
+    return pts
+
+
+def _draw_waypoints(
+    node, plan: Mapping[str, Any], triads: int, label_every: int | None
+) -> np.ndarray:
+    """The waypoints as numbered points, the planned polyline and the target triads; their
+    positions (K, 3) [m, base frame]."""
+    wps = plan.get("waypoints") or []
+    diags = plan.get("diagnostics") or []
+    positions = np.array([w["position"] for w in wps], float).reshape(-1, 3)
+    if len(positions):
+        n = len(positions)
+        every = label_every or max(1, int(np.ceil((n - 1) / 5)))
+        for i, w in enumerate(wps):
+            reached = diags[i].get("reached", True) if i < len(diags) else True
+            label = w.get("label", "motion")
+            color = (
+                COLORS["unreached"]
+                if not reached
+                else COLORS["pregrasp"]
+                if label == "pregrasp"
+                else COLORS["waypoint"]
+            )
+            p = node["waypoints/points"][str(i)]
+            p.set_object(mg.Sphere(0.007), mg.MeshPhongMaterial(color=color))
+            p.set_transform(translation(positions[i]))
+            if i % every == 0 or i == n - 1:
+                lab = node["waypoints/labels"][str(i)]
+                lab.set_object(text_sprite(str(i)))
+                # The pregrasp's number goes below its point, clear of the motion's numbers.
+                dz = -0.025 if w.get("label") == "pregrasp" else 0.025
+                lab.set_transform(scaled(translation(positions[i] + np.array([0, 0, dz])), 0.06))
+        line = tube(positions, 0.0025)
+        if line is not None:
+            node["waypoints/path"].set_object(
+                line, mg.MeshPhongMaterial(color=COLORS["planned"], opacity=0.8)
+            )
+        for i in _triad_indices(wps, triads):
+            w = wps[i]
+            _draw_triad(node["targets"][str(i)], pose_matrix(w["position"], w.get("quaternion")))
+    return positions
+
+
+def _fixture_frames(
+    plan: Mapping[str, Any], robot, motion: Motion | None, fixture: Any, fixture_q: Any
+) -> list[dict[str, np.ndarray]] | None:
+    """The fixture's body poses per motion frame (:func:`irmt.viz.fixture.fixture_frames`),
+    None without a fixture or a motion; raises :class:`PlanInputError` naming the plan."""
+    if fixture is None or motion is None:
+        return None
+    data = robot.new_data()
+    tool = [robot.tool_pose(robot.configuration(a), data).homogeneous for a in motion.angles]
+    try:
+        return fixture_frames(fixture, tool, times=motion.t, fixture_q=fixture_q)
+    except ValueError as exc:
+        raise PlanInputError(f"{plan.get('_origin', 'plan')}: {exc}") from exc
+
+
+def _draw_failure(
+    node,
+    failure: Mapping[str, Any],
+    positions: np.ndarray,
+    executed: np.ndarray,
+    start: Any,
+    robot,
+    q0: np.ndarray,
+    warn: list[str],
+) -> np.ndarray:
+    """The failing waypoint (else the path's end, else the start) in red with its reason;
+    the marker's point (1, 3) [m, base frame]. A failure index that is no waypoint warns."""
+    k = failure.get("waypoint")
+    reason = str(failure.get("reason", "failed"))
+    if isinstance(k, int) and 0 <= k < len(positions):
+        at = positions[k]
+    elif len(executed):
+        at = executed[-1]
+        warn.append(f"failure waypoint {k!r} is not a waypoint index; marked at the path end")
+    else:
+        at = np.asarray(start if start is not None else robot.tool_pose(q0).translation)
+    node["failure/marker"].set_object(
+        mg.Sphere(0.018), mg.MeshPhongMaterial(color=COLORS["failure"], opacity=0.85)
+    )
+    node["failure/marker"].set_transform(translation(at))
+    text = f"{k}: {reason}" if isinstance(k, int) else reason
+    node["failure/label"].set_object(text_sprite(text, color=0xFFFFFF))
+    node["failure/label"].set_transform(scaled(translation(at + np.array([0.0, 0.0, 0.06])), 0.3))
+    return at[None, :]
+
+
 def _fingers(plan, robot, viz, motion: Motion | None, gripper: Any, fixture: Any = None):
     """The finger rig of the drawn geometry and the closure per motion frame (or Nones).
     Derived from the phases, the closure stops where the fingers touch the fixture's
     grasped part (:func:`irmt.viz.gripper.contact_closure`); a given one is used as is."""
-    from irmt.viz.gripper import finger_rig, gripper_closure
-
     if motion is None:
         return None, None
     if gripper is not None:
         times, values = (np.asarray(v, float).reshape(-1) for v in gripper)
         if len(times) != len(values) or not len(times):
-            from irmt.viz.errors import PlanInputError
-
             raise PlanInputError(
                 f"{plan.get('_origin', 'plan')}: gripper closure has {len(values)} values for"
                 f" {len(times)} times; give one closure in [0, 1] per time [s]"
@@ -459,8 +465,6 @@ def _fingers(plan, robot, viz, motion: Motion | None, gripper: Any, fixture: Any
 
 def _grip_stop(robot, motion: Motion, closure: np.ndarray, fixture: Any) -> float:
     """The closure at which the fingers touch the grasped part, the arm where it closes."""
-    from irmt.viz.gripper import contact_closure, finger_rig
-
     collision = robot.collision_model
     rig = finger_rig(robot, collision) if collision is not None else None
     if rig is None or fixture.grasp is None or fixture.grasp.kind == "none":
@@ -474,8 +478,6 @@ def _grip_stop(robot, motion: Motion, closure: np.ndarray, fixture: Any) -> floa
 
 
 def _reach(robot) -> float:
-    from robots.reach import reach_bound
-
     try:
         return float(reach_bound(robot)[1])
     except (AttributeError, IndexError, ValueError):  # a stand-in robot of a test
@@ -547,10 +549,6 @@ def _draw_object(
 def _draw_image(node, image: np.ndarray, m: np.ndarray, half: np.ndarray) -> np.ndarray:
     """The object image on a vertical plane standing on the object's far top edge, facing
     the robot (seen over the object)."""
-    import io
-
-    from PIL import Image
-
     img = np.asarray(image)
     if img.ndim not in (2, 3) or img.dtype != np.uint8:
         log.warning("object image ignored: expected an (H, W[, 3]) uint8 array, got %s", img.shape)
@@ -563,8 +561,6 @@ def _draw_image(node, image: np.ndarray, m: np.ndarray, half: np.ndarray) -> np.
     width = max(2 * float(half[1]), 0.2)
     height = width * h_px / w_px
     texture = mg.ImageTexture(image=mg.PngImage(buf.getvalue()))
-    from pinocchio.visualize.meshcat_visualizer import Plane  # meshcat-python has none
-
     plane = Plane(width, height)
     # The plane lies in its x-y plane facing +z: stand it up facing -x (towards the robot).
     pose = m.copy()
@@ -656,7 +652,7 @@ def draw_floor(
     vis["/Grid"].set_property("visible", False)
     plane = mg.Box([hi[0] - lo[0], hi[1] - lo[1], 0.002])
     vis["floor/plane"].set_object(plane, mg.MeshLambertMaterial(color=0xE4E4E4))
-    vis["floor/plane"].set_transform(_translation([*((lo + hi) / 2), -0.0015]))
+    vis["floor/plane"].set_transform(translation([*((lo + hi) / 2), -0.0015]))
     w = 0.0035  # strip width [m]
     verts, faces = [], []
 

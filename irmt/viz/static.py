@@ -36,7 +36,10 @@ from typing import Any
 import meshcat
 import umsgpack
 
-from irmt.viz._io import write_text_atomic
+from irmt.viz.compare import add_plans, plan_caption
+from irmt.viz.meshes import DEFAULT_RESOLUTION
+from irmt.viz.scene import three_coords
+from predictor.atomic import atomic_write_text as write_text_atomic  # re-exported
 
 __all__ = [
     "RecordingWindow",
@@ -255,8 +258,6 @@ def static_html(
     cmds = ",\n".join(f'"{base64.b64encode(c).decode("ascii")}"' for c in window.commands())
     target = "null"
     if camera_target is not None:
-        from irmt.viz.scene import three_coords
-
         target = json.dumps(three_coords(camera_target))
     cap = ""
     if caption:
@@ -336,9 +337,6 @@ def plans_html(
     ``fixture_qs``: per plan, recorded fixture joint values per frame (a physics replay) or
     None (derived from the hand's path).
     """
-    from irmt.viz.compare import add_plans, plan_caption
-    from irmt.viz.meshes import DEFAULT_RESOLUTION
-
     many = plans if isinstance(plans, (list, tuple)) else [plans]
     vis = recording_visualizer()
     scenes, target = add_plans(

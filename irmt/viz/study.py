@@ -40,7 +40,7 @@ from typing import Any
 
 import numpy as np
 
-from irmt.viz.errors import PlanRobotError, VizError
+from irmt.viz.errors import PlanRobotError, StudyInputError
 from irmt.viz.planio import ViewRobot, load_plan_robot
 
 __all__ = [
@@ -76,10 +76,6 @@ _WORDS = {
     "not planned": "red",
     "error": "grey",
 }
-
-
-class StudyInputError(VizError):
-    """A study folder without ``results.csv``, or a CSV that is not a study's results."""
 
 
 def _slug(text: str) -> str:
@@ -251,10 +247,10 @@ class StudyLane:
 
     def place(self, offset: Sequence[float]) -> None:
         """Move the lane (robot and spheres) to ``offset`` [m] in the scene."""
-        from irmt.viz.scene import _translation
+        from irmt.viz.geometry import translation
 
         self.offset = np.asarray(offset, float).reshape(3).copy()
-        self.visualizer.viewer.set_transform(_translation(self.offset))
+        self.visualizer.viewer.set_transform(translation(self.offset))
 
     def counts(self, group: tuple[str, int] | None = None) -> dict[str, int]:
         """Runs per outcome (every key of :data:`OUTCOME_COLORS`), of one group or all."""
@@ -320,8 +316,8 @@ def add_study(
     import meshcat.geometry as mg
 
     from irmt.reach.maps import outcome
+    from irmt.viz.geometry import link_origins, translation
     from irmt.viz.meshes import DEFAULT_RESOLUTION
-    from irmt.viz.scene import _link_origins, _translation
 
     st = study if isinstance(study, Study) else read_study(study)
     robots = dict(view_robots) if view_robots is not None else load_study_robots(st)
@@ -365,7 +361,7 @@ def add_study(
             color = OUTCOME_COLORS[kind]
             sphere = node[path]
             sphere.set_object(mg.Sphere(radius), mg.MeshPhongMaterial(color=color))
-            sphere.set_transform(_translation(pos))
+            sphere.set_transform(translation(pos))
             markers.append(
                 Marker(
                     id=r["id"],
@@ -384,7 +380,7 @@ def add_study(
                 node[path].set_property("visible", False)
         pts = np.vstack(
             [
-                _link_origins(vr.robot, None, vr.robot.q_home),
+                link_origins(vr.robot, None, vr.robot.q_home),
                 _FOOTPRINT,
                 positions + radius,
                 positions - radius,
@@ -455,12 +451,11 @@ def add_views(
     """
     from irmt.viz.animation import add_animation
     from irmt.viz.compare import lane_label, lane_offsets, lane_widths
+    from irmt.viz.geometry import scaled, translation
     from irmt.viz.meshes import DEFAULT_RESOLUTION
     from irmt.viz.planio import read_plan
     from irmt.viz.scene import (
         PlanScene,
-        _scaled,
-        _translation,
         add_plan,
         label_scale,
         set_camera,
@@ -509,7 +504,7 @@ def add_views(
             node = vis[s.root]["title"]
             node.set_object(text_sprite(label))
             node.set_transform(
-                _scaled(_translation(top + np.array([0.0, 0.0, 0.12])), label_scale(label))
+                scaled(translation(top + np.array([0.0, 0.0, 0.12])), label_scale(label))
             )
     lo = np.min([s.world_bounds[0] for s in lanes], axis=0)
     hi = np.max([s.world_bounds[1] for s in lanes], axis=0)
@@ -615,7 +610,7 @@ def views_html(
 
 def write_views_html(path: str | os.PathLike[str], items: Any, **kwargs: Any) -> Path:
     """Write :func:`views_html` to ``path`` atomically; returns the path."""
-    from irmt.viz._io import write_text_atomic
+    from predictor.atomic import atomic_write_text as write_text_atomic
 
     text, _ = views_html(items, **kwargs)
     return write_text_atomic(path, text)

@@ -28,6 +28,7 @@ from retarget.path.grasp import GraspPreset, grasp_presets
 from retarget.path.tolerance import PathQuality, PathTolerance, keep_on_path, path_quality
 from retarget.path.waypoints import CartesianPath, build_waypoints
 from retarget.place.scene import STANDARD_HEIGHT, Scene, locate_start
+from retarget.planfile.reader import PLAN_SCHEMA
 from retarget.plan.phases import CollisionReport, Phase, PhaseOptions, grasp_waypoint
 from retarget.timing.toppra import (
     TimingOptions,
@@ -43,7 +44,6 @@ __all__ = ["PLAN_SCHEMA", "Placement", "Plan", "PlanOptions", "plan_interaction"
 
 log = logging.getLogger(__name__)
 
-PLAN_SCHEMA = "irmt.plan/1"
 POINT_COUNTS = (32, 16, 8, 4)
 
 

@@ -26,14 +26,19 @@ import math
 import numbers
 import os
 import re
+import shutil
+import tempfile
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+from rosbags.rosbag2 import Reader, StoragePlugin, Writer
+from rosbags.typesys import Stores, get_typestore
 
 from retarget.errors import PlanningError
+from retarget.planfile.reader import PlanFile, PlanFileError, load_plan
 
 __all__ = [
     "DEFAULT_TOPIC",
@@ -139,15 +144,12 @@ def _stamp(ns: int) -> dict[str, int]:
     return {"sec": int(sec), "nanosec": int(nanosec)}
 
 
-def _check_fields(data: Any, origin: str) -> None:
-    """The fields an export reads, by path (the viewer's checks: finite numbers, times that do
+def _check_fields(data: Any, origin: str) -> PlanFile:
+    """The fields an export reads, by path (the plan file's checks: finite numbers, times that do
     not decrease, q rows as wide as the joint names), the success flag and the phases."""
-    from irmt.viz.errors import PlanInputError
-    from irmt.viz.planio import read_plan
-
     try:
-        read_plan(data, origin=origin)
-    except PlanInputError as exc:
+        plan = PlanFile.from_json(data, origin=origin)
+    except PlanFileError as exc:
         raise ExportError(str(exc)) from None
     if not isinstance(data.get("success", False), bool):
         raise ExportError(f"{origin}: success: expected true or false, got {data['success']!r}")
@@ -163,6 +165,7 @@ def _check_fields(data: Any, origin: str) -> None:
                 isinstance(v, bool) or not isinstance(v, numbers.Real) or not math.isfinite(v)
             ):
                 raise ExportError(f"{origin}: phases[{i}].{key}: expected a time [s], got {v!r}")
+    return plan
 
 
 def _phases(plan: Mapping[str, Any], t: np.ndarray) -> tuple[tuple[str, float], ...]:
@@ -194,8 +197,6 @@ def ros_trajectory(
     """The :class:`RosTrajectory` of a plan (an ``irmt.plan/1`` dict, a ``Plan`` or a
     plan.json path). Raises :class:`ExportError` when the plan has no trajectory, or failed
     and ``partial`` is False."""
-    from retarget.planfile.writer import load_plan
-
     if isinstance(plan, (str, os.PathLike)):
         data = load_plan(plan)
         origin = str(plan)
@@ -203,16 +204,16 @@ def ros_trajectory(
         data, origin = plan.to_json(), "plan"
     else:
         data, origin = plan, "plan"
-    _check_fields(data, origin)
-    traj = data.get("trajectory")
+    checked = _check_fields(data, origin)
+    traj = checked.trajectory
     if not traj or not traj.get("t"):
         raise ExportError(
             f"{origin}: the plan has no trajectory (nothing could be timed: "
-            f"{(data.get('failure') or {}).get('reason', 'no waypoint reached')}); nothing to"
+            f"{checked.failure.get('reason', 'no waypoint reached')}); nothing to"
             " export"
         )
-    if not data.get("success", False) and not partial:
-        f = data.get("failure") or {}
+    if not checked.success and not partial:
+        f = checked.failure
         raise ExportError(
             f"{origin}: the plan failed ({f.get('reason', '?')} at waypoint"
             f" {f.get('waypoint', '?')}); its trajectory is only the reached prefix. Add"
@@ -232,7 +233,7 @@ def ros_trajectory(
     nj = q.shape[1] if q.ndim == 2 else 0
     qd = np.asarray(traj.get("qd") or np.zeros((n, nj)), float)
     qdd = np.asarray(traj.get("qdd") or np.zeros((n, nj)), float)
-    names = tuple(data.get("joint_names") or ())
+    names = checked.joint_names
     if len(names) != nj:
         raise ExportError(
             f"{origin}: {len(names)} joint_names for trajectory rows of {nj} joints; re-plan"
@@ -246,7 +247,7 @@ def ros_trajectory(
         phases=_phases(data, t - t[0]),
         stamp_ns=int(stamp_ns),
         frame_id=frame_id,
-        partial=not data.get("success", False),
+        partial=not checked.success,
     )
 
 
@@ -314,8 +315,6 @@ def joint_trajectory_yaml(tr: RosTrajectory, *, goal: bool = False) -> str:
 
 
 def _typestore():
-    from rosbags.typesys import Stores, get_typestore
-
     return get_typestore(Stores.ROS2_HUMBLE)
 
 
@@ -357,11 +356,6 @@ def write_rosbag(
     logged at ``log_time_ns`` (default: the header stamp, or 0) and each phase name on
     :data:`PHASE_TOPIC` logged at that time plus the phase's start. ``storage``: "mcap" or
     "sqlite3". The folder appears whole: written beside it, then renamed."""
-    import shutil
-    import tempfile
-
-    from rosbags.rosbag2 import StoragePlugin, Writer
-
     plugins = {"mcap": StoragePlugin.MCAP, "sqlite3": StoragePlugin.SQLITE3}
     if storage not in plugins:
         raise ExportError(f"--storage {storage!r}: choose mcap or sqlite3")
@@ -393,8 +387,6 @@ def write_rosbag(
 def read_rosbag(path: str | os.PathLike[str]) -> list[tuple[str, int, Any]]:
     """Every message of a rosbag2 folder as (topic, log time [ns], deserialized message), in
     log-time order (rosbags' own reader)."""
-    from rosbags.rosbag2 import Reader
-
     ts = _typestore()
     with Reader(Path(path)) as reader:
         return [

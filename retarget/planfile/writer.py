@@ -1,5 +1,5 @@
-"""Writing a plan out: ``plan.json`` and ``trajectory.csv`` (with the page and plots, when asked)
-as one set, whole or not at all.
+"""Writing a plan out: ``plan.json``, ``trajectory.csv`` and the members the caller adds (the
+viewer's page and plots) as one set, whole or not at all.
 
 A plan's files belong together (:data:`PLAN_SET_FILES`): :class:`OutputSet` writes them into a
 hidden staging folder inside the output folder, then swaps them in one after the other with
@@ -27,8 +27,9 @@ from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
-from predictor.atomic import atomic_write_text  # re-exported: callers import it from here
+from predictor.atomic import atomic_write_text, file_mode  # atomic_write_text: re-exported
 from retarget.errors import PlanningError
+from retarget.planfile.reader import PLAN_SCHEMA, PlanFileError, load_plan  # re-exported
 
 __all__ = [
     "PLAN_SET_FILES",
@@ -63,10 +64,6 @@ _PSEUDO_FS = ("/proc", "/sys", "/dev")
 
 class OutputPathError(PlanningError):
     """An output path that cannot take the outputs (the message names it and the fix)."""
-
-
-class PlanFileError(PlanningError):
-    """A plan file that does not parse or is of another schema."""
 
 
 def trajectory_csv(plan_json: Mapping) -> str:
@@ -229,8 +226,6 @@ class OutputSet:
     def commit(self) -> list[Path]:
         """Swap every staged file into :attr:`folder`; returns the final paths (staged order
         by name). On a failure the old files are put back and the error is re-raised."""
-        from predictor.atomic import file_mode
-
         stage = self.stage
         names = sorted(p.name for p in stage.iterdir() if not p.name.startswith(".old-"))
         stale = [n for n in self.members if n not in names and (self.folder / n).exists()]
@@ -308,8 +303,6 @@ def save_plan(plan_json: Any, out_dir: str | os.PathLike[str]) -> tuple[Path, Pa
     :class:`OutputPathError` for an output folder or file that cannot be written; either way
     nothing in ``out_dir`` changes.
     """
-    from retarget.plan.pipeline import PLAN_SCHEMA
-
     if hasattr(plan_json, "to_json") and not isinstance(plan_json, Mapping):
         plan_json = plan_json.to_json()
     if not isinstance(plan_json, Mapping) or plan_json.get("schema") != PLAN_SCHEMA:
@@ -326,32 +319,3 @@ def save_plan(plan_json: Any, out_dir: str | os.PathLike[str]) -> tuple[Path, Pa
         plan_json, out_dir, members=("plan.json", "trajectory.csv", "trajectory.partial.csv")
     )
     return pj, pc
-
-
-def load_plan(path: str | os.PathLike[str]) -> dict:
-    """Read a ``plan.json`` (a file, or a folder holding one) and check its schema.
-
-    Raises :class:`PlanFileError` naming the file for a path that is not one, a missing or
-    unreadable file, non-UTF-8 or malformed JSON, and a plan of another schema.
-    """
-    from predictor import jsonfile
-    from retarget.plan.pipeline import PLAN_SCHEMA
-
-    if not isinstance(path, (str, os.PathLike)):
-        raise PlanFileError(f"load_plan(path=...): expected a file or folder path, got {path!r}")
-    p = Path(path)
-    if p.is_dir():
-        p = p / "plan.json"
-    if not p.exists():
-        raise PlanFileError(f"plan file {str(p)!r} does not exist")
-    try:
-        data = jsonfile.read_json(p, what="plan file", error=PlanFileError)
-    except PlanFileError as exc:
-        raise PlanFileError(f"cannot read plan file {str(p)!r}: {exc}") from None
-    if not isinstance(data, dict) or data.get("schema") != PLAN_SCHEMA:
-        got = data.get("schema") if isinstance(data, dict) else type(data).__name__
-        raise PlanFileError(
-            f"plan file {str(p)!r} has schema {got!r}, expected {PLAN_SCHEMA!r}; write it with"
-            " `irmt plan` of this version"
-        )
-    return data

@@ -1,0 +1,254 @@
+"""Reading a plan file: the ``irmt.plan/1`` dict, its schema and fields checked once.
+
+:func:`load_plan` reads a ``plan.json`` (a file, or a folder holding one) and checks its schema.
+:class:`PlanFile` is a plan checked for the fields every reader of it uses (the viewer, the ROS 2
+export, the simulator, the reachability study): types, finite numbers by path
+(``trajectory.q[3][1]``), times that do not decrease, rows as wide as the joint names. Every
+failure raises :class:`PlanFileError` whose message names the file and the fix; each application
+turns it into its own error class with the same message.
+
+Positions are in the robot's URDF root frame [m], times [s], joint coordinates one per
+``joint_names`` entry [rad or m].
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from predictor import jsonfile
+from retarget.errors import PlanningError
+
+__all__ = [
+    "MAX_DURATION",
+    "MAX_SAMPLES",
+    "PLAN_SCHEMA",
+    "PlanFile",
+    "PlanFileError",
+    "load_plan",
+]
+
+PLAN_SCHEMA = "irmt.plan/1"
+"""The schema name every plan file carries (``Plan.to_json()["schema"]``)."""
+
+REQUIRED_KEYS = ("robot", "waypoints")
+
+MAX_DURATION = 3600.0
+"""[s] Longest trajectory the viewer replays (it samples every frame; an hour at 30 fps)."""
+
+MAX_SAMPLES = 2_000_000
+"""Most trajectory samples a plan file may hold."""
+
+
+class PlanFileError(PlanningError):
+    """A plan file that does not parse, is of another schema, or holds a malformed field."""
+
+
+def load_plan(path: str | os.PathLike[str]) -> dict:
+    """Read a ``plan.json`` (a file, or a folder holding one) and check its schema.
+
+    Raises :class:`PlanFileError` naming the file for a path that is not one, a missing or
+    unreadable file, non-UTF-8 or malformed JSON, and a plan of another schema.
+    """
+    if not isinstance(path, (str, os.PathLike)):
+        raise PlanFileError(f"load_plan(path=...): expected a file or folder path, got {path!r}")
+    p = Path(path)
+    if p.is_dir():
+        p = p / "plan.json"
+    if not p.exists():
+        raise PlanFileError(f"plan file {str(p)!r} does not exist")
+    try:
+        data = jsonfile.read_json(p, what="plan file", error=PlanFileError)
+    except PlanFileError as exc:
+        raise PlanFileError(f"cannot read plan file {str(p)!r}: {exc}") from None
+    if not isinstance(data, dict) or data.get("schema") != PLAN_SCHEMA:
+        got = data.get("schema") if isinstance(data, dict) else type(data).__name__
+        raise PlanFileError(
+            f"plan file {str(p)!r} has schema {got!r}, expected {PLAN_SCHEMA!r}; write it with"
+            " `irmt plan` of this version"
+        )
+    return data
+
+
+@dataclass(frozen=True, eq=False)
+class PlanFile:
+    """A plan whose schema and fields are checked.
+
+    ``data``: the ``irmt.plan/1`` dict (not copied deeply; never modified here); ``origin``: what
+    messages about it start with (the file's path, or ``"plan"``).
+    """
+
+    data: Mapping[str, Any]
+    origin: str
+
+    @classmethod
+    def read(cls, path: str | os.PathLike[str], *, origin: str | None = None) -> PlanFile:
+        """The plan in the JSON file ``path``, checked; ``origin`` defaults to the path."""
+        p = Path(path)
+        origin = origin or str(p)
+        if not p.is_file() and not p.is_dir():
+            raise PlanFileError(
+                f"{origin}: cannot read the plan file (it does not exist); give the plan.json"
+                " written by `irmt plan` (Plan.save)"
+            )
+        data = jsonfile.read_json(p, what="plan file", error=PlanFileError, label=origin)
+        return cls.from_json(data, origin=origin)
+
+    @classmethod
+    def from_json(cls, data: Any, *, origin: str = "plan") -> PlanFile:
+        """``data`` (parsed JSON) checked as an ``irmt.plan/1`` plan."""
+        if not isinstance(data, Mapping):
+            raise PlanFileError(f"{origin}: a plan is a JSON object, got {type(data).__name__}")
+        schema = data.get("schema")
+        if schema != PLAN_SCHEMA:
+            raise PlanFileError(
+                f"{origin}: schema is {schema!r}, this version of irmt reads {PLAN_SCHEMA!r};"
+                " write the plan with this version of irmt (`irmt plan`)"
+            )
+        missing = [k for k in REQUIRED_KEYS if k not in data]
+        if missing:
+            raise PlanFileError(f"{origin}: missing key(s) {missing} of an irmt.plan/1 plan")
+        _check_fields(data, origin)
+        return cls(data=data, origin=origin)
+
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        """The arm joints, one per column of ``trajectory.q`` (empty when the plan names none)."""
+        return tuple(self.data.get("joint_names") or ())
+
+    @property
+    def trajectory(self) -> Mapping[str, Any] | None:
+        """``t`` (N,) [s], ``q`` (N, joints), optional ``qd``, ``qdd``; None: nothing timed."""
+        return self.data.get("trajectory")
+
+    @property
+    def success(self) -> bool:
+        """Whether the plan reached every waypoint (a missing flag reads as failed)."""
+        return bool(self.data.get("success", False))
+
+    @property
+    def failure(self) -> Mapping[str, Any]:
+        """Why the plan failed (``reason``, ``waypoint``); empty for a plan that succeeded."""
+        return self.data.get("failure") or {}
+
+
+def _field_errors(origin: str) -> tuple[Any, type[PlanFileError]]:
+    """(a message's error, the error class for :mod:`predictor.jsonfile`'s value checks, which
+    adds the fix), both naming ``origin``."""
+
+    def err(msg: str) -> PlanFileError:
+        return PlanFileError(f"{origin}: {msg}")
+
+    class _E(PlanFileError):
+        def __init__(self, msg: str) -> None:
+            super().__init__(f"{origin}: {msg}; write the plan with `irmt plan`")
+
+    return err, _E
+
+
+def _check_fields(data: Mapping[str, Any], origin: str) -> None:
+    """Check the fields a reader of the plan uses, by path, before any array is built or any
+    motion resampled; raises :class:`PlanFileError`."""
+    err, value_error = _field_errors(origin)
+    nj = _check_names(data, err)
+    _check_waypoints(data, err, value_error, nj)
+    traj = data.get("trajectory")
+    if traj is None:
+        return
+    _check_trajectory(data, traj, err, value_error, nj)
+
+
+def _check_names(data: Mapping[str, Any], err: Any) -> int | None:
+    """The robot's names and paths as text, the joint names unique; their count (None: none)."""
+    for key in ("robot", "urdf", "tool_frame"):
+        v = data.get(key)
+        if v is not None and not isinstance(v, str):
+            raise err(f"{key}: expected text, got {type(v).__name__}")
+    pdirs = data.get("package_dirs")
+    if pdirs is not None and (
+        not isinstance(pdirs, list) or not all(isinstance(p, str) for p in pdirs)
+    ):
+        raise err("package_dirs: expected a list of folder paths (text)")
+    names = data.get("joint_names")
+    if names is not None:
+        if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
+            raise err("joint_names: expected a list of joint names (text)")
+        if len(set(names)) != len(names):
+            raise err(f"joint_names: names repeat ({names})")
+    return len(names) if names else None
+
+
+def _check_waypoints(
+    data: Mapping[str, Any], err: Any, value_error: type[PlanFileError], nj: int | None
+) -> None:
+    """The waypoints' poses, the start point, the bearing and the joint waypoints."""
+    wps = data["waypoints"]
+    if not isinstance(wps, list):
+        raise err("'waypoints' must be a list of waypoint objects")
+    for i, w in enumerate(wps):
+        if not isinstance(w, Mapping):
+            raise err(f"waypoints[{i}]: expected an object, got {type(w).__name__}")
+        for key, n in (("position", 3), ("quaternion", 4)):
+            if key in w:
+                jsonfile.numbers(w[key], f"waypoints[{i}].{key}", value_error, ndim=1, shape=(n,))
+    for key in ("start_point",):
+        if data.get(key) is not None:
+            jsonfile.numbers(data[key], key, value_error, ndim=1, shape=(3,))
+    if data.get("bearing") is not None:
+        jsonfile.number(data["bearing"], "bearing", value_error, unit="rad")
+    qw = data.get("q_waypoints")
+    if qw is not None:
+        jsonfile.numbers(qw, "q_waypoints", value_error, ndim=2, shape=(None, nj), max_size=10**6)
+
+
+def _check_trajectory(
+    data: Mapping[str, Any],
+    traj: Any,
+    err: Any,
+    value_error: type[PlanFileError],
+    nj: int | None,
+) -> None:
+    """The trajectory's shapes and numbers, its times in order and within
+    :data:`MAX_DURATION`, and its rows as wide as the joint waypoints'."""
+    if not isinstance(traj, Mapping) or "t" not in traj or "q" not in traj:
+        raise err("'trajectory' must be an object holding numeric 't' and 'q' (or null)")
+    dims = jsonfile.shape_of(traj["t"], "trajectory.t", value_error, 1)
+    if not dims or dims[0] == 0:
+        raise err("trajectory.t is empty; expected (N,) times [s] with N >= 1")
+    if dims[0] > MAX_SAMPLES:
+        raise err(f"trajectory.t holds {dims[0]:,} samples, more than {MAX_SAMPLES:,}")
+    jsonfile.numbers(traj["t"], "trajectory.t", value_error, ndim=1)
+    n = dims[0]
+    qdims = jsonfile.shape_of(traj["q"], "trajectory.q", value_error, 2)
+    if qdims[0] != n or len(qdims) < 2:
+        raise err(
+            f"trajectory t has shape ({n},) and q {qdims}; expected (N,) and (N, joints) with"
+            " N >= 1"
+        )
+    for key in ("q", "qd", "qdd"):
+        if traj.get(key) is None and key != "q":
+            continue
+        jsonfile.numbers(traj[key], f"trajectory.{key}", value_error, ndim=2, shape=(n, nj))
+    t = np.asarray(traj["t"], float)
+    back = np.flatnonzero(np.diff(t) < 0)
+    if back.size:
+        k = int(back[0]) + 1
+        raise err(
+            f"trajectory.t[{k}] = {t[k]:g} s comes before trajectory.t[{k - 1}]; times must"
+            " not decrease"
+        )
+    if t[-1] - t[0] > MAX_DURATION:
+        raise err(
+            f"trajectory lasts {t[-1] - t[0]:.3g} s, more than the {MAX_DURATION:g} s the"
+            " viewer replays; check its times (seconds)"
+        )
+    qw = data.get("q_waypoints")
+    if nj is None:
+        width = len(traj["q"][0])
+        if qw and len(qw[0]) != width:
+            raise err(f"q_waypoints rows hold {len(qw[0])} joints, trajectory.q rows {width}")
