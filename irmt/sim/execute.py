@@ -8,18 +8,10 @@ first step, at the relative pose the tool and the handle have then, and off at t
 and watches the contacts (arm geoms against fixture geoms; the gripper against the grasped
 handle or body is the intended one, every other pair is an *unintended contact*, recorded at
 every ``CONTACT_EVERY`` steps (2 ms) with its force; the intended ones' forces are read every
-``FORCE_EVERY`` steps).
-States are
-recorded at ``output_rate_hz``. A state that is not finite, a speed above ``max_speed`` or
-MuJoCo's bad-acceleration warning ends the run as failed, reason "unstable: ...".
-
-Then the measures: the task (:mod:`irmt.sim.tasks`, from the object's state alone),
-tracking (the largest joint error and tool position error against the reference), safety
-(unintended contacts, the peak contact force between the arm and the fixture, the grasp's slip:
-how far the grasp point moved in the tool frame between the end of the grasp dwell and the end
-of the interaction). ``failure_reason``, when the task failed, names the first cause found in
-this order: instability, an unintended contact, binding (the object resisted the path: tool
-error or slip above 2 cm while held), a lost grasp, else the task rule's shortfall.
+``FORCE_EVERY`` steps). States are recorded at ``output_rate_hz``. A state that is not finite,
+a speed above ``max_speed`` or MuJoCo's bad-acceleration warning ends the run as failed, reason
+"unstable: ...". Then the measures (:mod:`irmt.sim.measures`): the task, tracking, safety and
+the failure's reason.
 """
 
 from __future__ import annotations
@@ -33,6 +25,7 @@ from typing import Any
 import numpy as np
 
 from irmt.sim.errors import SimInputError
+from irmt.sim.measures import BINDING_ERROR, measure_run  # BINDING_ERROR: re-exported
 from irmt.sim.model import (
     GEOM_ARM,
     GEOM_FIXTURE,
@@ -47,7 +40,6 @@ from irmt.sim.model import (
 )
 from irmt.sim.phases import PHASES, plan_phases, reference
 from irmt.sim.result import SimResult
-from irmt.sim.tasks import RULES, measure_task, task_rule_for
 from retarget.objects import Fixture, FixtureError, build_fixture
 from retarget.planfile.reader import PlanFile, PlanFileError
 
@@ -55,7 +47,6 @@ __all__ = ["BINDING_ERROR", "load_fixture", "retreat_path", "simulate"]
 
 log = logging.getLogger(__name__)
 
-BINDING_ERROR = 0.02  # [m] tool error or slip that, while held, means the object resisted
 FORCE_EVERY = 10  # steps between force readings of the intended (grasp) contacts
 CONTACT_EVERY = 2  # steps between contact checks (500 Hz; the controller runs every step)
 
@@ -218,21 +209,6 @@ def retreat_path(
     return np.asarray(out)
 
 
-def _finite(a: Any) -> Any:
-    """A JSON-ready list of ``a`` rounded to 1e-7, non-finite values as None (null)."""
-    return _clean(np.asarray(a, float).round(7).tolist())
-
-
-def _clean(x: Any) -> Any:
-    if isinstance(x, float):
-        return x if math.isfinite(x) else None
-    if isinstance(x, list):
-        return [_clean(v) for v in x]
-    if isinstance(x, dict):
-        return {k: _clean(v) for k, v in x.items()}
-    return x
-
-
 def simulate(
     plan: Mapping[str, Any],
     options: SimOptions | None = None,
@@ -254,13 +230,70 @@ def simulate(
     _check_limits(plan, sm)
     m = sm.model
     d = mujoco.MjData(m)
-    phases = plan_phases(plan)
     grasping = fx.grasp.kind != "none"
+    ref = _run_reference(plan, sm, opts, grasping)
+    close = ref.close & grasping
+    _initial_state(mujoco, sm, fx, ref, d)
+    gb = sm.fixture_bodies[fx.grasp.body]
+    g_local = np.asarray(fx.grasp.position, float)
+    gc = sm.geom_class
+    every = max(1, round(1.0 / (opts.output_rate_hz * m.opt.timestep)))
+    unintended: dict[tuple[str, str], dict] = {}
+    peak_force = 0.0
+    force6 = np.zeros(6)
+    rec: dict[str, list] = {
+        k: []
+        for k in ("t", "phase", "q", "q_ref", "tool", "grip", "slip", "held", "fq", "energy", "i")
+    }
+    offset0 = None
+    unstable = None
+    welded = False
+    n = ref.n
+    wall0, cpu0 = time.perf_counter(), time.process_time()
+    ctrl_all = _setpoints(sm, opts, ref, close, m)
+    armlike, pairs = _contact_pairs(m, gc)
+    classes = (pairs, armlike, gc, force6)
+    ctrl = d.ctrl
+    for i in range(n):
+        ctrl[:] = ctrl_all[i]
+        if sm.weld >= 0 and close[i] != welded:
+            if close[i]:
+                _set_weld(mujoco, m, d, sm, gb)
+            d.eq_active[sm.weld] = int(close[i])
+            welded = bool(close[i])
+        mujoco.mj_step(m, d)
+        nc = d.ncon if (i % CONTACT_EVERY == 0 or i % every == 0) else 0
+        held_now = False
+        if nc:
+            held_now, peak_force = _watch_contacts(
+                mujoco, m, d, (nc, i, PHASES[int(ref.phase[i])]), classes, unintended, peak_force
+            )
+        if i % every == 0 or i == n - 1:
+            unstable = _instability(mujoco, m, d, opts, PHASES[int(ref.phase[i])])
+            grip = float(d.qpos[sm.finger_qpos].sum()) if len(sm.finger_qpos) else float(welded)
+            hand = (held_now or welded, grip)
+            offset0 = _record(rec, d, sm, ref, i, (gb, g_local), offset0, hand)
+            if opts.energy:
+                rec["energy"].append(float(d.energy[0] + d.energy[1]))
+            if unstable:
+                break
+    wall = time.perf_counter() - wall0
+    cpu = time.process_time() - cpu0
+    sim_time = float(d.time)
+    contacts = (unintended, peak_force)
+    return measure_run(plan, fx, sm, opts, rec, contacts, unstable, (wall, cpu, sim_time), mujoco)
+
+
+def _run_reference(plan: Mapping[str, Any], sm: SimModel, opts: SimOptions, grasping: bool):
+    """The 1 kHz reference of the plan's phases (:func:`irmt.sim.phases.reference`), with a
+    retreat backing the tool out along the approach when a grasping plan has no release."""
+    m = sm.model
+    phases = plan_phases(plan)
     q_end = np.asarray(plan["trajectory"]["q"][-1], float)
     retreat = None
     if grasping and not phases.complete:
         retreat = retreat_path(sm, q_end, phases.approach_dir, opts.retreat_distance)
-    ref = reference(
+    return reference(
         plan,
         phases,
         float(m.opt.timestep),
@@ -271,8 +304,48 @@ def simulate(
         retreat=retreat,
         retreat_time=opts.retreat_time,
     )
-    close = ref.close & grasping
-    # initial state
+
+
+def _record(
+    rec: dict[str, list],
+    d: Any,
+    sm: SimModel,
+    ref: Any,
+    i: int,
+    grasp_point: tuple[int, np.ndarray],
+    offset0: np.ndarray | None,
+    hand: tuple[bool, float],
+) -> np.ndarray | None:
+    """Append the state after step ``i`` to ``rec``: time, phase, joints, tool [m], the grasp
+    point's slip [m] in the tool frame since the interaction began, ``hand`` (held, the
+    fingers' opening [m] or the weld's state), qpos. Returns the slip's origin (None before
+    the interaction)."""
+    gb, g_local = grasp_point
+    held, grip = hand
+    pt = d.xpos[sm.tool_body].copy()
+    rt = d.xmat[sm.tool_body].reshape(3, 3)
+    gp = d.xpos[gb] + d.xmat[gb].reshape(3, 3) @ g_local
+    off = rt.T @ (gp - pt)
+    ph = PHASES[int(ref.phase[i])]
+    if ph == "interaction" and offset0 is None:
+        offset0 = off
+    rec["slip"].append(float(np.linalg.norm(off - offset0)) if offset0 is not None else 0.0)
+    rec["t"].append(float(d.time))
+    rec["phase"].append(ph)
+    rec["i"].append(i)
+    rec["q"].append(d.qpos[sm.arm_qpos].copy())
+    rec["q_ref"].append(ref.q[i].copy())
+    rec["tool"].append(pt)
+    rec["grip"].append(grip)
+    rec["held"].append(held)
+    rec["fq"].append(d.qpos.copy())
+    return offset0
+
+
+def _initial_state(mujoco: Any, sm: SimModel, fx: Any, ref: Any, d: Any) -> None:
+    """The arm at the reference's first posture, the fingers open, the fixture's joints at
+    their ``initial_q`` (free bodies stay where the model put them)."""
+    m = sm.model
     d.qpos[sm.arm_qpos] = ref.q[0]
     if len(sm.finger_qpos):
         d.qpos[sm.finger_qpos] = sm.finger_open
@@ -280,30 +353,17 @@ def simulate(
         if name in sm.fixture_qpos and sm.fixture_joint_kind[name] != "free":
             d.qpos[sm.fixture_qpos[name]] = value
     mujoco.mj_forward(m, d)
-    # bookkeeping
-    gb = sm.fixture_bodies[fx.grasp.body]
-    g_local = np.asarray(fx.grasp.position, float)
-    gc = sm.geom_class
-    every = max(1, round(1.0 / (opts.output_rate_hz * m.opt.timestep)))
-    ratio = sm.kv / sm.kp
-    unintended: dict[tuple[str, str], dict] = {}
-    peak_force = 0.0
-    force6 = np.zeros(6)
-    rec: dict[str, list] = {
-        k: []
-        for k in ("t", "phase", "q", "q_ref", "tool", "grip", "slip", "held", "fq", "energy", "i")
-    }
-    fq_names = list(sm.fixture_qpos)
-    offset0 = None
-    unstable = None
-    welded = False
+
+
+def _setpoints(sm: SimModel, opts: SimOptions, ref: Any, close: np.ndarray, m: Any) -> np.ndarray:
+    """(steps, nu) actuator set-points of every step: the arm's ``q_ref + (kv/kp) q̇_ref``, the
+    fingers' moving between open and closed at ``grip_speed`` [m/s] (a real hand's), never in
+    one step."""
     n = ref.n
-    wall0, cpu0 = time.perf_counter(), time.process_time()
-    # set-points of every step, precomputed: arm q_ref + (kv/kp) q̇_ref, fingers open / closed
+    ratio = sm.kv / sm.kp
     ctrl_all = np.zeros((n, m.nu))
     ctrl_all[:, sm.arm_act] = ref.q + ratio * ref.qd
     if len(sm.finger_act):
-        # the fingers' set-point moves at grip_speed [m/s] (a real hand's), never in one step
         travel = float(np.max(np.abs(sm.finger_open - sm.finger_closed))) or 1.0
         step = opts.grip_speed * float(m.opt.timestep) / travel
         s, shut = 0.0, np.empty(n)
@@ -313,325 +373,114 @@ def simulate(
         ctrl_all[:, sm.finger_act] = sm.finger_open + shut[:, None] * (
             sm.finger_closed - sm.finger_open
         )
-    # contact pair classes: 1 intended (gripper - grasped handle/body), 2 unintended (arm - fixture)
+    return ctrl_all
+
+
+def _contact_pairs(m: Any, gc: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(arm-like geoms (ngeom,) bool, the class of every geom pair (ngeom, ngeom)): 1 intended
+    (gripper - grasped handle or body), 2 unintended (arm - fixture or obstacle), 0 neither."""
     armlike = np.isin(gc, (GEOM_ARM, GEOM_GRIPPER))
     fixlike = np.isin(gc, (GEOM_HANDLE, GEOM_FIXTURE, GEOM_OBSTACLE))
     pairs = np.zeros((m.ngeom, m.ngeom), np.int8)
     pairs[np.ix_(armlike, fixlike)] = 2
     pairs[np.ix_(gc == GEOM_GRIPPER, gc == GEOM_HANDLE)] = 1
-    pairs = np.maximum(pairs, pairs.T)
-    ctrl = d.ctrl
-    for i in range(n):
-        ctrl[:] = ctrl_all[i]
-        if sm.weld >= 0 and close[i] != welded:
-            if close[i]:
-                # weld at the current relative pose: body2 (grasped) in body1 (tool) frame
-                p1, r1 = d.xpos[sm.tool_body], d.xmat[sm.tool_body].reshape(3, 3)
-                p2, r2 = d.xpos[gb], d.xmat[gb].reshape(3, 3)
-                rel_p = r1.T @ (p2 - p1)
-                rel_q = np.zeros(4)
-                mujoco.mju_mat2Quat(rel_q, (r1.T @ r2).ravel())
-                m.eq_data[sm.weld, :3] = 0.0
-                m.eq_data[sm.weld, 3:6] = rel_p
-                m.eq_data[sm.weld, 6:10] = rel_q
-                m.eq_data[sm.weld, 10] = 1.0
-            d.eq_active[sm.weld] = int(close[i])
-            welded = bool(close[i])
-        mujoco.mj_step(m, d)
-        nc = d.ncon if (i % CONTACT_EVERY == 0 or i % every == 0) else 0
-        held_now = False
-        if nc:
-            geoms = d.contact.geom[:nc]
-            kind = pairs[geoms[:, 0], geoms[:, 1]]
-            if kind.any():
-                held_now = bool((kind == 1).any())
-                hit = kind == 2
-                if hit.any() or i % FORCE_EVERY == 0:
-                    for k in np.flatnonzero(kind):
-                        mujoco.mj_contactForce(m, d, int(k), force6)
-                        f = abs(float(force6[0]))
-                        peak_force = max(peak_force, f)
-                        if not hit[k]:
-                            continue
-                        g0, g1 = int(geoms[k, 0]), int(geoms[k, 1])
-                        ga, gf = (g0, g1) if armlike[g0] else (g1, g0)
-                        link = m.body(int(m.geom_bodyid[ga])).name
-                        obstacle = gc[gf] == GEOM_OBSTACLE
-                        prefix = OBSTACLE_PREFIX if obstacle else "fx_"
-                        body = m.body(int(m.geom_bodyid[gf])).name.removeprefix(prefix)
-                        e = unintended.get((link, body))
-                        if e is None:
-                            unintended[(link, body)] = {
-                                "link": link,
-                                "body": body,
-                                "kind": "obstacle" if obstacle else "fixture",
-                                "shape": m.geom(gf).name.removeprefix(prefix),
-                                "phase": PHASES[int(ref.phase[i])],
-                                "t_first": round(float(d.time), 4),
-                                "count": 1,
-                                "peak_force": round(f, 3),
-                            }
-                        else:
-                            e["count"] += 1
-                            e["peak_force"] = round(max(e["peak_force"], f), 3)
-        if i % every == 0 or i == n - 1:
-            if not (np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all()):
-                unstable = f"state not finite at t={d.time:.3f} s"
-            elif np.abs(d.qvel).max() > opts.max_speed:
-                j = int(np.abs(d.qvel).argmax())
-                body = m.body(int(m.dof_bodyid[j])).name.removeprefix("fx_")
-                unstable = (
-                    f"speed {abs(d.qvel[j]):.1f} > {opts.max_speed} of body {body} (dof {j}) at "
-                    f"t={d.time:.3f} s during {PHASES[int(ref.phase[i])]}"
-                )
-            elif d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0:
-                unstable = f"MuJoCo bad acceleration at t={d.time:.3f} s"
-            pt = d.xpos[sm.tool_body].copy()
-            rt = d.xmat[sm.tool_body].reshape(3, 3)
-            gp = d.xpos[gb] + d.xmat[gb].reshape(3, 3) @ g_local
-            off = rt.T @ (gp - pt)
-            ph = PHASES[int(ref.phase[i])]
-            if ph == "interaction" and offset0 is None:
-                offset0 = off
-            rec["slip"].append(float(np.linalg.norm(off - offset0)) if offset0 is not None else 0.0)
-            rec["t"].append(float(d.time))
-            rec["phase"].append(ph)
-            rec["i"].append(i)
-            rec["q"].append(d.qpos[sm.arm_qpos].copy())
-            rec["q_ref"].append(ref.q[i].copy())
-            rec["tool"].append(pt)
-            rec["grip"].append(
-                float(d.qpos[sm.finger_qpos].sum()) if len(sm.finger_qpos) else float(welded)
-            )
-            rec["held"].append(held_now or welded)
-            rec["fq"].append(d.qpos.copy())
-            if opts.energy:
-                rec["energy"].append(float(d.energy[0] + d.energy[1]))
-            if unstable:
-                break
-    wall = time.perf_counter() - wall0
-    cpu = time.process_time() - cpu0
-    sim_time = float(d.time)
-    return _finish(
-        plan,
-        fx,
-        sm,
-        opts,
-        ref,
-        rec,
-        fq_names,
-        unintended,
-        peak_force,
-        unstable,
-        (wall, cpu),
-        sim_time,
-        mujoco,
-    )
+    return armlike, np.maximum(pairs, pairs.T)
 
 
-PUSH_DISTANCE = 0.01  # [m] the object moved this much before the grasp closed: it was pushed
-PUSH_ANGLE = 0.05  # [rad]
+def _set_weld(mujoco: Any, m: Any, d: Any, sm: SimModel, gb: int) -> None:
+    """The attachment's weld at the current relative pose: the grasped body in the tool's
+    frame."""
+    p1, r1 = d.xpos[sm.tool_body], d.xmat[sm.tool_body].reshape(3, 3)
+    p2, r2 = d.xpos[gb], d.xmat[gb].reshape(3, 3)
+    rel_p = r1.T @ (p2 - p1)
+    rel_q = np.zeros(4)
+    mujoco.mju_mat2Quat(rel_q, (r1.T @ r2).ravel())
+    m.eq_data[sm.weld, :3] = 0.0
+    m.eq_data[sm.weld, 3:6] = rel_p
+    m.eq_data[sm.weld, 6:10] = rel_q
+    m.eq_data[sm.weld, 10] = 1.0
 
 
-def _pushed_before_grasp(fx: Any, phase: np.ndarray, joints: dict, bodies: dict) -> str | None:
-    """Why the object moved before the gripper closed on it (None when it did not)."""
-    first = np.flatnonzero(np.isin(phase, ["grasp", "interaction"]))
-    if not first.size:
-        return None
-    k = int(first[0])
-    if fx.grasp.body in bodies:
-        p = np.asarray(bodies[fx.grasp.body])
-        moved = float(np.linalg.norm(p[k] - p[0]))
-        if moved > PUSH_DISTANCE:
-            return (
-                f"pushed before the grasp: {fx.grasp.body} moved {100 * moved:.1f} cm during the"
-                " approach (the open hand swept into it)"
-            )
-    if fx.task_joint in joints:
-        v = np.asarray(joints[fx.task_joint])
-        moved = float(abs(v[k] - v[0]))
-        kind = fx.joints[fx.task_joint].kind
-        if moved > (PUSH_DISTANCE if kind == "prismatic" else PUSH_ANGLE):
-            unit = "m" if kind == "prismatic" else "rad"
-            return (
-                f"pushed before the grasp: {fx.task_joint} moved {moved:.3f} {unit} during the"
-                " approach"
-            )
-    return None
+def _watch_contacts(
+    mujoco: Any,
+    m: Any,
+    d: Any,
+    step: tuple[int, int, str],
+    classes: tuple,
+    unintended: dict[tuple[str, str], dict],
+    peak_force: float,
+) -> tuple[bool, float]:
+    """(the gripper touches the grasped part, the new peak force [N]) from the first ``nc``
+    contacts after step ``i`` (``step``: nc, i, phase); forces are read when an unintended
+    contact is among them or every ``FORCE_EVERY`` steps."""
+    nc, i, phase = step
+    pairs, armlike, gc, force6 = classes
+    held_now = False
+    geoms = d.contact.geom[:nc]
+    kind = pairs[geoms[:, 0], geoms[:, 1]]
+    if kind.any():
+        held_now = bool((kind == 1).any())
+        hit = kind == 2
+        if hit.any() or i % FORCE_EVERY == 0:
+            contact = (geoms, kind, hit, armlike, gc, force6)
+            peak_force = _read_contacts(mujoco, m, d, contact, phase, unintended, peak_force)
+    return held_now, peak_force
 
 
-def _finish(
-    plan,
-    fx,
-    sm,
-    opts,
-    ref,
-    rec,
-    fq_names,
-    unintended,
-    peak_force,
-    unstable,
-    times,
-    sim_time,
-    mujoco,
-) -> SimResult:
-    wall, cpu = times
-    m = sm.model
-    q = np.asarray(rec["q"])
-    q_ref = np.asarray(rec["q_ref"])
-    tool = np.asarray(rec["tool"])
-    # the reference tool path (kinematics of q_ref)
-    d2 = mujoco.MjData(m)
-    tool_ref = np.zeros_like(tool)
-    for k, qr in enumerate(q_ref):
-        d2.qpos[sm.arm_qpos] = qr
-        mujoco.mj_kinematics(m, d2)
-        tool_ref[k] = d2.xpos[sm.tool_body]
-    phase = np.asarray(rec["phase"])
-    fq = np.asarray(rec["fq"])
-    joints, bodies, fixture_q = {}, {}, {}
-    for name in fq_names:
-        a = sm.fixture_qpos[name]
-        if sm.fixture_joint_kind[name] == "free":
-            body = next(b.name for b in fx.bodies if b.joint.name == name)
-            pos = fq[:, a : a + 3]
-            quat = fq[:, a + 3 : a + 7][:, [1, 2, 3, 0]]  # MuJoCo (w, x, y, z) -> (x, y, z, w)
-            bodies[body] = pos
-            fixture_q[name] = _finite(np.hstack([pos, quat]))
-        else:
-            joints[name] = fq[:, a]
-            fixture_q[name] = _finite(fq[:, a])
-    states_for_task = {
-        "phase": phase,
-        "joints": joints,
-        "bodies": bodies,
-        "tool": tool,
-        "held": np.asarray(rec["held"], bool),
-        "slip": np.asarray(rec["slip"]),
-        "mount": sm.mount,
-    }
-    moving = np.isin(phase, ["approach", "grasp", "interaction"])
-    jerr = np.abs(q - q_ref).max(axis=1) if len(q) else np.zeros(0)
-    terr = np.linalg.norm(tool - tool_ref, axis=1) if len(q) else np.zeros(0)
-    inter = phase == "interaction"
-    slip = float(np.max(np.asarray(rec["slip"])[inter])) if inter.any() else 0.0
-    if unstable:
-        outcome = None
-        completed = False
-    else:
-        outcome = measure_task(plan, fx, states_for_task)
-        completed = outcome.completed
-    pushed = _pushed_before_grasp(fx, phase, joints, bodies)
-    reason = None
-    if unstable:
-        reason = f"unstable: {unstable}"
-    elif not completed:
-        hits = [
-            c
-            for c in unintended.values()
-            if c["phase"] in ("settle", "transit", "approach", "grasp", "interaction")
-        ]
-        held_inter = np.asarray(rec["held"], bool)[inter]
-        t_err_inter = float(terr[inter].max()) if inter.any() else 0.0
-        if hits:
-            c = hits[0]
-            what = (
-                f"obstacle {c['body']}"
-                if c.get("kind") == "obstacle"
-                else f"fixture body {c['body']} ({c['shape']})"
-            )
-            reason = (
-                f"unintended contact: arm link {c['link']} hit {what} at t={c['t_first']} s"
-                f" during {c['phase']}, peak {c['peak_force']:.0f} N"
-            )
-        elif pushed is not None:
-            reason = pushed
-        elif (
-            fx.grasp.kind != "none"
-            and inter.any()
-            and held_inter[: max(1, len(held_inter) // 2)].all()
-            and (t_err_inter > BINDING_ERROR or slip > BINDING_ERROR)
-        ):
-            reason = (
-                "binding: the object resisted the planned path "
-                f"(tool error {100 * t_err_inter:.1f} cm,"
-                f" grasp slip {100 * slip:.1f} cm, peak contact force {peak_force:.0f} N)"
-            )
-        elif fx.grasp.kind != "none" and inter.any() and not held_inter.all():
-            k = int(np.flatnonzero(~held_inter)[0])
-            reason = (
-                f"grasp lost at t={np.asarray(rec['t'])[inter][k]:.3f} s (slip {100 * slip:.1f} cm)"
-            )
-        else:
-            reason = f"task: {outcome.detail}"
-    summary: dict[str, Any] = {}
-    if outcome is not None:
-        summary.update(outcome.to_json())
-    else:
-        rule = task_rule_for(fx, str((plan.get("command") or {}).get("motion", "")))
-        summary.update(
-            {
-                "task_completed": False,
-                "task_rule": RULES[rule],
-                "task_rule_id": rule,
-                "task_measure": 0.0,
-                "task_required": 0.0,
-                "task_commanded": 0.0,
-                "task_unit": "-",
-                "task_detail": "the simulation went unstable",
+def _read_contacts(
+    mujoco: Any,
+    m: Any,
+    d: Any,
+    contact: tuple,
+    phase: str,
+    unintended: dict[tuple[str, str], dict],
+    peak_force: float,
+) -> float:
+    """Read the force of every classed contact; record each unintended one in ``unintended``
+    (by arm link and fixture body: first time, count, peak force [N]); the new peak force."""
+    geoms, kind, hit, armlike, gc, force6 = contact
+    for k in np.flatnonzero(kind):
+        mujoco.mj_contactForce(m, d, int(k), force6)
+        f = abs(float(force6[0]))
+        peak_force = max(peak_force, f)
+        if not hit[k]:
+            continue
+        g0, g1 = int(geoms[k, 0]), int(geoms[k, 1])
+        ga, gf = (g0, g1) if armlike[g0] else (g1, g0)
+        link = m.body(int(m.geom_bodyid[ga])).name
+        obstacle = gc[gf] == GEOM_OBSTACLE
+        prefix = OBSTACLE_PREFIX if obstacle else "fx_"
+        body = m.body(int(m.geom_bodyid[gf])).name.removeprefix(prefix)
+        e = unintended.get((link, body))
+        if e is None:
+            unintended[(link, body)] = {
+                "link": link,
+                "body": body,
+                "kind": "obstacle" if obstacle else "fixture",
+                "shape": m.geom(gf).name.removeprefix(prefix),
+                "phase": phase,
+                "t_first": round(float(d.time), 4),
+                "count": 1,
+                "peak_force": round(f, 3),
             }
+        else:
+            e["count"] += 1
+            e["peak_force"] = round(max(e["peak_force"], f), 3)
+    return peak_force
+
+
+def _instability(mujoco: Any, m: Any, d: Any, opts: SimOptions, phase: str) -> str | None:
+    """Why the state is unstable (not finite, a speed above ``max_speed``, MuJoCo's bad
+    acceleration warning), or None."""
+    if not (np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all()):
+        return f"state not finite at t={d.time:.3f} s"
+    if np.abs(d.qvel).max() > opts.max_speed:
+        j = int(np.abs(d.qvel).argmax())
+        body = m.body(int(m.dof_bodyid[j])).name.removeprefix("fx_")
+        return (
+            f"speed {abs(d.qvel[j]):.1f} > {opts.max_speed} of body {body} (dof {j}) at "
+            f"t={d.time:.3f} s during {phase}"
         )
-    summary.update(
-        {
-            "failure_reason": reason,
-            "grasp": sm.grasp,
-            "grasp_used": fx.grasp.kind != "none",
-            "unintended_contacts": list(unintended.values()),
-            "peak_contact_force": float(peak_force),
-            "grasp_slip": slip,
-            "max_joint_error": float(jerr[moving].max()) if moving.any() else 0.0,
-            "max_tool_error": float(terr[moving].max()) if moving.any() else 0.0,
-            "real_time_factor": float(sim_time / wall) if wall > 0 else None,
-            "real_time_factor_cpu": float(sim_time / cpu) if cpu > 0 else None,
-            "sim_time": sim_time,
-            "wall_time": float(wall),
-            "timestep": float(m.opt.timestep),
-            "mujoco_version": mujoco.__version__,
-            "model": {
-                "robot": plan.get("robot"),
-                "urdf": sm.urdf,
-                "tool_frame": plan.get("tool_frame"),
-                "fixture": fx.kind,
-                "object": fx.object_name,
-                "fallback_note": fx.fallback_note,
-                "nbody": int(m.nbody),
-                "ngeom": int(m.ngeom),
-                "nv": int(m.nv),
-                "controller": "position actuators (kp, kv) + gravity compensation, 1 kHz",
-                "kp": [float(v) for v in sm.kp],
-                "kv": [float(v) for v in sm.kv],
-                "mount": sm.mount.tolist(),
-            },
-            "command": plan.get("command"),
-            "points": plan.get("points"),
-            "phase_source": plan_phases(plan).source,
-            "options": opts.to_json(),
-            "notes": list(sm.notes) + ([fx.fallback_note] if fx.fallback_note else []),
-        }
-    )
-    states = {
-        "rate_hz": opts.output_rate_hz,
-        "joint_names": list(sm.joint_names),
-        "t": _finite(rec["t"]),
-        "phase": list(rec["phase"]),
-        "q": _finite(q),
-        "q_ref": _finite(q_ref),
-        "tool": _finite(tool),
-        "tool_ref": _finite(tool_ref),
-        "fixture_q": fixture_q,
-        "gripper": _finite(rec["grip"]),
-        "slip": _finite(rec["slip"]),
-    }
-    if opts.energy:
-        states["energy"] = _finite(rec["energy"])
-    return SimResult(summary=_clean(summary), states=states, plan=dict(plan))
+    if d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0:
+        return f"MuJoCo bad acceleration at t={d.time:.3f} s"
+    return None

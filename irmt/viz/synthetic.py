@@ -11,6 +11,7 @@ from typing import Any
 
 import numpy as np
 import pinocchio as pin
+from scipy.interpolate import CubicSpline
 
 __all__ = ["synthetic_plan"]
 
@@ -101,8 +102,6 @@ def synthetic_plan(
     dist = np.abs(np.diff(qa, axis=0)) / (0.4 * robot.v_max)
     seg = np.maximum(dist.max(axis=1), 0.15)
     tk = np.r_[0.0, np.cumsum(seg)]
-    from scipy.interpolate import CubicSpline
-
     spline = CubicSpline(tk, qa, axis=0, bc_type="clamped")
     t = np.linspace(0.0, tk[-1], max(int(tk[-1] * 50), 2) + 1)
     traj = {
