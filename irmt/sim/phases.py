@@ -209,14 +209,7 @@ def reference(
     if phases.complete:  # the plan's own phases, dwells and retreat: follow them as timed
         for name, a, b, closed in phases.plan_list:
             follow(a, b, False, False, closed, name)
-        return Reference(
-            dt=dt,
-            q=np.concatenate(qs),
-            qd=np.concatenate(qds),
-            close=np.concatenate(close),
-            phase=np.concatenate(phase),
-            plan_time=np.concatenate(ptime),
-        )
+        return _joined(dt, qs, qds, close, phase, ptime)
     if phases.t_approach > t0:
         follow(t0, phases.t_approach, False, False, False, "transit")
     follow(phases.t_approach, phases.t_grasp, False, True, False, "approach")
@@ -226,19 +219,20 @@ def reference(
     q_end = spline(phases.t_end)
     hold(q_end, release_dwell, False, "release")
     if retreat is not None and len(retreat) > 1:
-        k = max(2, round(retreat_time / dt))
-        s = np.linspace(0.0, 1.0, k)
-        u = 0.5 * (1 - np.cos(math.pi * s))
-        du = 0.5 * math.pi * np.sin(math.pi * s) / retreat_time
-        x = np.linspace(0.0, 1.0, len(retreat))
-        qr = np.stack([np.interp(u, x, retreat[:, j]) for j in range(retreat.shape[1])], 1)
-        dq = np.gradient(qr, u, axis=0) if k > 2 else np.zeros_like(qr)
+        qr, qdr = _retreat_samples(retreat, retreat_time, dt)
+        k = len(qr)
         qs.append(qr)
-        qds.append(dq * du[:, None])
+        qds.append(qdr)
         close.append(np.zeros(k, bool))
         phase.append(np.full(k, PHASES.index("retreat")))
         ptime.append(np.full(k, np.nan))
         hold(qr[-1], 0.1, False, "retreat")
+    return _joined(dt, qs, qds, close, phase, ptime)
+
+
+def _joined(dt: float, *pieces: list[np.ndarray]) -> Reference:
+    """The :class:`Reference` of the pieces in order (q, qd, close, phase, plan time)."""
+    qs, qds, close, phase, ptime = pieces
     return Reference(
         dt=dt,
         q=np.concatenate(qs),
@@ -247,3 +241,18 @@ def reference(
         phase=np.concatenate(phase),
         plan_time=np.concatenate(ptime),
     )
+
+
+def _retreat_samples(
+    retreat: np.ndarray, retreat_time: float, dt: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """(k, nq) postures [rad or m] and velocities [/s] along the ``retreat`` path in
+    ``retreat_time`` [s], easing in and out (a half cosine), one per step ``dt`` [s]."""
+    k = max(2, round(retreat_time / dt))
+    s = np.linspace(0.0, 1.0, k)
+    u = 0.5 * (1 - np.cos(math.pi * s))
+    du = 0.5 * math.pi * np.sin(math.pi * s) / retreat_time
+    x = np.linspace(0.0, 1.0, len(retreat))
+    qr = np.stack([np.interp(u, x, retreat[:, j]) for j in range(retreat.shape[1])], 1)
+    dq = np.gradient(qr, u, axis=0) if k > 2 else np.zeros_like(qr)
+    return qr, dq * du[:, None]

@@ -127,75 +127,115 @@ def measure_task(
     if inter.size == 0:
         return TaskOutcome(False, rule, 0.0, 0.0, 0.0, "-", "no interaction phase was executed")
     i0, i1 = int(inter[0]), int(inter[-1])
-    after = len(phase) - 1
     if rule in ("drawer_travel", "door_angle"):
-        joint = fixture.task_joint
-        pts = commanded_points(plan)
-        if plan.get("start_point") is not None:
-            # The tool point may sit a grasp depth past the feature
-            # (retarget.plan.pipeline.grasp_depth): the motion is measured from the feature
-            # itself, where the fixture's joint is 0.
-            pts = pts - pts[0] + np.asarray(plan["start_point"], float)
-        a = fixture.joint_from_grasp(pts[0])
-        b = fixture.joint_from_grasp(pts[-1])
-        commanded = float(b - a)
-        values = np.asarray(states["joints"][joint], float)
-        moved = float(values[after] - values[0])
-        frac = TRAVEL_FRACTION if rule == "drawer_travel" else ANGLE_FRACTION
-        measure = moved * (1.0 if commanded >= 0 else -1.0)
-        required = frac * abs(commanded)
-        unit = "m" if rule == "drawer_travel" else "rad"
-        ok = abs(commanded) > 1e-6 and measure >= required
-        what = "travel" if rule == "drawer_travel" else "angle"
-        return TaskOutcome(
-            ok,
-            rule,
-            measure,
-            required,
-            abs(commanded),
-            unit,
-            f"{joint}: {what} {measure:.4f} {unit} of {abs(commanded):.4f} commanded "
-            f"(needs {required:.4f})",
-        )
-    body = fixture.grasp.body
+        return _joint_task(plan, fixture, states, rule, len(phase) - 1)
     if rule == "lift_held":
-        z = np.asarray(states["bodies"][body], float)[:, 2]
-        pts = commanded_points(plan)
-        commanded = float(pts[-1, 2] - pts[0, 2])
-        required = max(min(LIFT_REQUIRED, LIFT_FRACTION * commanded), 1e-3)
-        rise = float(z[i1] - z[0])
-        held = (
-            bool(np.asarray(states["held"])[i1])
-            and float(np.asarray(states["slip"])[i1]) < HELD_SLIP
-        )
-        ok = rise >= required and held
-        detail = f"{body}: lifted {100 * rise:.1f} cm (needs {100 * required:.1f} cm)" + (
-            ", held at the end" if held else ", NOT held at the end of the interaction"
-        )
-        return TaskOutcome(ok, rule, rise, required, commanded, "m", detail)
+        return _lift_task(plan, fixture, states, rule, i1)
     if rule == "oscillation":
-        z = np.asarray(states["bodies"][body], float)[i0 : i1 + 1, 2]
-        cz = _prediction_points(plan)[:, 2]
-        commanded = 0.5 * float(cz.max() - cz.min())
-        measure = 0.5 * float(z.max() - z.min())
-        required = OSC_FRACTION * commanded
-        held = (
-            bool(np.asarray(states["held"])[i1])
-            and float(np.asarray(states["slip"])[i1]) < HELD_SLIP
-        )
-        ok = commanded > 1e-6 and measure >= required and held
-        return TaskOutcome(
-            ok,
-            rule,
-            measure,
-            required,
-            commanded,
-            "m",
-            f"{body}: oscillation {100 * measure:.2f} cm of {100 * commanded:.2f} cm commanded "
-            f"(needs {100 * required:.2f})"
-            + ("" if held else ", NOT held at the end of the interaction"),
-        )
-    # mix
+        return _oscillation_task(plan, fixture, states, rule, (i0, i1))
+    return _mix_task(plan, fixture, states, rule, (i0, i1))
+
+
+def _joint_task(
+    plan: Mapping[str, Any], fixture: Any, states: Mapping[str, Any], rule: str, after: int
+) -> TaskOutcome:
+    """A drawer's travel [m] or a door's angle [rad] at state ``after`` against the commanded
+    one (the task joint between the commanded path's ends)."""
+    joint = fixture.task_joint
+    pts = commanded_points(plan)
+    if plan.get("start_point") is not None:
+        # The tool point may sit a grasp depth past the feature
+        # (retarget.plan.pipeline.grasp_depth): the motion is measured from the feature
+        # itself, where the fixture's joint is 0.
+        pts = pts - pts[0] + np.asarray(plan["start_point"], float)
+    a = fixture.joint_from_grasp(pts[0])
+    b = fixture.joint_from_grasp(pts[-1])
+    commanded = float(b - a)
+    values = np.asarray(states["joints"][joint], float)
+    moved = float(values[after] - values[0])
+    frac = TRAVEL_FRACTION if rule == "drawer_travel" else ANGLE_FRACTION
+    measure = moved * (1.0 if commanded >= 0 else -1.0)
+    required = frac * abs(commanded)
+    unit = "m" if rule == "drawer_travel" else "rad"
+    ok = abs(commanded) > 1e-6 and measure >= required
+    what = "travel" if rule == "drawer_travel" else "angle"
+    return TaskOutcome(
+        ok,
+        rule,
+        measure,
+        required,
+        abs(commanded),
+        unit,
+        f"{joint}: {what} {measure:.4f} {unit} of {abs(commanded):.4f} commanded "
+        f"(needs {required:.4f})",
+    )
+
+
+def _held_at(states: Mapping[str, Any], i: int) -> bool:
+    """Held at state ``i``: the grasp on and its slip below :data:`HELD_SLIP`."""
+    return bool(np.asarray(states["held"])[i]) and float(np.asarray(states["slip"])[i]) < HELD_SLIP
+
+
+def _lift_task(
+    plan: Mapping[str, Any], fixture: Any, states: Mapping[str, Any], rule: str, i1: int
+) -> TaskOutcome:
+    """The grasped body's rise [m] by the interaction's end, held there."""
+    body = fixture.grasp.body
+    z = np.asarray(states["bodies"][body], float)[:, 2]
+    pts = commanded_points(plan)
+    commanded = float(pts[-1, 2] - pts[0, 2])
+    required = max(min(LIFT_REQUIRED, LIFT_FRACTION * commanded), 1e-3)
+    rise = float(z[i1] - z[0])
+    held = _held_at(states, i1)
+    ok = rise >= required and held
+    detail = f"{body}: lifted {100 * rise:.1f} cm (needs {100 * required:.1f} cm)" + (
+        ", held at the end" if held else ", NOT held at the end of the interaction"
+    )
+    return TaskOutcome(ok, rule, rise, required, commanded, "m", detail)
+
+
+def _oscillation_task(
+    plan: Mapping[str, Any],
+    fixture: Any,
+    states: Mapping[str, Any],
+    rule: str,
+    span: tuple[int, int],
+) -> TaskOutcome:
+    """The grasped body's vertical half-amplitude [m] over the interaction (``span``: its first
+    and last state) against the prediction's, held at the end."""
+    i0, i1 = span
+    body = fixture.grasp.body
+    z = np.asarray(states["bodies"][body], float)[i0 : i1 + 1, 2]
+    cz = _prediction_points(plan)[:, 2]
+    commanded = 0.5 * float(cz.max() - cz.min())
+    measure = 0.5 * float(z.max() - z.min())
+    required = OSC_FRACTION * commanded
+    held = _held_at(states, i1)
+    ok = commanded > 1e-6 and measure >= required and held
+    return TaskOutcome(
+        ok,
+        rule,
+        measure,
+        required,
+        commanded,
+        "m",
+        f"{body}: oscillation {100 * measure:.2f} cm of {100 * commanded:.2f} cm commanded "
+        f"(needs {100 * required:.2f})"
+        + ("" if held else ", NOT held at the end of the interaction"),
+    )
+
+
+def _mix_task(
+    plan: Mapping[str, Any],
+    fixture: Any,
+    states: Mapping[str, Any],
+    rule: str,
+    span: tuple[int, int],
+) -> TaskOutcome:
+    """The tool's turns about the prediction's centre over the interaction (``span``: its first
+    and last state) against the prediction's, the tool inside the bowl's rim throughout."""
+    i0, i1 = span
+    body = fixture.grasp.body
     tool = np.asarray(states["tool"], float)[i0 : i1 + 1]
     cp = _prediction_points(plan)
     centre = cp[:, :2].mean(axis=0)

@@ -1,0 +1,21 @@
+"""MuJoCo, imported when a simulation needs it (the ``sim`` extra: importing :mod:`irmt.sim`
+does not import it)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from irmt.sim.errors import SimUnavailableError
+
+__all__ = ["import_mujoco"]
+
+
+def import_mujoco() -> Any:
+    """The ``mujoco`` module, or :class:`SimUnavailableError` saying how to install it."""
+    try:
+        import mujoco
+    except ImportError as exc:
+        raise SimUnavailableError(
+            f"MuJoCo is not installed ({exc}); install the extra: pip install -e '.[sim]'"
+        ) from None
+    return mujoco

@@ -1,0 +1,96 @@
+"""How to simulate a plan (:class:`SimOptions`) and the trials' perturbation of the fixture."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from irmt.sim.errors import SimInputError
+
+__all__ = ["SimOptions", "perturbation"]
+
+
+@dataclass(frozen=True)
+class SimOptions:
+    """How to simulate a plan. Units: SI ([s], [m], [rad], [N], [N m]).
+
+    Physics: ``timestep`` 1 ms (the controller runs every step: 1 kHz), ``integrator``
+    "implicitfast", elliptic friction cones with ``impratio`` (stiffer friction, grasps that do
+    not creep). Robot: ``armature`` [kg m²] and ``damping`` [N m s/rad] per arm joint,
+    ``bandwidth_hz`` of the joint loops, ``grip_force`` [N] per finger, ``grip_speed`` [m/s]
+    the fingers' set-point speed (Franka's hand: 0.1 m/s at most), ``finger_friction``.
+    ``grasp``: "auto" (fingers when the URDF has them, else attachment), "fingers" or
+    "attachment". Phases: ``grasp_dwell`` / ``release_dwell`` [s] (fingers close / open, arm
+    still), ``ease`` [s] the slow-down into the grasp and out of it, ``retreat_distance`` [m]
+    back along the approach in ``retreat_time`` [s]; ``settle`` [s] still at the start.
+    Perturbation (the study's trials): ``object_offset`` (3,) [m] in the base frame,
+    ``object_yaw`` [rad] about the fixture frame's vertical axis, ``friction_scale`` on every
+    fixture friction (contact and joint dry friction). ``output_rate_hz``: the states written.
+    ``max_speed`` [m/s | rad/s]: any body or joint faster than this is an instability.
+    """
+
+    timestep: float = 0.001
+    integrator: str = "implicitfast"
+    impratio: float = 10.0
+    armature: float = 0.1
+    damping: float = 1.0
+    bandwidth_hz: float = 12.0
+    grip_force: float = 70.0
+    grip_speed: float = 0.1
+    finger_friction: float = 1.0
+    grasp: str = "auto"
+    grasp_dwell: float = 0.4
+    release_dwell: float = 0.3
+    ease: float = 0.3
+    retreat_distance: float = 0.06
+    retreat_time: float = 0.6
+    settle: float = 0.1
+    object_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    object_yaw: float = 0.0
+    friction_scale: float = 1.0
+    output_rate_hz: float = 100.0
+    max_speed: float = 50.0
+    energy: bool = False
+
+    def __post_init__(self) -> None:
+        if not (0 < self.timestep <= 0.01):
+            raise SimInputError(f"SimOptions.timestep={self.timestep}: choose (0, 0.01] [s]")
+        if self.grasp not in ("auto", "fingers", "attachment"):
+            raise SimInputError(
+                f"SimOptions.grasp={self.grasp!r}: choose 'auto', 'fingers' or 'attachment'"
+            )
+        if self.integrator not in ("implicitfast", "implicit", "Euler", "RK4"):
+            raise SimInputError(f"SimOptions.integrator={self.integrator!r}: a MuJoCo integrator")
+        for name in (
+            "bandwidth_hz",
+            "grip_force",
+            "grip_speed",
+            "output_rate_hz",
+            "friction_scale",
+        ):
+            if not (getattr(self, name) > 0):
+                raise SimInputError(f"SimOptions.{name}={getattr(self, name)}: must be positive")
+        if len(self.object_offset) != 3:
+            raise SimInputError(
+                f"SimOptions.object_offset={self.object_offset}: give (x, y, z) [m]"
+            )
+
+    def to_json(self) -> dict:
+        d = {k: getattr(self, k) for k in self.__dataclass_fields__}
+        d["object_offset"] = [float(v) for v in self.object_offset]
+        return d
+
+
+def perturbation(pose: np.ndarray, offset: Sequence[float], yaw: float) -> np.ndarray:
+    """(4, 4): the base-frame transform that turns the fixture by ``yaw`` [rad] about the
+    vertical through its frame's origin, then shifts it by ``offset`` [m] (base frame)."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    rot = np.eye(4)
+    rot[:2, :2] = [[c, -s], [s, c]]
+    o = np.asarray(pose, float)[:3, 3]
+    to, back = np.eye(4), np.eye(4)
+    to[:3, 3], back[:3, 3] = o + np.asarray(offset, float), -o
+    return to @ rot @ back
