@@ -83,28 +83,7 @@ def load_plan_robot(plan: Mapping[str, Any]) -> ViewRobot:
     origin = plan.get("_origin", "plan")
     name = plan.get("robot")
     urdf = plan.get("urdf")
-    arms = builtin_arms()
-    source: str | None
-    if plan.get("urdf_ref"):  # a portable reference: resolved here
-        where = Path(str(origin))
-        try:
-            path, builtin = resolve_urdf(
-                plan["urdf_ref"],
-                plan.get("urdf_sha256"),
-                package_dirs=plan.get("package_dirs") or (),
-                near=[where.parent] if where.is_file() else [],
-                fallback=urdf,
-                what=f"{origin}: the plan's URDF",
-            )
-        except UrdfReferenceError as exc:
-            raise PlanRobotError(str(exc)) from exc
-        source = builtin or str(path)
-    elif name in arms and (not urdf or Path(urdf).resolve() == arms[name].urdf.resolve()):
-        source = name
-    else:
-        source = urdf or name
-    if not source:
-        raise PlanInputError(f"{origin}: names no robot (keys 'robot' and 'urdf' are empty)")
+    source = _robot_source(plan, origin)
     kwargs: dict[str, Any] = {
         "package_dirs": tuple(plan.get("package_dirs") or ()),
         "tool_frame": plan.get("tool_frame"),
@@ -127,6 +106,44 @@ def load_plan_robot(plan: Mapping[str, Any]) -> ViewRobot:
         raise PlanRobotError(
             f"{origin}: the plan's robot {name!r} (URDF {urdf!r}) cannot be loaded: {exc}"
         ) from exc
+    geometry = _geometry_shown(robot, warnings)
+    _check_plan_joints(plan, robot, origin)
+    return ViewRobot(robot=robot, geometry=geometry, warnings=tuple(warnings))
+
+
+def _robot_source(plan: Mapping[str, Any], origin: str) -> str:
+    """What :func:`robots.load_robot` loads for the plan: a built-in name, or a URDF path (a
+    portable ``urdf_ref`` resolved near the plan file)."""
+    name = plan.get("robot")
+    urdf = plan.get("urdf")
+    arms = builtin_arms()
+    source: str | None
+    if plan.get("urdf_ref"):  # a portable reference: resolved here
+        where = Path(str(origin))
+        try:
+            path, builtin = resolve_urdf(
+                plan["urdf_ref"],
+                plan.get("urdf_sha256"),
+                package_dirs=plan.get("package_dirs") or (),
+                near=[where.parent] if where.is_file() else [],
+                fallback=urdf,
+                what=f"{origin}: the plan's URDF",
+            )
+        except UrdfReferenceError as exc:
+            raise PlanRobotError(str(exc)) from exc
+        source = builtin or str(path)
+    elif name in arms and (not urdf or Path(urdf).resolve() == arms[name].urdf.resolve()):
+        source = name
+    else:
+        source = urdf or name
+    if not source:
+        raise PlanInputError(f"{origin}: names no robot (keys 'robot' and 'urdf' are empty)")
+    return source
+
+
+def _geometry_shown(robot: Any, warnings: list[str]) -> str:
+    """What the viewer draws of ``robot``: ``"visual"``, ``"collision"`` or ``"shapes"``; a
+    fallback's reason is logged and appended to ``warnings``."""
     if robot.visual_model is not None:
         geometry = "visual"
     elif robot.collision_model is not None:
@@ -140,6 +157,12 @@ def load_plan_robot(plan: Mapping[str, Any]) -> ViewRobot:
             msg = f"robot {robot.name!r}: no geometry loaded; drawing simple shapes per link"
             log.warning("%s", msg)
             warnings.append(msg)
+    return geometry
+
+
+def _check_plan_joints(plan: Mapping[str, Any], robot: Any, origin: str) -> None:
+    """The plan's joint names and row widths match the loaded robot's arm joints; raises
+    :class:`PlanRobotError`."""
     nj = plan.get("joint_names")
     if nj and tuple(nj) != tuple(robot.joint_names):
         raise PlanRobotError(
@@ -156,7 +179,6 @@ def load_plan_robot(plan: Mapping[str, Any]) -> ViewRobot:
                 f"{origin}: {what} rows hold {len(row)} joint values but robot {robot.name!r} has"
                 f" {width} arm joints {list(robot.joint_names)}; re-plan with this URDF"
             )
-    return ViewRobot(robot=robot, geometry=geometry, warnings=tuple(warnings))
 
 
 @dataclass(frozen=True, eq=False)

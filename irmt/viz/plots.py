@@ -89,25 +89,9 @@ def plot_joints(plan: Any, path: str | os.PathLike[str], *, robot=None) -> dict[
     traj = plan.get("trajectory")
     names = list(plan.get("joint_names") or [])
     if traj is None:
-        fig = _figure(6, 2)
-        ax = fig.add_subplot()
-        ax.text(0.5, 0.5, "no timed trajectory in this plan", ha="center", va="center")
-        ax.set_axis_off()
-        _suptitle(fig, plan, "joint motion (none)")
-        return {
-            "path": _save(fig, path),
-            "joints": names,
-            "limits": {},
-            "title": fig._suptitle.get_text(),
-        }
+        return _no_motion_plot(plan, path, names)
     t = np.asarray(traj["t"], float)
-    series = [
-        np.asarray(traj[k], float) if traj.get(k) is not None else None for k in ("q", "qd", "qdd")
-    ]
-    if series[1] is None and len(t) > 1:
-        series[1] = np.gradient(series[0], t, axis=0)
-    if series[2] is None and series[1] is not None and len(t) > 1:
-        series[2] = np.gradient(series[1], t, axis=0)
+    series = _motion_series(traj, t)
     nv = series[0].shape[1]
     names = names if len(names) == nv else [f"joint {j}" for j in range(nv)]
     lim = _limits(plan, robot)
@@ -129,40 +113,85 @@ def plot_joints(plan: Any, path: str | os.PathLike[str], *, robot=None) -> dict[
                 ax.plot(t, y[:, j], color="C0", lw=1.4, gid=f"curve:{col}:{name}")
             ax.grid(alpha=0.3)
         axes[j, 0].set_ylabel(name, fontsize=9)
-
-        def hline(ax, value, key, name=name):
-            if value is None or not np.isfinite(value):
-                return
-            ax.axhline(value, color="red", ls="--", lw=1.0, gid=f"limit:{key}:{name}")
-
-        get = {k: (v[j] if j < len(v) else None) for k, v in lim.items()}
-        bounds = [
-            (get["q_min"], get["q_max"]),
-            (None if get["v_max"] is None else -get["v_max"], get["v_max"]),
-            (None if get["a_max"] is None else -get["a_max"], get["a_max"]),
-        ]
-        for col, (lo, hi) in enumerate(bounds):
-            y = series[col]
-            if y is None:
-                continue
-            over = np.zeros(len(t), bool)
-            if lo is not None:
-                over |= y[:, j] < lo - 1e-9
-            if hi is not None:
-                over |= y[:, j] > hi + 1e-9
-            if over.any():
-                axes[j, col].plot(
-                    t[over], y[over, j], "o", color="red", ms=2.5, gid=f"over:{col}:{name}"
-                )
-        hline(axes[j, 0], get["q_min"], "q_min")
-        hline(axes[j, 0], get["q_max"], "q_max")
-        if get["v_max"] is not None:
-            hline(axes[j, 1], get["v_max"], "v_max")
-            hline(axes[j, 1], -get["v_max"], "v_min")
-        if get["a_max"] is not None:
-            hline(axes[j, 2], get["a_max"], "a_max")
-            hline(axes[j, 2], -get["a_max"], "a_min")
+        _limit_marks(axes, j, name, t, series, lim)
     _suptitle(fig, plan, "joint motion and limits (red dashed)")
+    drawn = _drawn_limits(axes)
+    return {
+        "path": _save(fig, path),
+        "joints": names,
+        "limits": drawn,
+        "title": fig._suptitle.get_text(),
+    }
+
+
+def _no_motion_plot(plan: Mapping[str, Any], path: str | os.PathLike[str], names: list) -> dict:
+    """The joint plot of a plan without a timed trajectory: a note saying so."""
+    fig = _figure(6, 2)
+    ax = fig.add_subplot()
+    ax.text(0.5, 0.5, "no timed trajectory in this plan", ha="center", va="center")
+    ax.set_axis_off()
+    _suptitle(fig, plan, "joint motion (none)")
+    return {
+        "path": _save(fig, path),
+        "joints": names,
+        "limits": {},
+        "title": fig._suptitle.get_text(),
+    }
+
+
+def _motion_series(traj: Mapping[str, Any], t: np.ndarray) -> list[np.ndarray | None]:
+    """[q, qd, qdd] (N, joints) [rad, /s, /s²]; a missing derivative is the numerical one of
+    the previous (None when it cannot be taken)."""
+    series = [
+        np.asarray(traj[k], float) if traj.get(k) is not None else None for k in ("q", "qd", "qdd")
+    ]
+    if series[1] is None and len(t) > 1:
+        series[1] = np.gradient(series[0], t, axis=0)
+    if series[2] is None and series[1] is not None and len(t) > 1:
+        series[2] = np.gradient(series[1], t, axis=0)
+    return series
+
+
+def _limit_marks(axes, j: int, name: str, t: np.ndarray, series: list, lim: dict) -> None:
+    """Joint ``j``'s limits as red dashed lines (gid ``limit:<key>:<joint>``) and the samples
+    beyond them as red dots, on its row of ``axes``."""
+
+    def hline(ax, value, key, name=name):
+        if value is None or not np.isfinite(value):
+            return
+        ax.axhline(value, color="red", ls="--", lw=1.0, gid=f"limit:{key}:{name}")
+
+    get = {k: (v[j] if j < len(v) else None) for k, v in lim.items()}
+    bounds = [
+        (get["q_min"], get["q_max"]),
+        (None if get["v_max"] is None else -get["v_max"], get["v_max"]),
+        (None if get["a_max"] is None else -get["a_max"], get["a_max"]),
+    ]
+    for col, (lo, hi) in enumerate(bounds):
+        y = series[col]
+        if y is None:
+            continue
+        over = np.zeros(len(t), bool)
+        if lo is not None:
+            over |= y[:, j] < lo - 1e-9
+        if hi is not None:
+            over |= y[:, j] > hi + 1e-9
+        if over.any():
+            axes[j, col].plot(
+                t[over], y[over, j], "o", color="red", ms=2.5, gid=f"over:{col}:{name}"
+            )
+    hline(axes[j, 0], get["q_min"], "q_min")
+    hline(axes[j, 0], get["q_max"], "q_max")
+    if get["v_max"] is not None:
+        hline(axes[j, 1], get["v_max"], "v_max")
+        hline(axes[j, 1], -get["v_max"], "v_min")
+    if get["a_max"] is not None:
+        hline(axes[j, 2], get["a_max"], "a_max")
+        hline(axes[j, 2], -get["a_max"], "a_min")
+
+
+def _drawn_limits(axes) -> dict[str, dict[str, float]]:
+    """joint -> {limit key: value} read back from the drawn limit lines."""
     drawn: dict[str, dict[str, float]] = {}
     for ax in axes.ravel():
         for line in ax.get_lines():
@@ -170,12 +199,7 @@ def plot_joints(plan: Any, path: str | os.PathLike[str], *, robot=None) -> dict[
             if gid.startswith("limit:"):
                 _, key, joint = gid.split(":", 2)
                 drawn.setdefault(joint, {})[key] = float(line.get_ydata()[0])
-    return {
-        "path": _save(fig, path),
-        "joints": names,
-        "limits": drawn,
-        "title": fig._suptitle.get_text(),
-    }
+    return drawn
 
 
 def plot_waypoints(plan: Any, path: str | os.PathLike[str]) -> dict[str, Any]:
@@ -230,23 +254,12 @@ def plot_waypoints(plan: Any, path: str | os.PathLike[str]) -> dict[str, Any]:
     }
 
 
-def plot_heatmap(
-    plan: Any, path: str | os.PathLike[str], *, image: np.ndarray | None = None
-) -> dict[str, Any] | None:
-    """The prediction's heatmap over the object image with the region box and centre.
-
-    ``image``: (H, W, 3) uint8 full image; without one, a neutral grey background of the
-    prediction's ``image_size`` (or the heatmap's size). Returns ``None`` (and writes nothing)
-    when the plan's prediction has no heatmap; else ``{"path", "box", "centre"}`` in full-image
-    pixels: the box as ``(x0, y0, x1, y1)`` edges (continuous coordinates, pixel (0, 0)'s
-    top-left corner at 0), the centre as ``(u, v)`` (pixel centres at integers).
-    """
-    plan = read_plan(plan)
-    pred = plan.get("prediction") or {}
-    if pred.get("heatmap") is None:
-        return None
-    heat = np.asarray(pred["heatmap"], float)
-    h, w = heat.shape
+def _heatmap_placement(
+    pred: Mapping[str, Any], w: int, h: int, image: np.ndarray | None
+) -> tuple[tuple[float, float, float, float], np.ndarray, tuple[int, int]]:
+    """(the heatmap's extent (x1, y1, x2, y2) in full-image pixels: the crop the network saw,
+    else the whole image, else the heatmap itself; the background image; its (width,
+    height) [px]) for a (h, w) heatmap."""
     size = pred.get("image_size")
     crop = pred.get("crop_box")
     if crop is not None:
@@ -261,27 +274,16 @@ def plot_heatmap(
     else:
         bg_w, bg_h = (int(size[0]), int(size[1])) if size is not None else (int(x2), int(y2))
         img = np.full((max(bg_h, 1), max(bg_w, 1), 3), 200, np.uint8)
-    sx, sy = (x2 - x1) / w, (y2 - y1) / h
+    return (x1, y1, x2, y2), img, (bg_w, bg_h)
 
-    def to_image(u, v):  # heatmap pixel-centre coordinates -> full-image pixel centres
-        return x1 + (u + 0.5) * sx - 0.5, y1 + (v + 0.5) * sy - 0.5
 
-    u0, v0, u1, v1 = region_box(heat)
-    cu, cv = region_centre(heat)
-    bx0, by0 = to_image(u0 - 0.5, v0 - 0.5)
-    bx1, by1 = to_image(u1 + 0.5, v1 + 0.5)
-    cx, cy = to_image(cu, cv)
-    fig = _figure(7, 7 * bg_h / max(bg_w, 1) + 0.6)
-    ax = fig.add_subplot()
-    ax.imshow(img, extent=(-0.5, bg_w - 0.5, bg_h - 0.5, -0.5), interpolation="nearest")
-    from matplotlib import colormaps
-
-    norm = heat / heat.max()
-    rgba = colormaps["inferno"](norm)
-    rgba[..., 3] = 0.75 * np.sqrt(norm)  # transparent where the heatmap is low
-    ax.imshow(rgba, extent=(x1 - 0.5, x2 - 0.5, y2 - 0.5, y1 - 0.5), interpolation="bilinear")
+def _region_marks(ax, box: tuple, centre: tuple, crop: tuple | None) -> None:
+    """The region box (cyan), its centre (lime cross) and the crop the network saw (white
+    dotted; None: no crop), in full-image pixels."""
     from matplotlib.patches import Rectangle
 
+    bx0, by0, bx1, by1 = box
+    cx, cy = centre
     ax.add_patch(
         Rectangle(
             (bx0, by0),
@@ -306,6 +308,7 @@ def plot_heatmap(
         label="region centre",
     )
     if crop is not None:
+        x1, y1, x2, y2 = crop
         ax.add_patch(
             Rectangle(
                 (x1 - 0.5, y1 - 0.5),
@@ -319,6 +322,48 @@ def plot_heatmap(
                 label="crop the network saw",
             )
         )
+
+
+def plot_heatmap(
+    plan: Any, path: str | os.PathLike[str], *, image: np.ndarray | None = None
+) -> dict[str, Any] | None:
+    """The prediction's heatmap over the object image with the region box and centre.
+
+    ``image``: (H, W, 3) uint8 full image; without one, a neutral grey background of the
+    prediction's ``image_size`` (or the heatmap's size). Returns ``None`` (and writes nothing)
+    when the plan's prediction has no heatmap; else ``{"path", "box", "centre"}`` in full-image
+    pixels: the box as ``(x0, y0, x1, y1)`` edges (continuous coordinates, pixel (0, 0)'s
+    top-left corner at 0), the centre as ``(u, v)`` (pixel centres at integers).
+    """
+    plan = read_plan(plan)
+    pred = plan.get("prediction") or {}
+    if pred.get("heatmap") is None:
+        return None
+    heat = np.asarray(pred["heatmap"], float)
+    h, w = heat.shape
+    crop = pred.get("crop_box")
+    (x1, y1, x2, y2), img, (bg_w, bg_h) = _heatmap_placement(pred, w, h, image)
+    sx, sy = (x2 - x1) / w, (y2 - y1) / h
+
+    def to_image(u, v):  # heatmap pixel-centre coordinates -> full-image pixel centres
+        return x1 + (u + 0.5) * sx - 0.5, y1 + (v + 0.5) * sy - 0.5
+
+    u0, v0, u1, v1 = region_box(heat)
+    cu, cv = region_centre(heat)
+    bx0, by0 = to_image(u0 - 0.5, v0 - 0.5)
+    bx1, by1 = to_image(u1 + 0.5, v1 + 0.5)
+    cx, cy = to_image(cu, cv)
+    fig = _figure(7, 7 * bg_h / max(bg_w, 1) + 0.6)
+    ax = fig.add_subplot()
+    ax.imshow(img, extent=(-0.5, bg_w - 0.5, bg_h - 0.5, -0.5), interpolation="nearest")
+    from matplotlib import colormaps
+
+    norm = heat / heat.max()
+    rgba = colormaps["inferno"](norm)
+    rgba[..., 3] = 0.75 * np.sqrt(norm)  # transparent where the heatmap is low
+    ax.imshow(rgba, extent=(x1 - 0.5, x2 - 0.5, y2 - 0.5, y1 - 0.5), interpolation="bilinear")
+    shown = (x1, y1, x2, y2) if crop is not None else None
+    _region_marks(ax, (bx0, by0, bx1, by1), (cx, cy), shown)
     ax.legend(loc="lower right", fontsize=8, facecolor="0.3", labelcolor="white")
     ax.set_xlim(-0.5, bg_w - 0.5)
     ax.set_ylim(bg_h - 0.5, -0.5)

@@ -235,43 +235,11 @@ def recording_visualizer() -> meshcat.Visualizer:
     return meshcat.Visualizer(window=RecordingWindow())
 
 
-def static_html(
-    vis: meshcat.Visualizer,
-    *,
-    title: str = "irmt",
-    caption: str = "",
-    camera_target: Any = None,
-    phases: list[dict[str, Any]] | None = None,
-) -> str:
-    """The recorded scene of ``vis`` (built on :func:`recording_visualizer`) as one HTML page
-    that opens offline in a browser (see the module doc for its address fragment).
-    ``camera_target`` [m, scene frame]: the point the camera looks at and orbits around
-    (default: the origin, as in meshcat); ``phases``: the phase label's tracks
-    (:func:`phase_tracks`; none: no label)."""
-    window = vis.window
-    if not isinstance(window, RecordingWindow):
-        raise TypeError(
-            "static_html needs a visualizer built by recording_visualizer(); for a live"
-            " meshcat server use its own static_html()"
-        )
-    js = _VIEWER_JS.read_text(encoding="utf-8").replace("</script", "<\\/script")
-    cmds = ",\n".join(f'"{base64.b64encode(c).decode("ascii")}"' for c in window.commands())
-    target = "null"
-    if camera_target is not None:
-        target = json.dumps(three_coords(camera_target))
-    cap = ""
-    if caption:
-        cap = f'<div id="irmt-caption">{html_lib.escape(caption).replace(chr(10), "<br>")}</div>'
-    phase_div, phase_js = "", ""
-    if phases:
-        phase_div = '<div id="irmt-phase"></div>'
-        tracks = json.dumps(phases).replace("</", "<\\/")
-        phase_js = f"<script>\n{_PHASE_JS.replace('__TRACKS__', tracks)}\n</script>"
-    return f"""<!DOCTYPE html>
+_PAGE = """<!DOCTYPE html>
 <html>
 <head>
 <meta charset="utf-8">
-<title>{html_lib.escape(title)}</title>
+<title>{title}</title>
 <style>
 body {{ margin: 0; }}
 #meshcat-pane {{ width: 100vw; height: 100vh; overflow: hidden; }}
@@ -311,12 +279,58 @@ var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
 }})();
 </script>
 <script>
-{_CONTROL_JS}
+{control_js}
 </script>
 {phase_js}
 </body>
 </html>
 """
+"""The offline page: ``str.format`` fields title, cap, phase_div, js, cmds, target, control_js,
+phase_js."""
+
+
+def static_html(
+    vis: meshcat.Visualizer,
+    *,
+    title: str = "irmt",
+    caption: str = "",
+    camera_target: Any = None,
+    phases: list[dict[str, Any]] | None = None,
+) -> str:
+    """The recorded scene of ``vis`` (built on :func:`recording_visualizer`) as one HTML page
+    that opens offline in a browser (see the module doc for its address fragment).
+    ``camera_target`` [m, scene frame]: the point the camera looks at and orbits around
+    (default: the origin, as in meshcat); ``phases``: the phase label's tracks
+    (:func:`phase_tracks`; none: no label)."""
+    window = vis.window
+    if not isinstance(window, RecordingWindow):
+        raise TypeError(
+            "static_html needs a visualizer built by recording_visualizer(); for a live"
+            " meshcat server use its own static_html()"
+        )
+    js = _VIEWER_JS.read_text(encoding="utf-8").replace("</script", "<\\/script")
+    cmds = ",\n".join(f'"{base64.b64encode(c).decode("ascii")}"' for c in window.commands())
+    target = "null"
+    if camera_target is not None:
+        target = json.dumps(three_coords(camera_target))
+    cap = ""
+    if caption:
+        cap = f'<div id="irmt-caption">{html_lib.escape(caption).replace(chr(10), "<br>")}</div>'
+    phase_div, phase_js = "", ""
+    if phases:
+        phase_div = '<div id="irmt-phase"></div>'
+        tracks = json.dumps(phases).replace("</", "<\\/")
+        phase_js = f"<script>\n{_PHASE_JS.replace('__TRACKS__', tracks)}\n</script>"
+    return _PAGE.format(
+        title=html_lib.escape(title),
+        cap=cap,
+        phase_div=phase_div,
+        js=js,
+        cmds=cmds,
+        target=target,
+        control_js=_CONTROL_JS,
+        phase_js=phase_js,
+    )
 
 
 def plans_html(
