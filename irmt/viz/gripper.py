@@ -119,6 +119,30 @@ def finger_rig(
     hand = full.getJointId(tool_parent) if full.existJointName(tool_parent) else full.njoints
     if hand >= full.njoints:
         return None
+    q_open, fingers = _locked_fingers(full, red, locked, hand)
+    keep, opened, shut = _finger_travel(full, robot, q_open, fingers, dict(closed or {}))
+    if not keep:
+        return None
+    geo, parents, anchors, offsets = _finger_geometry(full, red, geometry, keep)
+    if not geo:
+        return None
+    return FingerRig(
+        joints=tuple(full.names[j] for j in keep),
+        open=np.array(opened),
+        closed=np.array(shut),
+        geometry=tuple(geo),
+        parent_joints=tuple(parents),
+        full_model=full,
+        q_open=q_open,
+        finger_q=np.array([full.idx_qs[j] for j in keep], int),
+        anchors=tuple(anchors),
+        offsets=tuple(offsets),
+    )
+
+
+def _locked_fingers(full: pin.Model, red: pin.Model, locked: Mapping[str, float], hand: int):
+    """(the full model's open posture: the locked joints at their values; the finger joints:
+    one-coordinate locked joints under ``hand`` that the reduced model ``red`` lacks)."""
     q_open = pin.neutral(full)
     fingers: list[int] = []
     for jid in range(1, full.njoints):
@@ -131,7 +155,15 @@ def finger_rig(
         elif name in locked and nq == 2 and full.nvs[jid] == 1:
             a = float(locked[name])
             q_open[iq : iq + 2] = np.cos(a), np.sin(a)
-    closed = dict(closed or {})
+    return q_open, fingers
+
+
+def _finger_travel(
+    full: pin.Model, robot: Any, q_open: np.ndarray, fingers: list[int], closed: dict
+) -> tuple[list[int], list[float], list[float]]:
+    """(the finger joints that move, their open and closed values [m or rad]): ``closed``'s
+    value when given (checked against the limits), else the closing limit; raises
+    :class:`PlanInputError` for a ``closed`` entry that is no finger joint or out of range."""
     names = [full.names[j] for j in fingers]
     unknown = sorted(set(closed) - set(names))
     if unknown:
@@ -161,9 +193,15 @@ def finger_rig(
         keep.append(jid)
         opened.append(o)
         shut.append(c)
-    if not keep:
-        return None
-    # which full-model joints move with a kept finger joint (a finger and what hangs on it)
+    return keep, opened, shut
+
+
+def _finger_geometry(
+    full: pin.Model, red: pin.Model, geometry: pin.GeometryModel, keep: list[int]
+) -> tuple[list, list, list, list]:
+    """(geometry object indices, their reduced-model parent joints, (full joint, full frame)
+    anchors, 4x4 offsets in the joint frame) of the geometry that moves with a kept finger
+    joint (a finger and what hangs on it)."""
     moving = {j for j in range(1, full.njoints) if any(_descendants_of(full, f, j) for f in keep)}
     moving |= set(keep)
     geo, parents, anchors, offsets = [], [], [], []
@@ -187,20 +225,7 @@ def finger_rig(
         parents.append(int(g.parentJoint))
         anchors.append((int(jid), int(fid)))
         offsets.append((frame_in_joint.inverse() * g.placement).homogeneous)
-    if not geo:
-        return None
-    return FingerRig(
-        joints=tuple(full.names[j] for j in keep),
-        open=np.array(opened),
-        closed=np.array(shut),
-        geometry=tuple(geo),
-        parent_joints=tuple(parents),
-        full_model=full,
-        q_open=q_open,
-        finger_q=np.array([full.idx_qs[j] for j in keep], int),
-        anchors=tuple(anchors),
-        offsets=tuple(offsets),
-    )
+    return geo, parents, anchors, offsets
 
 
 def _closing_limit(

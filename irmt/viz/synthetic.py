@@ -40,6 +40,61 @@ def _ik(robot, q, target: pin.SE3, iters: int = 200) -> tuple[np.ndarray, float,
     )
 
 
+def _first_posture(robot, target: pin.SE3) -> np.ndarray:
+    """The best IK solution for ``target`` from home, mid-range and 12 seeded random postures
+    (stopping at the first exact one)."""
+    rng = np.random.default_rng(0)
+    seeds = [robot.q_home.copy(), robot.mid_configuration()]
+    seeds += [robot.random_configuration(rng) for _ in range(12)]
+    best = None
+    for seed in seeds:
+        got = _ik(robot, seed, target)
+        if best is None or got[1] + got[2] < best[1] + best[2]:
+            best = got
+        if got[1] < 1e-5 and got[2] < 1e-4:
+            break
+    return best[0]
+
+
+def _walk(robot, q: np.ndarray, rot: np.ndarray, pos: list) -> tuple[list, list[dict]]:
+    """(joint angles, diagnostics) at each position of ``pos`` [m] with orientation ``rot``,
+    each IK warm-started from the previous posture (from ``q`` first)."""
+    qs, diags = [], []
+    data = robot.new_data()
+    for p in pos:
+        q, perr, oerr = _ik(robot, q, pin.SE3(rot, p))
+        qs.append(robot.angles(q))
+        pin.computeJointJacobians(robot.model, data, q)
+        jac = pin.getFrameJacobian(robot.model, data, robot.tool_frame_id, pin.LOCAL_WORLD_ALIGNED)
+        manip = float(np.sqrt(max(np.linalg.det(jac @ jac.T), 0.0)))
+        diags.append(
+            {
+                "reached": perr < 1e-3,
+                "position_error": perr,
+                "orientation_error": oerr,
+                "manipulability": manip,
+                "joint_margin": robot.limit_margin(q),
+            }
+        )
+    return qs, diags
+
+
+def _timed(robot, qa: np.ndarray) -> dict[str, list]:
+    """The trajectory through the joint waypoints ``qa``: segments at 40 % of the velocity
+    limits (0.15 s at least), a clamped cubic spline sampled at 50 Hz."""
+    dist = np.abs(np.diff(qa, axis=0)) / (0.4 * robot.v_max)
+    seg = np.maximum(dist.max(axis=1), 0.15)
+    tk = np.r_[0.0, np.cumsum(seg)]
+    spline = CubicSpline(tk, qa, axis=0, bc_type="clamped")
+    t = np.linspace(0.0, tk[-1], max(int(tk[-1] * 50), 2) + 1)
+    return {
+        "t": t.tolist(),
+        "q": spline(t).tolist(),
+        "qd": spline(t, 1).tolist(),
+        "qdd": spline(t, 2).tolist(),
+    }
+
+
 def synthetic_plan(
     robot,
     *,
@@ -65,51 +120,13 @@ def synthetic_plan(
     labels = ["pregrasp", "grasp"] + ["motion"] * (points - 1)
     index = [-1, *np.linspace(0, 31, points).round().astype(int).tolist()]
     # A first posture from a few deterministic seeds; then warm starts along the pull.
-    rng = np.random.default_rng(0)
-    seeds = [robot.q_home.copy(), robot.mid_configuration()]
-    seeds += [robot.random_configuration(rng) for _ in range(12)]
-    best = None
-    for seed in seeds:
-        got = _ik(robot, seed, pin.SE3(rot, pos[0]))
-        if best is None or got[1] + got[2] < best[1] + best[2]:
-            best = got
-        if got[1] < 1e-5 and got[2] < 1e-4:
-            break
-    q = best[0]
-    qs, diags = [], []
-    data = robot.new_data()
-    for p in pos:
-        q, perr, oerr = _ik(robot, q, pin.SE3(rot, p))
-        qs.append(robot.angles(q))
-        pin.computeJointJacobians(robot.model, data, q)
-        jac = pin.getFrameJacobian(robot.model, data, robot.tool_frame_id, pin.LOCAL_WORLD_ALIGNED)
-        manip = float(np.sqrt(max(np.linalg.det(jac @ jac.T), 0.0)))
-        diags.append(
-            {
-                "reached": perr < 1e-3,
-                "position_error": perr,
-                "orientation_error": oerr,
-                "manipulability": manip,
-                "joint_margin": robot.limit_margin(q),
-            }
-        )
+    qs, diags = _walk(robot, _first_posture(robot, pin.SE3(rot, pos[0])), rot, pos)
     n_ok = len(pos) if fail_at is None else fail_at
     if fail_at is not None:
         for d in diags[fail_at:]:
             d["reached"] = False
-    qa = np.unwrap(np.array(qs[:n_ok]), axis=0)
+    traj = _timed(robot, np.unwrap(np.array(qs[:n_ok]), axis=0))
     lo, hi = robot.angle_limits()
-    dist = np.abs(np.diff(qa, axis=0)) / (0.4 * robot.v_max)
-    seg = np.maximum(dist.max(axis=1), 0.15)
-    tk = np.r_[0.0, np.cumsum(seg)]
-    spline = CubicSpline(tk, qa, axis=0, bc_type="clamped")
-    t = np.linspace(0.0, tk[-1], max(int(tk[-1] * 50), 2) + 1)
-    traj = {
-        "t": t.tolist(),
-        "q": spline(t).tolist(),
-        "qd": spline(t, 1).tolist(),
-        "qdd": spline(t, 2).tolist(),
-    }
 
     def lim(a):
         return [None if not np.isfinite(v) else float(v) for v in a]
