@@ -1,13 +1,12 @@
 """The phases of an executed plan, and the 1 kHz reference the controller tracks.
 
 :func:`plan_phases` is the one place that reads where the grasp happens along the plan's
-trajectory. A plan that carries a ``phases`` list (issue 11: transit, approach, grasp,
-interaction, release, retreat, with plan times and gripper commands) is followed as timed,
-the grasp dwell, release and retreat included; an older plan's phases are
-derived from its waypoint labels (older plans, and plans made without a start posture): the
-trajectory runs pregrasp -> grasp (the *approach*) ->
-the motion (the *interaction*), and the grasp is the trajectory sample nearest to the "grasp"
-waypoint's joint coordinates.
+trajectory. A plan that carries a ``phases`` list (transit, approach, grasp, interaction,
+release, retreat, with plan times and gripper commands) is followed as timed, the grasp
+dwell, release and retreat included; the phases of a plan without that list (one made without
+a start posture, say) are derived from its waypoint labels: the trajectory runs pregrasp ->
+grasp (the *approach*) -> the motion (the *interaction*), and the grasp is the trajectory
+sample nearest to the "grasp" waypoint's joint coordinates.
 
 :func:`reference` turns those phases into what the controller tracks at every physics step:
 the arm's q_ref and q̇_ref, the gripper command and the attachment switch. The plan's own
@@ -54,7 +53,7 @@ class PlanPhases:
 
     @property
     def complete(self) -> bool:
-        """The plan carries its own grasp dwell, release and retreat (issue 11's phases): the
+        """The plan carries its own grasp dwell, release and retreat (its ``phases`` list): the
         controller then follows the whole trajectory, the gripper as each phase commands."""
         names = {p[0] for p in self.plan_list}
         return {"grasp", "interaction", "release"} <= names

@@ -58,8 +58,8 @@ _Y_TO_Z = np.array([[1, 0, 0, 0], [0, 0, -1, 0], [0, 1, 0, 0], [0, 0, 0, 1]], fl
 
 
 def plan_fixture(plan: Mapping[str, Any]) -> Any:
-    """The plan's :class:`retarget.objects.Fixture` (its ``fixture`` entry), or None (an older
-    plan, or an entry that does not read: logged)."""
+    """The plan's :class:`retarget.objects.Fixture` (its ``fixture`` entry), or None (a plan
+    without one, or an entry that does not read: logged)."""
     entry = plan.get("fixture")
     if not entry:
         return None

@@ -28,8 +28,8 @@ OBSTACLE_OPACITY = 0.55
 
 
 def plan_obstacles(plan: Mapping[str, Any]) -> list[Any]:
-    """The plan's :class:`retarget.world.Obstacle` s (its ``obstacles`` entry; [] for an older
-    plan). An entry that does not read is left out and logged: the rest are still drawn."""
+    """The plan's :class:`retarget.world.Obstacle` s (its ``obstacles`` entry; [] for a plan
+    without one). An entry that does not read is left out and logged: the rest are still drawn."""
     entries = plan.get("obstacles") or []
     if not isinstance(entries, Sequence) or isinstance(entries, (str, bytes)):
         log.warning("%s: obstacles not drawn (not a list)", plan.get("_origin", "plan"))

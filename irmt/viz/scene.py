@@ -12,7 +12,7 @@ for side-by-side comparison). Nodes, relative to the root:
   the release);
 - ``fixture/<body>/<shape>``: the plan's fixture (cabinet and drawer, cupboard and door, cup,
   ...: :mod:`irmt.viz.fixture`), its articulation animated with the hand; a plan without
-  one (older plans) shows ``object``, its simple solid (translucent box or cylinder); ``image``
+  one shows ``object``, its simple solid (translucent box or cylinder); ``image``
   the object image on an upright plane above its far edge, facing the robot, when one is given;
 - ``start``: the interaction's start point (green sphere);
 - ``waypoints/points/<i>``, ``waypoints/path``, ``waypoints/labels/<i>``: the planned Cartesian
