@@ -1,1 +1,3 @@
-"""The plan file: plan.json and trajectory.csv read and written in one place; ROS 2 export."""
+"""The plan file: :mod:`~retarget.planfile.reader` reads and checks ``plan.json`` (PlanFile,
+load_plan), :mod:`~retarget.planfile.writer` writes it and ``trajectory.csv`` as one set,
+:mod:`~retarget.planfile.ros2` exports the trajectory for ROS 2."""
