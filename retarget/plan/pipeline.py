@@ -28,8 +28,8 @@ from retarget.path.grasp import GraspPreset, grasp_presets
 from retarget.path.tolerance import PathQuality, PathTolerance, keep_on_path, path_quality
 from retarget.path.waypoints import CartesianPath, build_waypoints
 from retarget.place.scene import STANDARD_HEIGHT, Scene, locate_start
-from retarget.planfile.reader import PLAN_SCHEMA
 from retarget.plan.phases import CollisionReport, Phase, PhaseOptions, grasp_waypoint
+from retarget.planfile.reader import PLAN_SCHEMA
 from retarget.timing.toppra import (
     TimingOptions,
     Trajectory,
