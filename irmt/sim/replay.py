@@ -105,6 +105,7 @@ def replay_html(result: SimResult, fixture: Any, *, fps: float = FPS) -> str:
     hinge values physics recorded); free bodies (cup, bottle) take their recorded poses."""
     import meshcat.geometry as mg
 
+    # these import meshcat: only a replay page needs it
     from irmt.viz.animation import plan_animation
     from irmt.viz.scene import add_plan, set_camera, tube
     from irmt.viz.static import phase_tracks, recording_visualizer, static_html

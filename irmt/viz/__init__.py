@@ -36,7 +36,7 @@ __all__ = [
 def plan_page(plans: Any, **kwargs: Any) -> str:
     """The self-contained HTML page of one plan, or of several side by side (see
     :func:`irmt.viz.static.plans_html` for the options)."""
-    from irmt.viz.static import plans_html
+    from irmt.viz.static import plans_html  # imports meshcat: not on `import irmt.viz`
 
     return plans_html(plans, **kwargs)[0]
 
