@@ -1,13 +1,12 @@
 """The phases of an executed plan, and the 1 kHz reference the controller tracks.
 
 :func:`plan_phases` is the one place that reads where the grasp happens along the plan's
-trajectory. A plan that carries a ``phases`` list (issue 11: transit, approach, grasp,
-interaction, release, retreat, with plan times and gripper commands) is followed as timed,
-the grasp dwell, release and retreat included; an older plan's phases are
-derived from its waypoint labels (older plans, and plans made without a start posture): the
-trajectory runs pregrasp -> grasp (the *approach*) ->
-the motion (the *interaction*), and the grasp is the trajectory sample nearest to the "grasp"
-waypoint's joint coordinates.
+trajectory. A plan that carries a ``phases`` list (transit, approach, grasp, interaction,
+release, retreat, with plan times and gripper commands) is followed as timed, the grasp
+dwell, release and retreat included; the phases of a plan without that list (one made without
+a start posture, say) are derived from its waypoint labels: the trajectory runs pregrasp ->
+grasp (the *approach*) -> the motion (the *interaction*), and the grasp is the trajectory
+sample nearest to the "grasp" waypoint's joint coordinates.
 
 :func:`reference` turns those phases into what the controller tracks at every physics step:
 the arm's q_ref and q̇_ref, the gripper command and the attachment switch. The plan's own
@@ -26,6 +25,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from scipy.interpolate import CubicHermiteSpline
 
 from irmt.sim.errors import SimInputError
 
@@ -53,7 +53,7 @@ class PlanPhases:
 
     @property
     def complete(self) -> bool:
-        """The plan carries its own grasp dwell, release and retreat (issue 11's phases): the
+        """The plan carries its own grasp dwell, release and retreat (its ``phases`` list): the
         controller then follows the whole trajectory, the gripper as each phase commands."""
         names = {p[0] for p in self.plan_list}
         return {"grasp", "interaction", "release"} <= names
@@ -158,8 +158,6 @@ def _warp(duration: float, ease: float, ease_in: bool, ease_out: bool, dt: float
 
 
 def _hermite(t: np.ndarray, q: np.ndarray, qd: np.ndarray):
-    from scipy.interpolate import CubicHermiteSpline
-
     keep = np.concatenate([[True], np.diff(t) > 1e-9])
     return CubicHermiteSpline(t[keep], q[keep], qd[keep], axis=0)
 
@@ -210,14 +208,7 @@ def reference(
     if phases.complete:  # the plan's own phases, dwells and retreat: follow them as timed
         for name, a, b, closed in phases.plan_list:
             follow(a, b, False, False, closed, name)
-        return Reference(
-            dt=dt,
-            q=np.concatenate(qs),
-            qd=np.concatenate(qds),
-            close=np.concatenate(close),
-            phase=np.concatenate(phase),
-            plan_time=np.concatenate(ptime),
-        )
+        return _joined(dt, qs, qds, close, phase, ptime)
     if phases.t_approach > t0:
         follow(t0, phases.t_approach, False, False, False, "transit")
     follow(phases.t_approach, phases.t_grasp, False, True, False, "approach")
@@ -227,19 +218,20 @@ def reference(
     q_end = spline(phases.t_end)
     hold(q_end, release_dwell, False, "release")
     if retreat is not None and len(retreat) > 1:
-        k = max(2, round(retreat_time / dt))
-        s = np.linspace(0.0, 1.0, k)
-        u = 0.5 * (1 - np.cos(math.pi * s))
-        du = 0.5 * math.pi * np.sin(math.pi * s) / retreat_time
-        x = np.linspace(0.0, 1.0, len(retreat))
-        qr = np.stack([np.interp(u, x, retreat[:, j]) for j in range(retreat.shape[1])], 1)
-        dq = np.gradient(qr, u, axis=0) if k > 2 else np.zeros_like(qr)
+        qr, qdr = _retreat_samples(retreat, retreat_time, dt)
+        k = len(qr)
         qs.append(qr)
-        qds.append(dq * du[:, None])
+        qds.append(qdr)
         close.append(np.zeros(k, bool))
         phase.append(np.full(k, PHASES.index("retreat")))
         ptime.append(np.full(k, np.nan))
         hold(qr[-1], 0.1, False, "retreat")
+    return _joined(dt, qs, qds, close, phase, ptime)
+
+
+def _joined(dt: float, *pieces: list[np.ndarray]) -> Reference:
+    """The :class:`Reference` of the pieces in order (q, qd, close, phase, plan time)."""
+    qs, qds, close, phase, ptime = pieces
     return Reference(
         dt=dt,
         q=np.concatenate(qs),
@@ -248,3 +240,18 @@ def reference(
         phase=np.concatenate(phase),
         plan_time=np.concatenate(ptime),
     )
+
+
+def _retreat_samples(
+    retreat: np.ndarray, retreat_time: float, dt: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """(k, nq) postures [rad or m] and velocities [/s] along the ``retreat`` path in
+    ``retreat_time`` [s], easing in and out (a half cosine), one per step ``dt`` [s]."""
+    k = max(2, round(retreat_time / dt))
+    s = np.linspace(0.0, 1.0, k)
+    u = 0.5 * (1 - np.cos(math.pi * s))
+    du = 0.5 * math.pi * np.sin(math.pi * s) / retreat_time
+    x = np.linspace(0.0, 1.0, len(retreat))
+    qr = np.stack([np.interp(u, x, retreat[:, j]) for j in range(retreat.shape[1])], 1)
+    dq = np.gradient(qr, u, axis=0) if k > 2 else np.zeros_like(qr)
+    return qr, dq * du[:, None]

@@ -29,6 +29,7 @@ from retarget.plan.collisions import CollisionReport
 from retarget.plan.options import PlanOptions
 from retarget.plan.phases import Phase
 from retarget.plan.world_stage import WorldOutcome
+from retarget.planfile.reader import PLAN_SCHEMA
 from retarget.timing.trajectory import Trajectory
 from retarget.world.transit import Transit
 from robots import Robot
@@ -37,8 +38,6 @@ from robots.reference import urdf_reference
 __all__ = ["PLAN_SCHEMA", "STILL_MOTION", "Plan", "TimedResult", "assemble_plan", "motion_notes"]
 
 log = logging.getLogger(__name__)
-
-PLAN_SCHEMA = "irmt.plan/1"
 
 
 @dataclass(frozen=True, eq=False)
