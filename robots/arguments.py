@@ -79,19 +79,8 @@ def _number(arg: str, x: object, fix: str) -> float:
     return float(x)
 
 
-def check_load_arguments(
-    name_or_path,
-    tool_frame,
-    package_dirs,
-    arm_joints,
-    locked,
-    approach_axis,
-    closing_axis,
-    home,
-    acceleration,
-    geometry,
-) -> LoadArguments:
-    """Check every argument of :func:`robots.load_robot` (see there for their meaning)."""
+def _source(name_or_path):
+    """The built-in arm name (str) or the URDF path (a ``Path`` when given path-like)."""
     if isinstance(name_or_path, os.PathLike):
         name_or_path = Path(name_or_path)
         if "\x00" in str(name_or_path):
@@ -102,9 +91,11 @@ def check_load_arguments(
             raise RobotArgumentError(
                 "name_or_path", f"{len(name_or_path)} characters long", "pass a shorter path"
             )
-    if tool_frame is not None:
-        _name("tool_frame", tool_frame, "the name of a link (or joint) of the URDF")
+    return name_or_path
 
+
+def _package_dirs(package_dirs) -> tuple[Path, ...]:
+    """The package folders as expanded paths; a file where a folder belongs is refused."""
     if package_dirs is None:
         dirs: tuple = ()
     elif isinstance(package_dirs, (str, os.PathLike)):
@@ -131,61 +122,95 @@ def check_load_arguments(
                 f"{str(d)!r} is a file, not a folder",
                 "pass the folder that holds the package (the parent of the package folder)",
             )
-    dirs = tuple(Path(d).expanduser() for d in dirs)
+    return tuple(Path(d).expanduser() for d in dirs)
 
-    joints = None
-    if arm_joints is not None:
-        fix = "pass a list of joint names, e.g. arm_joints=['joint1', 'joint2']"
-        if isinstance(arm_joints, (str, bytes)) or not isinstance(arm_joints, Iterable):
-            got = _got(arm_joints)
-            raise RobotArgumentError("arm_joints", got, fix)
-        joints = tuple(arm_joints)
-        for j in joints:
-            _name("arm_joints", j, "every joint name")
-        if not joints:
-            raise RobotArgumentError("arm_joints", "is empty", fix + " (or None to discover)")
-        dup = sorted({j for j in joints if joints.count(j) > 1})
-        if dup:
-            raise RobotArgumentError("arm_joints", f"names {dup[0]!r} twice", "list each once")
 
-    lock = None
-    if locked is not None:
-        fix = "pass a mapping of joint name to position [rad or m], e.g. locked={'finger': 0.0}"
-        if not isinstance(locked, Mapping):
-            raise RobotArgumentError("locked", _got(locked), fix)
-        lock = {}
-        for k, v in locked.items():
-            _name("locked", k, "joint names (the keys)")
-            lock[k] = _number("locked", v, fix)
+def _arm_joints(arm_joints) -> tuple[str, ...] | None:
+    """The arm's joint names, each once, or None (discover them)."""
+    if arm_joints is None:
+        return None
+    fix = "pass a list of joint names, e.g. arm_joints=['joint1', 'joint2']"
+    if isinstance(arm_joints, (str, bytes)) or not isinstance(arm_joints, Iterable):
+        got = _got(arm_joints)
+        raise RobotArgumentError("arm_joints", got, fix)
+    joints = tuple(arm_joints)
+    for j in joints:
+        _name("arm_joints", j, "every joint name")
+    if not joints:
+        raise RobotArgumentError("arm_joints", "is empty", fix + " (or None to discover)")
+    dup = sorted({j for j in joints if joints.count(j) > 1})
+    if dup:
+        raise RobotArgumentError("arm_joints", f"names {dup[0]!r} twice", "list each once")
+    return joints
 
-    axes = []
-    for arg, v in (("approach_axis", approach_axis), ("closing_axis", closing_axis)):
-        if v is None:
-            axes.append(None)
-            continue
-        a = _numbers(arg, v, 3, "a non-zero 3-vector in the tool frame, e.g. (0, 0, 1)")
-        if np.linalg.norm(a) < 1e-9:
-            raise RobotArgumentError(arg, "is the zero vector", "pass a non-zero 3-vector")
-        axes.append(a)
 
+def _locked(locked) -> dict[str, float] | None:
+    """Joint name to locked position [rad or m], or None."""
+    if locked is None:
+        return None
+    fix = "pass a mapping of joint name to position [rad or m], e.g. locked={'finger': 0.0}"
+    if not isinstance(locked, Mapping):
+        raise RobotArgumentError("locked", _got(locked), fix)
+    lock = {}
+    for k, v in locked.items():
+        _name("locked", k, "joint names (the keys)")
+        lock[k] = _number("locked", v, fix)
+    return lock
+
+
+def _axis(arg: str, v) -> np.ndarray | None:
+    """A non-zero 3-vector in the tool frame, or None."""
+    if v is None:
+        return None
+    a = _numbers(arg, v, 3, "a non-zero 3-vector in the tool frame, e.g. (0, 0, 1)")
+    if np.linalg.norm(a) < 1e-9:
+        raise RobotArgumentError(arg, "is the zero vector", "pass a non-zero 3-vector")
+    return a
+
+
+def _acceleration(acceleration) -> float | np.ndarray | None:
+    """One positive acceleration limit [rad/s²] or one per arm joint, or None."""
+    if acceleration is None:
+        return None
+    fix = "pass one positive number [rad/s²] or one per arm joint"
+    if isinstance(acceleration, (Real, np.number)) and not isinstance(acceleration, bool):
+        acc: float | np.ndarray = _number("acceleration", acceleration, fix)
+    else:
+        acc = _numbers("acceleration", acceleration, None, fix)
+    if np.any(np.asarray(acc) <= 0) or np.size(acc) == 0:
+        raise RobotArgumentError("acceleration", f"got {np.asarray(acc).tolist()}", fix)
+    return acc
+
+
+def check_load_arguments(
+    name_or_path,
+    tool_frame,
+    package_dirs,
+    arm_joints,
+    locked,
+    approach_axis,
+    closing_axis,
+    home,
+    acceleration,
+    geometry,
+) -> LoadArguments:
+    """Check every argument of :func:`robots.load_robot` (see there for their meaning)."""
+    name_or_path = _source(name_or_path)
+    if tool_frame is not None:
+        _name("tool_frame", tool_frame, "the name of a link (or joint) of the URDF")
+    dirs = _package_dirs(package_dirs)
+    joints = _arm_joints(arm_joints)
+    lock = _locked(locked)
+    approach = _axis("approach_axis", approach_axis)
+    closing = _axis("closing_axis", closing_axis)
     q_home = None
     if home is not None:
         q_home = _numbers("home", home, None, "one position per arm joint [rad or m]")
-
-    acc: float | np.ndarray | None = None
-    if acceleration is not None:
-        fix = "pass one positive number [rad/s²] or one per arm joint"
-        if isinstance(acceleration, (Real, np.number)) and not isinstance(acceleration, bool):
-            acc = _number("acceleration", acceleration, fix)
-        else:
-            acc = _numbers("acceleration", acceleration, None, fix)
-        if np.any(np.asarray(acc) <= 0) or np.size(acc) == 0:
-            raise RobotArgumentError("acceleration", f"got {np.asarray(acc).tolist()}", fix)
-
+    acc = _acceleration(acceleration)
     if not isinstance(geometry, str) or geometry not in GEOMETRY_CHOICES:
         raise RobotArgumentError(
             "geometry", f"got {geometry!r:.60}", f"choose one of {', '.join(GEOMETRY_CHOICES)}"
         )
     return LoadArguments(
-        name_or_path, tool_frame, dirs, joints, lock, axes[0], axes[1], q_home, acc, geometry
+        name_or_path, tool_frame, dirs, joints, lock, approach, closing, q_home, acc, geometry
     )

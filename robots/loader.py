@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Mapping, Sequence
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
-from robots.arguments import check_load_arguments
+from robots.arguments import LoadArguments, check_load_arguments
 from robots.builtin import BuiltinArm, builtin_arms
 from robots.errors import (
     BadMeshError,
@@ -185,6 +185,342 @@ def _collision_pairs(model: pin.Model, geom: pin.GeometryModel, q_ref: np.ndarra
     return []
 
 
+def _arm_chain(
+    info: UrdfInfo,
+    path: Path,
+    arm: BuiltinArm | None,
+    arm_joints: Sequence[str] | None,
+    tool_frame: str | None,
+    notes: list[str],
+) -> tuple[list[str], str]:
+    """The joints that make the arm and the tool frame: given, described, or discovered."""
+    all_joints = info.joint_names
+    movable = info.movable_joint_names
+    if arm_joints is not None:
+        for j in arm_joints:
+            if j not in all_joints:
+                raise UnknownJointError(j, all_joints)
+            if j not in movable:
+                raise RobotArgumentError(
+                    "arm_joints",
+                    f"names {j!r}, which is not a revolute, continuous or prismatic joint",
+                    f"name movable joints only (movable: {', '.join(movable)})",
+                )
+        chain = list(arm_joints)
+    elif arm is not None and tool_frame is None:
+        chain = list(arm.arm_joints)
+    elif tool_frame is not None:
+        chain = _chain_for_frame(info, tool_frame)
+        if not chain:
+            raise NoMovableJointError(f"{path} (no movable joint between root and {tool_frame})")
+        notes.append(f"arm chain: the {len(chain)} movable joints from the root to {tool_frame}")
+    else:
+        guess = discover_chain(info)
+        chain = list(guess.joints)
+        tool_frame = guess.tool_frame
+        notes.extend(guess.notes)
+    if tool_frame is None:
+        tool_frame = arm.tool_frame
+    return chain, tool_frame
+
+
+def _geometry_models(
+    full: pin.Model, info: UrdfInfo, path: Path, dirs, geometry: str, warnings: list[str]
+) -> dict[str, pin.GeometryModel | None]:
+    """The collision and visual models ``geometry`` asks for; a visual model that cannot be
+    built only warns (the viewers fall back to the collision geometry)."""
+    geoms: dict[str, pin.GeometryModel | None] = {"collision": None, "visual": None}
+    if geometry != "none":
+        ensure_collision_meshes(info)
+        check_meshes(info, "collision")
+        geoms["collision"] = _geometry(full, path, "collision", dirs)
+    if geometry == "full":
+        if info.missing_meshes("visual"):
+            m = info.missing_meshes("visual")[0]
+            warnings.append(
+                f"visual mesh {m.filename} not found: no visual model (viewers fall back to"
+                " the collision geometry)"
+            )
+            log.warning("%s: %s", path, warnings[-1])
+        else:
+            try:
+                check_meshes(info, "visual")
+                geoms["visual"] = _geometry(full, path, "visual", dirs)
+            except BadMeshError as exc:  # like a missing one: the viewer falls back
+                warnings.append(f"{exc} No visual model (viewers use the collision geometry).")
+                log.warning("%s", warnings[-1])
+    return geoms
+
+
+@dataclass(frozen=True)
+class _Locks:
+    """The joints locked out of the arm: ``ids`` (joint ids of the full model), ``q_ref`` the
+    full model's configuration holding their values, ``values`` [rad or m] by joint name,
+    ``neutral`` the multi-coordinate joints locked at their neutral pose."""
+
+    ids: list[int]
+    q_ref: np.ndarray
+    values: dict[str, float]
+    neutral: list[str]
+
+
+def _locks(full: pin.Model, chain: list[str], arm: BuiltinArm | None, locked, all_joints) -> _Locks:
+    """Every movable joint off the chain, locked at ``locked[name]``, the built-in value, or 0,
+    clipped into its limits (continuous joints: the angle)."""
+    lock_values = dict(arm.locked) if arm is not None else {}
+    lock_values.update(locked or {})
+    q_ref = pin.neutral(full)
+    lock_ids = []
+    neutral_locks: list[str] = []
+    for jid in range(1, full.njoints):
+        jname = full.names[jid]
+        if jname in chain:
+            continue
+        lock_ids.append(jid)
+        iq, nqj = full.idx_qs[jid], full.nqs[jid]
+        if nqj == 1:
+            lo, hi = full.lowerPositionLimit[iq], full.upperPositionLimit[iq]
+            val = float(np.clip(lock_values.get(jname, 0.0), lo, hi))
+            q_ref[iq] = val
+            lock_values[jname] = val
+        elif nqj == 2 and full.nvs[jid] == 1:  # continuous: (cos, sin) of the angle
+            ang = lock_values.get(jname, 0.0)
+            q_ref[iq : iq + 2] = np.cos(ang), np.sin(ang)
+            lock_values[jname] = ang
+        else:  # floating, planar: at their neutral (identity) pose, which pin.neutral gave
+            if jname in lock_values:
+                raise RobotArgumentError(
+                    "locked",
+                    f"gives {jname!r}, a {full.joints[jid].shortname()} joint with"
+                    f" {nqj} coordinates, one value",
+                    "leave it out: multi-coordinate joints are locked at their neutral pose",
+                )
+            neutral_locks.append(jname)
+    for name in lock_values:
+        if name not in all_joints:
+            raise UnknownJointError(name, all_joints)
+    return _Locks(lock_ids, q_ref, lock_values, neutral_locks)
+
+
+def _reduce_to_arm(
+    full: pin.Model,
+    path: Path,
+    geoms: dict[str, pin.GeometryModel | None],
+    locks: _Locks,
+    notes: list[str],
+) -> tuple[pin.Model, pin.GeometryModel | None, pin.GeometryModel | None]:
+    """The model (and its collision and visual models) with the locked joints removed."""
+    lock_ids, q_ref = locks.ids, locks.q_ref
+    present = [g for g in (geoms["collision"], geoms["visual"]) if g is not None]
+    _unique_frame_names(full)  # after the geometry, which finds its links by name
+    if lock_ids:
+        if present:
+            model, reduced = _pinocchio(
+                path, "reduce the model", pin.buildReducedModel, full, present, lock_ids, q_ref
+            )
+        else:
+            model = _pinocchio(
+                path, "reduce the model", pin.buildReducedModel, full, lock_ids, q_ref
+            )
+            reduced = []
+    else:
+        model, reduced = full, present
+    it = iter(reduced)
+    collision = next(it) if geoms["collision"] is not None else None
+    visual = next(it) if geoms["visual"] is not None else None
+    if lock_ids:
+        notes.append(
+            "locked: "
+            + ", ".join(
+                f"{full.names[j]}=neutral"
+                if full.names[j] in locks.neutral
+                else f"{full.names[j]}={locks.values[full.names[j]]:g}"
+                for j in lock_ids
+            )
+        )
+    return model, collision, visual
+
+
+def _velocity_limits(model: pin.Model, names: tuple[str, ...], notes: list[str]) -> np.ndarray:
+    """The URDF's velocity limits [rad/s or m/s], :data:`DEFAULT_VELOCITY` where it gives none."""
+    v_max = np.array(model.velocityLimit, float)
+    for i, n in enumerate(names):
+        if not np.isfinite(v_max[i]) or v_max[i] <= 0:
+            v_max[i] = DEFAULT_VELOCITY
+            notes.append(f"{n}: no velocity limit in the URDF, using {DEFAULT_VELOCITY} (default)")
+    return v_max
+
+
+def _acceleration_limits(
+    model: pin.Model, arm: BuiltinArm | None, acceleration, notes: list[str]
+) -> np.ndarray:
+    """Acceleration limits [rad/s² or m/s²]: given, described, or :data:`DEFAULT_ACCELERATION`."""
+    if acceleration is not None:
+        if np.ndim(acceleration) == 1 and len(acceleration) != model.nv:
+            raise RobotArgumentError(
+                "acceleration",
+                f"has {len(acceleration)} values for {model.nv} arm joints",
+                "pass one number, or one per arm joint",
+            )
+        a_max = np.broadcast_to(np.asarray(acceleration, float), (model.nv,)).copy()
+    elif arm is not None and len(arm.acceleration) == model.nv:
+        a_max = arm.acceleration.copy()
+    else:
+        a_max = np.full(model.nv, DEFAULT_ACCELERATION)
+        notes.append(
+            f"acceleration limits: {DEFAULT_ACCELERATION} rad/s² for every joint (default)"
+        )
+    if np.any(a_max <= 0):
+        raise RobotError(f"acceleration limits must be positive, got {a_max.tolist()}")
+    return a_max
+
+
+def _tool_axis(given, builtin_value, default, what: str, notes: list[str]) -> np.ndarray:
+    """A unit tool-frame axis: given, described, or ``default`` (noted as a guess)."""
+    if given is not None:
+        v = np.asarray(given, float)
+    elif builtin_value is not None:
+        v = builtin_value
+    else:
+        v = np.asarray(default, float)
+        notes.append(f"{what} axis guessed: tool frame {'xyz'[int(np.argmax(v))]}")
+    if v.shape != (3,) or np.linalg.norm(v) < 1e-9:
+        raise RobotError(f"{what}_axis must be a non-zero 3-vector, got {np.asarray(v).tolist()}")
+    return v / np.linalg.norm(v)
+
+
+def _tool_axes(
+    approach_axis, closing_axis, arm: BuiltinArm | None, notes: list[str]
+) -> tuple[np.ndarray, np.ndarray]:
+    """The approach and closing axes (unit, orthogonal, in the tool frame)."""
+    approach = _tool_axis(
+        approach_axis, None if arm is None else arm.approach_axis, (0, 0, 1), "approach", notes
+    )
+    closing = _tool_axis(
+        closing_axis, None if arm is None else arm.closing_axis, (0, 1, 0), "closing", notes
+    )
+    if abs(float(approach @ closing)) > 1e-6:
+        raise RobotError(
+            f"approach axis {approach.tolist()} and closing axis {closing.tolist()} must be"
+            " orthogonal"
+        )
+    return approach, closing
+
+
+def _home(robot: Robot, home, arm: BuiltinArm | None, notes: list[str]) -> np.ndarray:
+    """The home configuration: given, described, or the middle of the limits; always within
+    the limits."""
+    model, names = robot.model, robot.joint_names
+    if home is not None:
+        if len(home) != model.nv:
+            raise RobotArgumentError(
+                "home",
+                f"has {len(home)} values for {model.nv} arm joints ({', '.join(names)})",
+                "give one position per arm joint [rad or m]",
+            )
+        q_home = robot.configuration(np.asarray(home, float))
+    elif arm is not None:
+        q_home = robot.configuration(arm.home)
+    else:
+        q_home = robot.mid_configuration()
+        notes.append("home posture guessed: the middle of the joint limits")
+    if not robot.within_limits(q_home, tol=1e-9):
+        raise RobotError(
+            f"home posture {robot.angles(q_home).round(4).tolist()} of {robot.name} is outside"
+            " the joint limits; give one within them (home=...)"
+        )
+    return q_home
+
+
+@dataclass(frozen=True)
+class _ArmModel:
+    """The Pinocchio model reduced to the arm, its collision and visual models, the locks."""
+
+    model: pin.Model
+    collision: pin.GeometryModel | None
+    visual: pin.GeometryModel | None
+    locks: _Locks
+
+
+def _arm_model(
+    path: Path,
+    info: UrdfInfo,
+    dirs,
+    arm: BuiltinArm | None,
+    a: LoadArguments,
+    chain: list[str],
+    tool_frame: str,
+    notes: list[str],
+    warnings: list[str],
+) -> _ArmModel:
+    """Build the URDF's model and geometry, then lock every joint off the chain."""
+    full = _pinocchio(path, "build the model", pin.buildModelFromUrdf, str(path))
+    if not full.existFrame(tool_frame):
+        raise UnknownFrameError(tool_frame, [f.name for f in full.frames])
+    geoms = _geometry_models(full, info, path, dirs, a.geometry, warnings)
+    locks = _locks(full, chain, arm, a.locked, info.joint_names)
+    model, collision, visual = _reduce_to_arm(full, path, geoms, locks, notes)
+    return _ArmModel(model, collision, visual, locks)
+
+
+def _robot(
+    path: Path,
+    dirs,
+    info: UrdfInfo,
+    arm: BuiltinArm | None,
+    a: LoadArguments,
+    chain: list[str],
+    tool_frame: str,
+    arm_model: _ArmModel,
+    notes: list[str],
+    warnings: list[str],
+) -> Robot:
+    """The :class:`Robot` of the reduced model: joints, limits, axes (home not yet set)."""
+    model, collision, visual = arm_model.model, arm_model.collision, arm_model.visual
+    locks = arm_model.locks
+    names = tuple(model.names[j] for j in range(1, model.njoints))
+    if set(names) != set(chain):
+        raise RobotError(f"arm joints {chain} could not be kept (model has {names})")
+    jtypes = tuple({j.name: j.type for j in info.urdf.robot.joints}[n] for n in names)
+    has_limit = np.array([t != "continuous" for t in jtypes])
+    v_max = _velocity_limits(model, names, notes)
+    a_max = _acceleration_limits(model, arm, a.acceleration, notes)
+    approach, closing = _tool_axes(a.approach_axis, a.closing_axis, arm, notes)
+    robot = Robot(
+        name=arm.name if arm is not None else (_urdf_robot_name(info) or path.stem),
+        urdf_path=str(path.resolve()),
+        package_dirs=tuple(dirs),
+        model=model,
+        data=model.createData(),
+        collision_model=collision,
+        visual_model=visual,
+        tool_frame=tool_frame,
+        tool_frame_id=frame_id(model, tool_frame),
+        approach_axis=approach,
+        closing_axis=closing,
+        joint_names=names,
+        joint_types=jtypes,
+        q_min=np.array(model.lowerPositionLimit, float),
+        q_max=np.array(model.upperPositionLimit, float),
+        has_position_limit=has_limit,
+        v_max=v_max,
+        a_max=a_max,
+        q_home=np.zeros(model.nq),  # set below, once robot.configuration can convert it
+        locked=locks.values,
+        root_link=info.urdf.robot.links[0].name if info.urdf.robot.links else "",
+        description=arm.description if arm is not None else f"URDF {path.name}",
+        notes=tuple(notes),
+        warnings=tuple(warnings),
+        j_max=(
+            arm.jerk.copy()
+            if arm is not None and arm.jerk is not None and len(arm.jerk) == model.nv
+            else None
+        ),
+        grasp_depth=arm.grasp_depth if arm is not None else 0.0,
+    )
+    return robot
+
+
 def load_robot(
     name_or_path: str | Path,
     *,
@@ -230,242 +566,17 @@ def load_robot(
         acceleration,
         geometry,
     )
-    name_or_path, tool_frame, package_dirs, arm_joints = (
-        a.name_or_path,
-        a.tool_frame,
-        a.package_dirs,
-        a.arm_joints,
-    )
-    locked, approach_axis, closing_axis = a.locked, a.approach_axis, a.closing_axis
-    home, acceleration, geometry = a.home, a.acceleration, a.geometry
-    path, arm = _resolve(name_or_path)
-    dirs = default_package_dirs(path, package_dirs)
+    path, arm = _resolve(a.name_or_path)
+    dirs = default_package_dirs(path, a.package_dirs)
     info = read_urdf(path, dirs, described=arm is not None)
     notes: list[str] = []
     warnings = list(info.warnings)
-    all_joints = info.joint_names
-    movable = info.movable_joint_names
+    chain, tool_frame = _arm_chain(info, path, arm, a.arm_joints, a.tool_frame, notes)
 
-    # -- which joints make the arm, which frame is the tool ----------------------------------
-    if arm_joints is not None:
-        for j in arm_joints:
-            if j not in all_joints:
-                raise UnknownJointError(j, all_joints)
-            if j not in movable:
-                raise RobotArgumentError(
-                    "arm_joints",
-                    f"names {j!r}, which is not a revolute, continuous or prismatic joint",
-                    f"name movable joints only (movable: {', '.join(movable)})",
-                )
-        chain = list(arm_joints)
-    elif arm is not None and tool_frame is None:
-        chain = list(arm.arm_joints)
-    elif tool_frame is not None:
-        chain = _chain_for_frame(info, tool_frame)
-        if not chain:
-            raise NoMovableJointError(f"{path} (no movable joint between root and {tool_frame})")
-        notes.append(f"arm chain: the {len(chain)} movable joints from the root to {tool_frame}")
-    else:
-        guess = discover_chain(info)
-        chain = list(guess.joints)
-        tool_frame = guess.tool_frame
-        notes.extend(guess.notes)
-    if tool_frame is None:
-        tool_frame = arm.tool_frame
-
-    # -- kinematics and geometry -------------------------------------------------------------
-    full = _pinocchio(path, "build the model", pin.buildModelFromUrdf, str(path))
-    if not full.existFrame(tool_frame):
-        raise UnknownFrameError(tool_frame, [f.name for f in full.frames])
-    geoms: dict[str, pin.GeometryModel | None] = {"collision": None, "visual": None}
-    if geometry != "none":
-        ensure_collision_meshes(info)
-        check_meshes(info, "collision")
-        geoms["collision"] = _geometry(full, path, "collision", dirs)
-    if geometry == "full":
-        if info.missing_meshes("visual"):
-            m = info.missing_meshes("visual")[0]
-            warnings.append(
-                f"visual mesh {m.filename} not found: no visual model (viewers fall back to"
-                " the collision geometry)"
-            )
-            log.warning("%s: %s", path, warnings[-1])
-        else:
-            try:
-                check_meshes(info, "visual")
-                geoms["visual"] = _geometry(full, path, "visual", dirs)
-            except BadMeshError as exc:  # like a missing one: the viewer falls back
-                warnings.append(f"{exc} No visual model (viewers use the collision geometry).")
-                log.warning("%s", warnings[-1])
-
-    lock_values = dict(arm.locked) if arm is not None else {}
-    lock_values.update(locked or {})
-    q_ref = pin.neutral(full)
-    lock_ids = []
-    neutral_locks: list[str] = []
-    for jid in range(1, full.njoints):
-        jname = full.names[jid]
-        if jname in chain:
-            continue
-        lock_ids.append(jid)
-        iq, nqj = full.idx_qs[jid], full.nqs[jid]
-        if nqj == 1:
-            lo, hi = full.lowerPositionLimit[iq], full.upperPositionLimit[iq]
-            val = float(np.clip(lock_values.get(jname, 0.0), lo, hi))
-            q_ref[iq] = val
-            lock_values[jname] = val
-        elif nqj == 2 and full.nvs[jid] == 1:  # continuous: (cos, sin) of the angle
-            ang = lock_values.get(jname, 0.0)
-            q_ref[iq : iq + 2] = np.cos(ang), np.sin(ang)
-            lock_values[jname] = ang
-        else:  # floating, planar: at their neutral (identity) pose, which pin.neutral gave
-            if jname in lock_values:
-                raise RobotArgumentError(
-                    "locked",
-                    f"gives {jname!r}, a {full.joints[jid].shortname()} joint with"
-                    f" {nqj} coordinates, one value",
-                    "leave it out: multi-coordinate joints are locked at their neutral pose",
-                )
-            neutral_locks.append(jname)
-    for name in lock_values:
-        if name not in all_joints:
-            raise UnknownJointError(name, all_joints)
-    present = [g for g in (geoms["collision"], geoms["visual"]) if g is not None]
-    _unique_frame_names(full)  # after the geometry, which finds its links by name
-    if lock_ids:
-        if present:
-            model, reduced = _pinocchio(
-                path, "reduce the model", pin.buildReducedModel, full, present, lock_ids, q_ref
-            )
-        else:
-            model = _pinocchio(
-                path, "reduce the model", pin.buildReducedModel, full, lock_ids, q_ref
-            )
-            reduced = []
-    else:
-        model, reduced = full, present
-    it = iter(reduced)
-    collision = next(it) if geoms["collision"] is not None else None
-    visual = next(it) if geoms["visual"] is not None else None
-    if lock_ids:
-        notes.append(
-            "locked: "
-            + ", ".join(
-                f"{full.names[j]}=neutral"
-                if full.names[j] in neutral_locks
-                else f"{full.names[j]}={lock_values[full.names[j]]:g}"
-                for j in lock_ids
-            )
-        )
-
-    names = tuple(model.names[j] for j in range(1, model.njoints))
-    if set(names) != set(chain):
-        raise RobotError(f"arm joints {chain} could not be kept (model has {names})")
-    jtypes = tuple({j.name: j.type for j in info.urdf.robot.joints}[n] for n in names)
-
-    # -- limits ------------------------------------------------------------------------------
-    has_limit = np.array([t != "continuous" for t in jtypes])
-    v_max = np.array(model.velocityLimit, float)
-    for i, n in enumerate(names):
-        if not np.isfinite(v_max[i]) or v_max[i] <= 0:
-            v_max[i] = DEFAULT_VELOCITY
-            notes.append(f"{n}: no velocity limit in the URDF, using {DEFAULT_VELOCITY} (default)")
-    if acceleration is not None:
-        if np.ndim(acceleration) == 1 and len(acceleration) != model.nv:
-            raise RobotArgumentError(
-                "acceleration",
-                f"has {len(acceleration)} values for {model.nv} arm joints",
-                "pass one number, or one per arm joint",
-            )
-        a_max = np.broadcast_to(np.asarray(acceleration, float), (model.nv,)).copy()
-    elif arm is not None and len(arm.acceleration) == model.nv:
-        a_max = arm.acceleration.copy()
-    else:
-        a_max = np.full(model.nv, DEFAULT_ACCELERATION)
-        notes.append(
-            f"acceleration limits: {DEFAULT_ACCELERATION} rad/s² for every joint (default)"
-        )
-    if np.any(a_max <= 0):
-        raise RobotError(f"acceleration limits must be positive, got {a_max.tolist()}")
-
-    # -- axes and home -----------------------------------------------------------------------
-    def axis(given, builtin_value, default, what):
-        if given is not None:
-            v = np.asarray(given, float)
-        elif builtin_value is not None:
-            v = builtin_value
-        else:
-            v = np.asarray(default, float)
-            notes.append(f"{what} axis guessed: tool frame {'xyz'[int(np.argmax(v))]}")
-        if v.shape != (3,) or np.linalg.norm(v) < 1e-9:
-            raise RobotError(
-                f"{what}_axis must be a non-zero 3-vector, got {np.asarray(v).tolist()}"
-            )
-        return v / np.linalg.norm(v)
-
-    approach = axis(
-        approach_axis, None if arm is None else arm.approach_axis, (0, 0, 1), "approach"
-    )
-    closing = axis(closing_axis, None if arm is None else arm.closing_axis, (0, 1, 0), "closing")
-    if abs(float(approach @ closing)) > 1e-6:
-        raise RobotError(
-            f"approach axis {approach.tolist()} and closing axis {closing.tolist()} must be"
-            " orthogonal"
-        )
-    data = model.createData()
-    q_min = np.array(model.lowerPositionLimit, float)
-    q_max = np.array(model.upperPositionLimit, float)
-    robot = Robot(
-        name=arm.name if arm is not None else (_urdf_robot_name(info) or path.stem),
-        urdf_path=str(path.resolve()),
-        package_dirs=tuple(dirs),
-        model=model,
-        data=data,
-        collision_model=collision,
-        visual_model=visual,
-        tool_frame=tool_frame,
-        tool_frame_id=frame_id(model, tool_frame),
-        approach_axis=approach,
-        closing_axis=closing,
-        joint_names=names,
-        joint_types=jtypes,
-        q_min=q_min,
-        q_max=q_max,
-        has_position_limit=has_limit,
-        v_max=v_max,
-        a_max=a_max,
-        q_home=np.zeros(model.nq),  # set below, once robot.configuration can convert it
-        locked=lock_values,
-        root_link=info.urdf.robot.links[0].name if info.urdf.robot.links else "",
-        description=arm.description if arm is not None else f"URDF {path.name}",
-        notes=tuple(notes),
-        warnings=tuple(warnings),
-        j_max=(
-            arm.jerk.copy()
-            if arm is not None and arm.jerk is not None and len(arm.jerk) == model.nv
-            else None
-        ),
-        grasp_depth=arm.grasp_depth if arm is not None else 0.0,
-    )
-    # Home: given, described, or the middle of the limits; always within limits.
-    if home is not None:
-        if len(home) != model.nv:
-            raise RobotArgumentError(
-                "home",
-                f"has {len(home)} values for {model.nv} arm joints ({', '.join(names)})",
-                "give one position per arm joint [rad or m]",
-            )
-        q_home = robot.configuration(np.asarray(home, float))
-    elif arm is not None:
-        q_home = robot.configuration(arm.home)
-    else:
-        q_home = robot.mid_configuration()
-        notes.append("home posture guessed: the middle of the joint limits")
-    if not robot.within_limits(q_home, tol=1e-9):
-        raise RobotError(
-            f"home posture {robot.angles(q_home).round(4).tolist()} of {robot.name} is outside"
-            " the joint limits; give one within them (home=...)"
-        )
+    arm_model = _arm_model(path, info, dirs, arm, a, chain, tool_frame, notes, warnings)
+    robot = _robot(path, dirs, info, arm, a, chain, tool_frame, arm_model, notes, warnings)
+    model, collision = arm_model.model, arm_model.collision
+    q_home = _home(robot, a.home, arm, notes)
     if collision is not None:
         for w in _collision_pairs(model, collision, q_home):
             warnings.append(w)

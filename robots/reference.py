@@ -23,6 +23,7 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+from robots.builtin import builtin_arms, erd_share
 from robots.errors import RobotError
 
 __all__ = ["UrdfReference", "UrdfReferenceError", "resolve_urdf", "urdf_reference", "urdf_sha256"]
@@ -83,8 +84,6 @@ def urdf_reference(
 ) -> UrdfReference:
     """The portable reference of ``urdf_path`` (see the module docstring). ``builtin_name``:
     the built-in arm it was loaded as, if any (used when that arm's URDF is this file)."""
-    from robots.builtin import builtin_arms, erd_share
-
     path = Path(urdf_path).resolve()
     digest = urdf_sha256(path)
     arms = builtin_arms()
@@ -99,8 +98,6 @@ def urdf_reference(
 def _search_dirs(
     package_dirs: Iterable[str | os.PathLike[str]], near: Iterable[Path]
 ) -> list[Path]:
-    from robots.builtin import erd_share
-
     out = [Path(d) for d in package_dirs]
     out += [Path(p) for p in os.environ.get("ROS_PACKAGE_PATH", "").split(os.pathsep) if p]
     share = erd_share()
@@ -128,8 +125,6 @@ def resolve_urdf(
     parents; ``fallback`` (the stored absolute path) is tried last. With ``sha256`` the file
     found must have that hash, else :class:`UrdfReferenceError` (both hashes and the fix).
     """
-    from robots.builtin import builtin_arms
-
     name: str | None = None
     cands: list[Path] = []
     if uri.startswith(BUILTIN):

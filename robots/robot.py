@@ -7,6 +7,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
+from robots.errors import UnknownFrameError
+
 __all__ = ["Robot"]
 
 
@@ -183,8 +185,6 @@ class Robot:
 
     def frame_pose(self, name: str, q: np.ndarray) -> pin.SE3:
         """Any frame's pose in the base frame."""
-        from robots.errors import UnknownFrameError
-
         if not self.model.existFrame(name):
             raise UnknownFrameError(name, [f.name for f in self.model.frames], what="frame")
         pin.framesForwardKinematics(self.model, self.data, np.asarray(q, float))

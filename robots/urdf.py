@@ -14,6 +14,7 @@ from pathlib import Path
 from types import SimpleNamespace
 from typing import TYPE_CHECKING
 
+from robots.builtin import erd_share
 from robots.errors import MeshNotFoundError, MeshOutsideError, NoMovableJointError, NotUrdfError
 from robots.urdf_checks import check_mesh_file, parse_urdf_file
 
@@ -230,7 +231,7 @@ def read_urdf(path: str | Path, package_dirs=(), *, described: bool = False) -> 
         if described:
             urdf = _light_tree(root)
         else:
-            import yourdfpy
+            import yourdfpy  # deferred: 0.8 s of start-up (trimesh), for undescribed URDFs only
 
             urdf = yourdfpy.URDF.load(
                 str(path), build_scene_graph=False, load_meshes=False, load_collision_meshes=False
@@ -396,8 +397,6 @@ def discover_chain(info: UrdfInfo, tool_link: str | None = None) -> ChainGuess:
 def default_package_dirs(urdf_path: str | Path, extra=()) -> tuple[str, ...]:
     """Folders searched for ``package://`` meshes: the given ones, ROS_PACKAGE_PATH,
     example-robot-data's share folder, and the URDF's own ancestors."""
-    from robots.builtin import erd_share
-
     out: list[str] = [str(Path(d)) for d in extra]
     out += [p for p in os.environ.get("ROS_PACKAGE_PATH", "").split(os.pathsep) if p]
     share = erd_share()

@@ -373,6 +373,17 @@ class _Checker:
                 f"type {_short(str(jtype), 30)!r} is not a URDF joint type",
                 f"use one of {', '.join(JOINT_TYPES)}",
             )
+        parent, child = self.joint_ends(j, links, line, element)
+        self.origin(j, element)
+        self.joint_axis(j, jtype, element)
+        self.joint_limit(j, jtype, line, element)
+        self.joint_numbers(j, element)
+        return parent, child
+
+    def joint_ends(
+        self, j: ET.Element, links: set[str], line: int | None, element: str
+    ) -> tuple[str, str]:
+        """The joint's parent and child links: both links of the URDF, and different."""
         ends = []
         for tag in ("parent", "child"):
             el = j.find(tag)
@@ -397,7 +408,10 @@ class _Checker:
                 f"it is its own parent (parent and child are both link {parent!r})",
                 "a joint connects two different links: fix its <parent> or <child>",
             )
-        self.origin(j, element)
+        return parent, child
+
+    def joint_axis(self, j: ET.Element, jtype: str, element: str) -> None:
+        """A finite axis, non-zero where the joint type moves along it."""
         axis = j.find("axis")
         if axis is not None:
             vals = self.floats(axis, "xyz", 3, element, "give the axis as a unit 3-vector")
@@ -409,6 +423,10 @@ class _Checker:
                     f'the {jtype} joint\'s <axis xyz="{axis.get("xyz")}"> is the zero vector',
                     'give the joint\'s axis as a unit 3-vector, e.g. xyz="0 0 1"',
                 )
+
+    def joint_limit(self, j: ET.Element, jtype: str, line: int | None, element: str) -> None:
+        """The <limit> a revolute or prismatic joint needs: effort and velocity given and not
+        negative, lower <= upper."""
         lim = j.find("limit")
         if lim is None and jtype in ("revolute", "prismatic"):
             raise BadUrdfValueError(
@@ -450,6 +468,10 @@ class _Checker:
                     f"lower limit {lo[0]:g} is above upper limit {hi[0]:g}",
                     "swap them",
                 )
+
+    def joint_numbers(self, j: ET.Element, element: str) -> None:
+        """Finite numbers in the joint's <dynamics>, <safety_controller>, <calibration> and
+        <mimic>."""
         for tag, attrs in (
             ("dynamics", ("damping", "friction")),
             ("safety_controller", ("soft_lower_limit", "soft_upper_limit", "k_position")),
@@ -460,7 +482,6 @@ class _Checker:
             for el in j.findall(tag):
                 for a in attrs:
                     self.floats(el, a, 1, element, f"give <{tag} {a}> as a finite number")
-        return parent, child
 
     # -- the whole tree ---------------------------------------------------------------------
 
