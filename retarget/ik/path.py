@@ -42,7 +42,7 @@ from retarget.ik.options import IkOptions
 from retarget.ik.result import FailureReason, JointPath
 from retarget.ik.solver import DifferentialIk
 
-__all__ = ["PathSolver", "dense_targets", "solve_path"]
+__all__ = ["PathSolver", "dense_targets", "solve_path", "solver_for"]
 
 log = logging.getLogger(__name__)
 
@@ -497,7 +497,7 @@ def _reversed(run: _Run, forward: _Tracker) -> _Run:
 _cache = threading.local()
 
 
-def _solver_for(robot, options: IkOptions) -> PathSolver:
+def solver_for(robot, options: IkOptions) -> PathSolver:
     """This thread's :class:`PathSolver` for ``robot`` and ``options`` (kept while the robot
     lives)."""
     per_robot = getattr(_cache, "solvers", None)
@@ -538,7 +538,7 @@ def solve_path(
     o = options if options is not None else IkOptions()
     if not isinstance(o, IkOptions):
         raise IkInputError(f"options must be an IkOptions, got {type(o).__name__}")
-    return _solver_for(robot, o).solve(path, rng=rng, q_start=q_start, carry_on=carry_on)
+    return solver_for(robot, o).solve(path, rng=rng, q_start=q_start, carry_on=carry_on)
 
 
 def _check_collisions(run: _Run, checker: SelfCollisionChecker, start_waypoint: int = 0):

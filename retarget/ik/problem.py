@@ -272,7 +272,7 @@ class IkProblem:
 
     def to_qpsolvers(self) -> qpsolvers.Problem:
         """A copy of the current QP as ``qpsolvers.Problem(P=H, q=g, lb=lb, ub=ub)``."""
-        import qpsolvers
+        import qpsolvers  # deferred: 0.3 s of start-up, and only for cross-checks
 
         return qpsolvers.Problem(
             P=self.H.copy(), q=self.g.copy(), lb=self.lb.copy(), ub=self.ub.copy()

@@ -26,14 +26,17 @@ from collections.abc import Callable
 from ctypes import c_int
 from dataclasses import dataclass
 
+import daqp
 import numpy as np
 import pinocchio as pin
+import proxsuite
 
 from retarget import lie as _lie
 from retarget.errors import IkInputError, QpSolverError
 from retarget.ik.options import IkOptions
 from retarget.ik.problem import IkProblem
 from retarget.ik.result import FailureReason
+from robots.reach import reach_bound
 
 __all__ = ["DifferentialIk", "PoseSolution", "solve_pose"]
 
@@ -69,8 +72,6 @@ class _DaqpBackend:
     name = "daqp"
 
     def __init__(self, nv: int):
-        import daqp
-
         self._solve = daqp.solve
         self._A = np.zeros((0, nv))
         self._sense = np.zeros(nv, dtype=c_int)
@@ -100,8 +101,6 @@ class _ProxqpBackend:
     name = "proxqp"
 
     def __init__(self, nv: int):
-        import proxsuite
-
         self._qp = proxsuite.proxqp.dense.QP(nv, 0, 0, True)
         self._qp.settings.eps_abs = 1e-12
         self._qp.settings.verbose = False
@@ -125,7 +124,7 @@ class _QpsolversBackend:
     """Any back end through ``qpsolvers.solve_problem`` (with its conversions)."""
 
     def __init__(self, solver: str):
-        import qpsolvers
+        import qpsolvers  # deferred: 0.3 s of start-up, and only for cross-checks
 
         if solver not in qpsolvers.available_solvers:
             raise IkInputError(
@@ -141,14 +140,6 @@ class _QpsolversBackend:
         if not sol.found:
             raise QpSolverError(f"{self.name} found no solution on an IK step")
         return np.minimum(np.maximum(np.asarray(sol.x, float), P.lb), P.ub)
-
-
-def _reach_bound(robot) -> tuple[np.ndarray, float]:
-    """The first joint's origin [m] and the arm's reach bound [m]: :func:`robots.reach.reach_bound`
-    (the one definition, also shown by ``irmt robots``)."""
-    from robots.reach import reach_bound
-
-    return reach_bound(robot)
 
 
 def _backend(name: str, nv: int):
@@ -195,7 +186,7 @@ class DifferentialIk:
         self.q = np.array(robot.q_home, float)
         self.iterations = 0
         self.problem.evaluate(self.q)
-        self.shoulder, self.reach = _reach_bound(robot)
+        self.shoulder, self.reach = reach_bound(robot)
 
     def set_free_axes(self, free_axes) -> None:
         """Tool-frame rotation axes the task leaves free ((3,) bool or None)."""
