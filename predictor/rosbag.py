@@ -31,12 +31,15 @@ from typing import Any
 import numpy as np
 
 from predictor.camera import Intrinsics
+from predictor.camera_pose import as_pose_matrix
 from predictor.errors import (
     ExtractionError,
     IntrinsicsMismatchError,
     PredictionError,
     RecordingError,
 )
+from predictor.recording_files import MAX_IMAGE_SIDE, check_budget, read_json
+from predictor.recording_frames import Recording
 
 __all__ = ["COLOR_ENCODINGS", "DEPTH_ENCODINGS", "is_rosbag", "load_rosbag"]
 
@@ -74,8 +77,9 @@ def load_rosbag(
     depth_topic: str | None = None,
     color_topic: str | None = None,
     info_topic: str | None = None,
-) -> Any:
+) -> Recording:
     """Read a rosbag2 bag as a :class:`~predictor.recording.Recording` (see the module docs)."""
+    # deferred: rosbags costs 80 ms of start-up, and only bags need it
     from rosbags.highlevel import AnyReader
     from rosbags.typesys import Stores, get_typestore
 
@@ -218,8 +222,6 @@ def _check_image_topic(reader: Any, bag: str, topic: str, flag: str) -> Any:
 
 
 def _check_size(bag: str, topic: str, index: int, msg: Any) -> tuple[int, int]:
-    from predictor.recording import MAX_IMAGE_SIDE
-
     w, h = int(msg.width), int(msg.height)
     if not (0 < w <= MAX_IMAGE_SIDE and 0 < h <= MAX_IMAGE_SIDE):
         raise RecordingError(
@@ -314,28 +316,16 @@ def _intrinsics_from_info(bag: str, topic: str, msg: Any) -> Intrinsics:
         ) from exc
 
 
-def _read(
+def _bag_intrinsics(
     reader: Any,
-    path: Path,
-    intrinsics: Intrinsics | None,
-    depth_topic: str | None,
-    color_topic: str | None,
+    bag: str,
+    topic: str,
     info_topic: str | None,
-) -> Any:
-    from predictor.recording import (
-        Recording,
-        _check_budget,
-        _read_json,
-        as_pose_matrix,
-    )
-
-    bag = str(path)
-    topic, first = _pick_depth(reader, bag, depth_topic)
-    code, scale = DEPTH_ENCODINGS[first.encoding]
-    dtype = np.dtype(code)
-    h, w = _check_size(bag, topic, 0, first)
-    count = _count(reader, topic)
-
+    intrinsics: Intrinsics | None,
+    h: int,
+    w: int,
+) -> Intrinsics:
+    """The given intrinsics, else the CameraInfo topic's; either must fit the depth images."""
     if intrinsics is None:
         itopic = _pick_info(reader, bag, topic, info_topic)
         info = _first(reader, itopic)
@@ -355,24 +345,33 @@ def _read(
             "depth stream's own camera_info (choose it with --info-topic) or give matching "
             "--intrinsics"
         )
+    return intrinsics
 
-    ctopic, ccount = None, 0
-    if color_topic is not None:
-        cfirst = _named_image_topic(
-            reader, bag, color_topic, "--color-topic", "colour", COLOR_ENCODINGS, ""
+
+def _pick_color(
+    reader: Any, bag: str, color_topic: str, topic: str, h: int, w: int, count: int
+) -> int:
+    """The message count of the named colour topic, checked to pair with the depth topic."""
+    cfirst = _named_image_topic(
+        reader, bag, color_topic, "--color-topic", "colour", COLOR_ENCODINGS, ""
+    )
+    ch, cw = _check_size(bag, color_topic, 0, cfirst)
+    ccount = _count(reader, color_topic)
+    if (ch, cw) != (h, w) or ccount != count:
+        raise RecordingError(
+            f"rosbag2 bag {bag!r}: colour topic {color_topic!r} has {ccount} images of "
+            f"{cw}×{ch} px, depth topic {topic!r} {count} of {w}×{h}; they must pair one to "
+            "one (record depth aligned to colour, e.g. realsense-ros align_depth), or leave "
+            "out --color-topic"
         )
-        ch, cw = _check_size(bag, color_topic, 0, cfirst)
-        ccount = _count(reader, color_topic)
-        if (ch, cw) != (h, w) or ccount != count:
-            raise RecordingError(
-                f"rosbag2 bag {bag!r}: colour topic {color_topic!r} has {ccount} images of "
-                f"{cw}×{ch} px, depth topic {topic!r} {count} of {w}×{h}; they must pair one to "
-                "one (record depth aligned to colour, e.g. realsense-ros align_depth), or leave "
-                "out --color-topic"
-            )
-        ctopic = color_topic
+    return ccount
 
-    _check_budget(bag, count * h * w * dtype.itemsize + ccount * h * w * 3)
+
+def _read_depth(
+    reader: Any, bag: str, topic: str, first: Any, dtype: np.dtype, count: int, h: int, w: int
+) -> tuple[np.ndarray, list[int]]:
+    """The depth frames ``(n, h, w)`` (non-finite float depths as 0, no value) and their header
+    stamps [ns]; one encoding and one size for the whole stream."""
     depth = np.empty((count, h, w), dtype=dtype)
     stamps: list[int] = []
     n = 0
@@ -403,6 +402,11 @@ def _read(
     depth = depth[:n]
     if dtype.kind == "f":
         depth[~np.isfinite(depth)] = 0.0  # 32FC1: NaN / inf = no value, as 0 elsewhere
+    return depth, stamps
+
+
+def _timestamps(bag: str, topic: str, stamps: list[int]) -> np.ndarray:
+    """Times [s] from the first frame, from header stamps [ns] that must increase."""
     t = np.asarray(stamps, dtype=np.int64)
     bad = np.flatnonzero(np.diff(t) <= 0)
     if bad.size:
@@ -412,32 +416,64 @@ def _read(
             f"(message {i}: {t[i] / 1e9:.9f} s after {t[i - 1] / 1e9:.9f} s); the driver did "
             "not stamp its frames; re-record with the camera's timestamps"
         )
-    timestamps = (t - t[0]) / 1e9
+    return (t - t[0]) / 1e9
 
-    color = None
-    if ctopic is not None:
-        color = np.empty((n, h, w, 3), dtype=np.uint8)
-        k = 0
-        for i, msg in enumerate(_messages(reader, ctopic)):
-            if i >= n:
-                break
-            if (int(msg.height), int(msg.width)) != (h, w) or msg.encoding not in COLOR_ENCODINGS:
-                raise RecordingError(
-                    f"rosbag2 bag {bag!r}: message {i} of colour topic {ctopic!r} is "
-                    f"{msg.encoding} {msg.width}×{msg.height} px; expected rgb8/bgr8 {w}×{h}"
-                )
-            px = _pixels(bag, ctopic, i, msg, np.dtype("u1"), 3)
-            color[i] = px[..., ::-1] if msg.encoding == "bgr8" else px
-            k = i + 1
-        if k != n:
+
+def _read_color(
+    reader: Any, bag: str, ctopic: str, topic: str, n: int, h: int, w: int
+) -> np.ndarray:
+    """The first ``n`` colour frames ``(n, h, w, 3)`` RGB, one for each depth frame."""
+    color = np.empty((n, h, w, 3), dtype=np.uint8)
+    k = 0
+    for i, msg in enumerate(_messages(reader, ctopic)):
+        if i >= n:
+            break
+        if (int(msg.height), int(msg.width)) != (h, w) or msg.encoding not in COLOR_ENCODINGS:
             raise RecordingError(
-                f"rosbag2 bag {bag!r}: colour topic {ctopic!r} has {k} readable images, depth "
-                f"topic {topic!r} {n}; they must pair one to one"
+                f"rosbag2 bag {bag!r}: message {i} of colour topic {ctopic!r} is "
+                f"{msg.encoding} {msg.width}×{msg.height} px; expected rgb8/bgr8 {w}×{h}"
             )
+        px = _pixels(bag, ctopic, i, msg, np.dtype("u1"), 3)
+        color[i] = px[..., ::-1] if msg.encoding == "bgr8" else px
+        k = i + 1
+    if k != n:
+        raise RecordingError(
+            f"rosbag2 bag {bag!r}: colour topic {ctopic!r} has {k} readable images, depth "
+            f"topic {topic!r} {n}; they must pair one to one"
+        )
+    return color
+
+
+def _read(
+    reader: Any,
+    path: Path,
+    intrinsics: Intrinsics | None,
+    depth_topic: str | None,
+    color_topic: str | None,
+    info_topic: str | None,
+) -> Recording:
+    bag = str(path)
+    topic, first = _pick_depth(reader, bag, depth_topic)
+    code, scale = DEPTH_ENCODINGS[first.encoding]
+    dtype = np.dtype(code)
+    h, w = _check_size(bag, topic, 0, first)
+    count = _count(reader, topic)
+    intrinsics = _bag_intrinsics(reader, bag, topic, info_topic, intrinsics, h, w)
+    ccount = 0
+    if color_topic is not None:
+        ccount = _pick_color(reader, bag, color_topic, topic, h, w, count)
+
+    check_budget(bag, count * h * w * dtype.itemsize + ccount * h * w * 3)
+    depth, stamps = _read_depth(reader, bag, topic, first, dtype, count, h, w)
+    n = len(depth)
+    timestamps = _timestamps(bag, topic, stamps)
+    color = None
+    if color_topic is not None:
+        color = _read_color(reader, bag, color_topic, topic, n, h, w)
 
     pose = None
     if path.is_dir() and (path / "camera_pose.json").is_file():
-        pose = as_pose_matrix(_read_json(path / "camera_pose.json"), str(path / "camera_pose.json"))
+        pose = as_pose_matrix(read_json(path / "camera_pose.json"), str(path / "camera_pose.json"))
     logger.info("%s: %d depth frames %d×%d from %s (%s)", bag, n, w, h, topic, first.encoding)
     return Recording(
         depth=depth,

@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 
 from predictor.camera import DEFAULT_DEPTH_RANGE, DEFAULT_DEPTH_WINDOW, Intrinsics
+from predictor.camera_pose import as_pose_matrix
 from predictor.errors import ExtractionError, IntrinsicsMismatchError, NoValidCentresError
 from predictor.extraction.steps import (
     box_centres,
@@ -25,7 +26,8 @@ from predictor.extraction.steps import (
     to_interaction_frame,
     to_robot_frame,
 )
-from predictor.recording import HandBoxes, Recording, as_pose_matrix
+from predictor.hand_boxes import HandBoxes
+from predictor.recording_frames import Recording
 
 __all__ = [
     "Extraction",

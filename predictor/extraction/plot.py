@@ -10,8 +10,8 @@ import numpy as np
 
 from predictor.atomic import atomic_write_bytes
 from predictor.camera import Intrinsics
+from predictor.camera_pose import as_pose_matrix
 from predictor.extraction.pipeline import Extraction
-from predictor.recording import as_pose_matrix
 
 __all__ = ["plot_extraction"]
 

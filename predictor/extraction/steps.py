@@ -30,8 +30,8 @@ from typing import Any
 import numpy as np
 
 from predictor.camera import DEFAULT_DEPTH_RANGE, DEFAULT_DEPTH_WINDOW, Intrinsics, depth_in_window
+from predictor.camera_pose import as_pose_matrix
 from predictor.errors import ExtractionError, NoValidCentresError
-from predictor.recording import as_pose_matrix
 
 __all__ = [
     "box_centres",

@@ -17,7 +17,8 @@ import numpy as np
 
 from predictor.camera import Intrinsics
 from predictor.extraction.steps import resample, subtract_first, to_interaction_frame
-from predictor.recording import HandBoxes, Recording
+from predictor.hand_boxes import HandBoxes
+from predictor.recording_frames import Recording
 
 __all__ = [
     "SyntheticDemonstration",
