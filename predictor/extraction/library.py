@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 
+from predictor.dataset import load_samples, load_trajectory
 from predictor.errors import ExtractionError
 
 __all__ = [
@@ -121,8 +122,6 @@ def trajectories_of_motion(folder: Any, motion: str) -> tuple[np.ndarray, str, s
     sample ids. Raises :class:`~predictor.errors.ExtractionError` when there is none, listing
     the motions the data set holds.
     """
-    from predictor.dataset import load_samples, load_trajectory
-
     samples = [s for s in load_samples(folder, check_labels=False) if s.trajectory is not None]
     chosen = [s for s in samples if s.motion == motion]
     if not chosen:

@@ -148,32 +148,15 @@ def _readonly(a: np.ndarray) -> np.ndarray:
     return out
 
 
-def extract_trajectory(
+def _checked_inputs(
     recording: Recording,
     hand_boxes: HandBoxes | Any,
-    intrinsics: Intrinsics | None = None,
-    camera_pose: Any | None = None,
-    options: ExtractionOptions | None = None,
-) -> Extraction:
-    """The motion trajectory of a demonstration (Section IV.B), step by step.
-
-    Args:
-        recording: the depth (and colour) frames, :func:`predictor.recording.load_recording`.
-        hand_boxes: :class:`~predictor.recording.HandBoxes`, or ``(T, 4)`` boxes per frame
-            (NaN rows: no box), ``(x1, y1, x2, y2)`` [px, edge coordinates].
-        intrinsics: the depth camera's; ``None`` = the recording's.
-        camera_pose: the camera frame in the robot base frame (``pinocchio.SE3`` or 4×4);
-            ``None`` = the recording's.
-        options: :class:`ExtractionOptions` (the paper's values by default).
-
-    Raises:
-        IntrinsicsMismatchError: the intrinsics are for another frame size.
-        HandBoxesError: boxes for frames the recording does not have.
-        NoValidCentresError: no valid depth at any centre, or fewer kept centres than the
-            moving-average filter needs.
-        ExtractionError: no camera pose, or another inconsistent input.
-    """
-    opts = options if options is not None else ExtractionOptions()
+    intrinsics: Intrinsics | None,
+    camera_pose: Any | None,
+    opts: ExtractionOptions,
+) -> tuple[Intrinsics, np.ndarray, np.ndarray, float]:
+    """The camera, its 4×4 pose in the base frame, ``(T, 4)`` boxes [px] (NaN rows: none) and
+    the depth scale [m per unit], each the given one or the recording's, checked."""
     cam = intrinsics if intrinsics is not None else recording.intrinsics
     t_frames = recording.n_frames
     h, w = recording.depth.shape[1:]
@@ -199,7 +182,15 @@ def extract_trajectory(
                 f"got {boxes.shape}"
             )
     scale = opts.depth_scale if opts.depth_scale is not None else recording.depth_scale
+    return cam, pose, boxes, scale
 
+
+def _kept_centres(
+    recording: Recording, boxes: np.ndarray, scale: float, opts: ExtractionOptions
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict[str, tuple[int, ...]]]:
+    """Steps 1–4: the ``(T, 2)`` box centres [px], their ``(T,)`` depths [m], the frames kept,
+    and the frames each step removed."""
+    t_frames = recording.n_frames
     # 1. box centres
     centres = box_centres(boxes)
     has_box = np.isfinite(centres).all(axis=1)
@@ -233,6 +224,42 @@ def extract_trajectory(
         keep = remove_depth_jumps(depths, keep, opts.max_depth_change, anchor=opts.anchor)
     jumps = np.flatnonzero(before & ~keep)
     kept = np.flatnonzero(keep)
+    removed = {
+        "no_box": tuple(int(i) for i in no_box),
+        "blind_area": tuple(int(i) for i in blind),
+        "depth_jump": tuple(int(i) for i in jumps),
+    }
+    return centres, depths, kept, removed
+
+
+def extract_trajectory(
+    recording: Recording,
+    hand_boxes: HandBoxes | Any,
+    intrinsics: Intrinsics | None = None,
+    camera_pose: Any | None = None,
+    options: ExtractionOptions | None = None,
+) -> Extraction:
+    """The motion trajectory of a demonstration (Section IV.B), step by step.
+
+    Args:
+        recording: the depth (and colour) frames, :func:`predictor.recording.load_recording`.
+        hand_boxes: :class:`~predictor.recording.HandBoxes`, or ``(T, 4)`` boxes per frame
+            (NaN rows: no box), ``(x1, y1, x2, y2)`` [px, edge coordinates].
+        intrinsics: the depth camera's; ``None`` = the recording's.
+        camera_pose: the camera frame in the robot base frame (``pinocchio.SE3`` or 4×4);
+            ``None`` = the recording's.
+        options: :class:`ExtractionOptions` (the paper's values by default).
+
+    Raises:
+        IntrinsicsMismatchError: the intrinsics are for another frame size.
+        HandBoxesError: boxes for frames the recording does not have.
+        NoValidCentresError: no valid depth at any centre, or fewer kept centres than the
+            moving-average filter needs.
+        ExtractionError: no camera pose, or another inconsistent input.
+    """
+    opts = options if options is not None else ExtractionOptions()
+    cam, pose, boxes, scale = _checked_inputs(recording, hand_boxes, intrinsics, camera_pose, opts)
+    centres, depths, kept, removed = _kept_centres(recording, boxes, scale, opts)
     # 5. moving average over (u, v, depth)
     raw = np.column_stack([centres[kept], depths[kept]])
     filtered = moving_average(raw, opts.filter_width, edges=opts.filter_edges)
@@ -254,13 +281,8 @@ def extract_trajectory(
     start = points[0].copy()
     trajectory = to_interaction_frame(subtract_first(points), start)
     trajectory[0] = 0.0
-    removed = {
-        "no_box": tuple(int(i) for i in no_box),
-        "blind_area": tuple(int(i) for i in blind),
-        "depth_jump": tuple(int(i) for i in jumps),
-    }
     diag = ExtractionDiagnostics(
-        frames=t_frames,
+        frames=recording.n_frames,
         removed=MappingProxyType(removed),
         kept_frames=_readonly(kept),
         centres=_readonly(centres),

@@ -83,6 +83,101 @@ class SyntheticDemonstration:
     spiked_frames: np.ndarray
 
 
+def _wall_depth(cam: Intrinsics, pose: np.ndarray, wall: float) -> np.ndarray:
+    """``(H, W)`` depth [m] of the wall at base x = ``wall`` seen by each pixel (0: none)."""
+    h, w = cam.shape
+    rot, eye = pose[:3, :3], pose[:3, 3]
+    vv, uu = np.mgrid[0:h, 0:w]
+    pix = np.column_stack([uu.ravel(), vv.ravel()]).astype(float)
+    rays = np.column_stack([cam.undistort_normalised(pix), np.ones(len(pix))]) @ rot.T
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t_wall = (wall - eye[0]) / rays[:, 0]  # camera z of the wall point, rays have z_cam = 1
+    return np.where(np.isfinite(t_wall) & (t_wall > 0), t_wall, 0.0).reshape(h, w)
+
+
+@dataclass(frozen=True)
+class _Faults:
+    """Frames whose hand region drops out, saturates or jumps, and each jump's sign."""
+
+    dropout: np.ndarray
+    saturate: np.ndarray
+    spike: np.ndarray
+    signs: np.ndarray
+
+
+def _faults(
+    rng: np.random.Generator, t_frames: int, dropout: float, saturate: float, spikes: float
+) -> _Faults:
+    kinds = rng.random(t_frames)
+    dropout_f = np.flatnonzero(kinds < dropout)
+    saturate_f = np.flatnonzero((kinds >= dropout) & (kinds < dropout + saturate))
+    spike_f = np.flatnonzero((kinds >= dropout + saturate) & (kinds < dropout + saturate + spikes))
+    signs = rng.choice([-1.0, 1.0], size=t_frames)
+    return _Faults(dropout_f, saturate_f, spike_f, signs)
+
+
+def _render(
+    rng: np.random.Generator,
+    cam: Intrinsics,
+    background: np.ndarray,
+    hand_cam: np.ndarray,
+    faults: _Faults,
+    *,
+    hand_size: float,
+    box_noise_px: float,
+    depth_noise: float,
+    speckle: float,
+    spike: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """``(T, H, W)`` uint16 depth [mm] of the hand disc before the wall, with the sensor's
+    faults, and ``(T, 4)`` noisy hand boxes [px, edge coordinates]."""
+    h, w = cam.shape
+    vv, uu = np.mgrid[0:h, 0:w]
+    t_frames = len(hand_cam)
+    centre_px = cam.project(hand_cam)
+    depth = np.empty((t_frames, h, w), dtype=np.uint16)
+    boxes = np.empty((t_frames, 4))
+    # The background's noise and speckle are drawn once; around the hand (its box and 8 px
+    # more, all that the extraction reads) they are drawn afresh every frame.
+    still = background + rng.normal(0.0, depth_noise, (h, w))
+    still_mm = np.clip(np.rint(still * 1000.0), 0, 65535).astype(np.uint16)
+    still_mm[rng.random((h, w)) < speckle] = 0
+    for i in range(t_frames):
+        z = hand_cam[i, 2]
+        radius = 0.5 * hand_size * cam.fx / z
+        u0, v0 = centre_px[i]
+        r0, r1 = max(int(v0 - radius) - 8, 0), min(int(v0 + radius) + 9, h)
+        c0, c1 = max(int(u0 - radius) - 8, 0), min(int(u0 + radius) + 9, w)
+        sub_v, sub_u = vv[r0:r1, c0:c1], uu[r0:r1, c0:c1]
+        patch = background[r0:r1, c0:c1].astype(float)
+        disc = (sub_u - u0) ** 2 + (sub_v - v0) ** 2 <= radius**2
+        patch[disc] = z
+        patch = patch + rng.normal(0.0, depth_noise, patch.shape)
+        if i in faults.spike:
+            patch[disc] *= 1.0 + faults.signs[i] * spike
+        mm_patch = np.clip(np.rint(patch * 1000.0), 0, 65535).astype(np.uint16)
+        if i in faults.dropout:
+            mm_patch[disc] = 0
+        if i in faults.saturate:
+            mm_patch[disc] = 65535
+        mm_patch[rng.random(patch.shape) < speckle] = 0
+        depth[i] = still_mm
+        depth[i, r0:r1, c0:c1] = mm_patch
+        # Box in edge coordinates: pixel-centre u0 is edge u0 + 0.5.
+        box = np.array([u0 + 0.5 - radius, v0 + 0.5 - radius, u0 + 0.5 + radius, v0 + 0.5 + radius])
+        boxes[i] = box + rng.normal(0.0, box_noise_px, 4)
+    return depth, boxes
+
+
+def _truth(hand: np.ndarray, points: int) -> tuple[np.ndarray, np.ndarray]:
+    """The true start point [m] (base frame) and the true ``(points, 3)`` trajectory [m] in the
+    interaction frame of the hand path, one point a frame."""
+    truth_points = resample(hand, np.arange(len(hand), dtype=float), points)
+    truth = to_interaction_frame(subtract_first(truth_points), truth_points[0])
+    truth[0] = 0.0
+    return truth_points[0], truth
+
+
 def synthetic_demonstration(
     rng: np.random.Generator,
     path: Any | None = None,
@@ -124,56 +219,22 @@ def synthetic_demonstration(
         else np.asarray(camera_pose)
     )
     t_frames = len(hand)
-    h, w = cam.shape
     rot, eye = pose[:3, :3], pose[:3, 3]
-
-    vv, uu = np.mgrid[0:h, 0:w]
-    pix = np.column_stack([uu.ravel(), vv.ravel()]).astype(float)
-    rays = np.column_stack([cam.undistort_normalised(pix), np.ones(len(pix))]) @ rot.T
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t_wall = (wall - eye[0]) / rays[:, 0]  # camera z of the wall point, rays have z_cam = 1
-    background = np.where(np.isfinite(t_wall) & (t_wall > 0), t_wall, 0.0).reshape(h, w)
-
+    background = _wall_depth(cam, pose, wall)
     hand_cam = (hand - eye) @ rot  # rows: R^T (p - eye)
-    centre_px = cam.project(hand_cam)
-    kinds = rng.random(t_frames)
-    dropout_f = np.flatnonzero(kinds < dropout)
-    saturate_f = np.flatnonzero((kinds >= dropout) & (kinds < dropout + saturate))
-    spike_f = np.flatnonzero((kinds >= dropout + saturate) & (kinds < dropout + saturate + spikes))
-    signs = rng.choice([-1.0, 1.0], size=t_frames)
-
-    depth = np.empty((t_frames, h, w), dtype=np.uint16)
-    boxes = np.empty((t_frames, 4))
-    # The background's noise and speckle are drawn once; around the hand (its box and 8 px
-    # more, all that the extraction reads) they are drawn afresh every frame.
-    still = background + rng.normal(0.0, depth_noise, (h, w))
-    still_mm = np.clip(np.rint(still * 1000.0), 0, 65535).astype(np.uint16)
-    still_mm[rng.random((h, w)) < speckle] = 0
-    for i in range(t_frames):
-        z = hand_cam[i, 2]
-        radius = 0.5 * hand_size * cam.fx / z
-        u0, v0 = centre_px[i]
-        r0, r1 = max(int(v0 - radius) - 8, 0), min(int(v0 + radius) + 9, h)
-        c0, c1 = max(int(u0 - radius) - 8, 0), min(int(u0 + radius) + 9, w)
-        sub_v, sub_u = vv[r0:r1, c0:c1], uu[r0:r1, c0:c1]
-        patch = background[r0:r1, c0:c1].astype(float)
-        disc = (sub_u - u0) ** 2 + (sub_v - v0) ** 2 <= radius**2
-        patch[disc] = z
-        patch = patch + rng.normal(0.0, depth_noise, patch.shape)
-        if i in spike_f:
-            patch[disc] *= 1.0 + signs[i] * spike
-        mm_patch = np.clip(np.rint(patch * 1000.0), 0, 65535).astype(np.uint16)
-        if i in dropout_f:
-            mm_patch[disc] = 0
-        if i in saturate_f:
-            mm_patch[disc] = 65535
-        mm_patch[rng.random(patch.shape) < speckle] = 0
-        depth[i] = still_mm
-        depth[i, r0:r1, c0:c1] = mm_patch
-        # Box in edge coordinates: pixel-centre u0 is edge u0 + 0.5.
-        box = np.array([u0 + 0.5 - radius, v0 + 0.5 - radius, u0 + 0.5 + radius, v0 + 0.5 + radius])
-        boxes[i] = box + rng.normal(0.0, box_noise_px, 4)
-
+    faults = _faults(rng, t_frames, dropout, saturate, spikes)
+    depth, boxes = _render(
+        rng,
+        cam,
+        background,
+        hand_cam,
+        faults,
+        hand_size=hand_size,
+        box_noise_px=box_noise_px,
+        depth_noise=depth_noise,
+        speckle=speckle,
+        spike=spike,
+    )
     recording = Recording(
         depth=depth,
         depth_scale=0.001,
@@ -182,16 +243,14 @@ def synthetic_demonstration(
         source="<synthetic>",
     )
     hand_boxes = HandBoxes(np.arange(t_frames), boxes, np.ones(t_frames))
-    truth_points = resample(hand, np.arange(t_frames, dtype=float), points)
-    truth = to_interaction_frame(subtract_first(truth_points), truth_points[0])
-    truth[0] = 0.0
+    truth_start, truth = _truth(hand, points)
     return SyntheticDemonstration(
         recording=recording,
         boxes=hand_boxes,
         hand_base=hand,
         truth=truth,
-        truth_start=truth_points[0],
-        dropout_frames=dropout_f,
-        saturated_frames=saturate_f,
-        spiked_frames=spike_f,
+        truth_start=truth_start,
+        dropout_frames=faults.dropout,
+        saturated_frames=faults.saturate,
+        spiked_frames=faults.spike,
     )
