@@ -36,6 +36,7 @@ import numpy as np
 
 from predictor.atomic import atomic_write_text
 from predictor.errors import PredictionError, PredictionFileError
+from predictor.prediction import Prediction
 from predictor.region import CropBox, square_crop
 
 __all__ = [
@@ -313,11 +314,9 @@ def is_detections_file(path: str | os.PathLike[str]) -> bool:
     return isinstance(data, Mapping) and data.get("schema") == DETECTIONS_SCHEMA
 
 
-def load_detected_prediction(path: str | os.PathLike[str], index: int) -> Any:
+def load_detected_prediction(path: str | os.PathLike[str], index: int) -> Prediction:
     """The :class:`~predictor.prediction.Prediction` of detection ``index`` (0: the best)
     of a detections file or folder."""
-    from predictor.prediction import Prediction
-
     data = load_detections(path)
     dets = data["detections"]
     if not dets:

@@ -42,6 +42,7 @@ __all__ = [
     "resize_bilinear",
     "rms_p",
     "rms_t",
+    "separable",
     "sim",
 ]
 
@@ -100,10 +101,12 @@ def blur5(a: np.ndarray) -> np.ndarray:
     BORDER_REFLECT_101. Used by the Hotspots protocol."""
     m = _map(a, "map")
     k = np.array([1.0, 4.0, 6.0, 4.0, 1.0]) / 16.0
-    return _separable(m, k)
+    return separable(m, k)
 
 
-def _separable(m: np.ndarray, k: np.ndarray) -> np.ndarray:
+def separable(m: np.ndarray, k: np.ndarray) -> np.ndarray:
+    """``m`` (H, W) filtered along both axes by the 1-D kernel ``k`` (odd length, summing to 1),
+    borders reflected as OpenCV's BORDER_REFLECT_101."""
     r = len(k) // 2
     out = m
     for axis in (0, 1):
@@ -133,7 +136,7 @@ def gaussian_blur(a: np.ndarray, sigma: float) -> np.ndarray:
     r = max(1, math.ceil(3.0 * sigma))
     x = np.arange(-r, r + 1, dtype=np.float64)
     k = np.exp(-0.5 * (x / sigma) ** 2)
-    return _separable(m, k / k.sum())
+    return separable(m, k / k.sum())
 
 
 def resize_bilinear(a: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
