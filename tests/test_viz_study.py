@@ -15,10 +15,7 @@ from typer.testing import CliRunner
 
 from irmt.cli import app
 from irmt.reach import COLUMNS, StudyGrid, read_results, study
-from irmt.viz._synthetic import synthetic_plan
-from irmt.viz.planio import ViewRobot
-from irmt.viz.static import recording_visualizer
-from irmt.viz.study import (
+from irmt.reach.view import (
     OUTCOME_COLORS,
     StudyInputError,
     StudyLane,
@@ -26,6 +23,9 @@ from irmt.viz.study import (
     read_study,
     views_caption,
 )
+from irmt.viz._synthetic import synthetic_plan
+from irmt.viz.planio import ViewRobot
+from irmt.viz.static import recording_visualizer
 from robots import load_robot
 
 runner = CliRunner()

@@ -94,7 +94,7 @@ def register(app: typer.Typer) -> None:
 
         from irmt.viz import PlanInputError, PlanRobotError, VizError
         from irmt.viz.planio import load_plan_robot, read_plan
-        from irmt.viz.study import (
+        from irmt.reach.view import (
             StudyInputError,
             is_study_path,
             load_study_robots,
@@ -145,7 +145,7 @@ def register(app: typer.Typer) -> None:
 
         if html is not None and studies:
             from irmt.viz.static import write_text_atomic
-            from irmt.viz.study import views_html
+            from irmt.reach.view import views_html
 
             page, _ = views_html(dicts, image=img, view_robots=robots, resolution=mesh_resolution)
             try:
@@ -177,7 +177,7 @@ def register(app: typer.Typer) -> None:
             fail(str(exc))
         with viewer:
             if studies:
-                from irmt.viz.study import add_views, views_caption
+                from irmt.reach.view import add_views, views_caption
 
                 lanes, _ = add_views(
                     viewer.visualizer,

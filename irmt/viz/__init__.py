@@ -8,8 +8,9 @@ submodules do: :mod:`~irmt.viz.scene` (one plan into a Meshcat scene),
 page), :mod:`~irmt.viz.compare` (several plans side by side), :mod:`~irmt.viz.live`
 (a live viewer on a free port), :mod:`~irmt.viz.plots` (matplotlib PNGs).
 :mod:`~irmt.viz.gripper` moves the finger links with a phased plan's gripper command.
-:mod:`~irmt.viz.study` shows a reachability study's folder (``irmt reach --out DIR``): each
-robot at home and every run as a sphere at its start point, coloured by outcome.
+:mod:`irmt.reach.view` shows a reachability study's folder (``irmt reach --out DIR``) with
+these parts: each robot at home and every run as a sphere at its start point, coloured by
+outcome.
 """
 
 from __future__ import annotations
@@ -18,8 +19,7 @@ import os
 from pathlib import Path
 from typing import Any
 
-from irmt.viz.errors import PlanInputError, PlanRobotError, VizError
-from irmt.viz.study import StudyInputError
+from irmt.viz.errors import PlanInputError, PlanRobotError, StudyInputError, VizError
 
 __all__ = [
     "PlanInputError",

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from retarget.errors import PlanningError
 
-__all__ = ["PlanInputError", "PlanRobotError", "VizError"]
+__all__ = ["PlanInputError", "PlanRobotError", "StudyInputError", "VizError"]
 
 
 class VizError(PlanningError):
@@ -17,3 +17,7 @@ class PlanInputError(VizError):
 
 class PlanRobotError(VizError):
     """The robot a plan names cannot be loaded (URDF gone, wrong tool frame, ...)."""
+
+
+class StudyInputError(VizError):
+    """A study folder without ``results.csv``, or a CSV that is not a study's results."""

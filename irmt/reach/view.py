@@ -24,6 +24,9 @@ sphere's node is named after its placement and outcome: ``d0.600_h0.300_b+0.000_
 each plan in its own lane; :func:`views_html` writes the offline page of that (as
 :func:`irmt.viz.static.plans_html` does for plans). Importing this module imports neither
 meshcat nor matplotlib (the drawing functions do).
+
+This module lives beside the study (it reads ``irmt.reach``'s results) and draws with
+:mod:`irmt.viz`, so the arrow points from the study to the viewer and never back.
 """
 
 from __future__ import annotations
@@ -40,8 +43,11 @@ from typing import Any
 
 import numpy as np
 
-from irmt.viz.errors import PlanRobotError, VizError
-from irmt.viz.planio import ViewRobot, load_plan_robot
+from irmt.reach.maps import outcome
+from irmt.reach.results import COLUMNS, ResultsError, read_results
+from irmt.viz.errors import PlanRobotError, StudyInputError
+from irmt.viz.planio import ViewRobot, load_plan_robot, read_plan
+from predictor.atomic import atomic_write_text
 
 __all__ = [
     "OUTCOME_COLORS",
@@ -76,10 +82,6 @@ _WORDS = {
     "not planned": "red",
     "error": "grey",
 }
-
-
-class StudyInputError(VizError):
-    """A study folder without ``results.csv``, or a CSV that is not a study's results."""
 
 
 def _slug(text: str) -> str:
@@ -139,8 +141,6 @@ def read_study(path: str | os.PathLike[str]) -> Study:
     that cannot be read, a CSV whose header is not a study's columns, or one without runs. An
     unreadable ``study.json`` only warns (the rows carry everything drawn).
     """
-    from irmt.reach import COLUMNS, ResultsError, read_results
-
     p = Path(path)
     hint = "give a study folder written by `irmt reach ... --out DIR` (or its results.csv)"
     if p.is_dir():
@@ -305,6 +305,95 @@ def _draw_robot(node: Any, vr: ViewRobot, resolution: float) -> Any:
     return viz
 
 
+def _lane_groups(
+    commands: Sequence[str], points: Sequence[int], rows: Sequence[Mapping[str, Any]]
+) -> dict[tuple[str, int], str]:
+    """(command, points) → node path under the lane root, for the groups that have rows, in
+    the study's order."""
+    groups: dict[tuple[str, int], str] = {}
+    for c in commands:
+        for n in points:
+            if any(r["command"] == c and int(r["points"]) == n for r in rows):
+                groups[(c, n)] = f"placements/{_slug(c)}/n{n}"
+    return groups
+
+
+def _marker_reason(kind: str, row: Mapping[str, Any]) -> str:
+    """The failure reason of a run not planned, the error of one that raised, else ""."""
+    return (
+        row["error"]
+        if kind == "error"
+        else (row["failure_reason"] or "unknown")
+        if kind == "not planned"
+        else ""
+    )
+
+
+def _draw_markers(
+    node: Any,
+    rows: Sequence[Mapping[str, Any]],
+    positions: np.ndarray,
+    groups: Mapping[tuple[str, int], str],
+    radius: float,
+) -> list[Marker]:
+    """One sphere per run under ``node``, coloured by outcome, named after its placement."""
+    import meshcat.geometry as mg
+
+    from irmt.viz.scene import _translation
+
+    markers: list[Marker] = []
+    used: set[str] = set()
+    for r, pos in zip(rows, positions, strict=True):
+        kind = outcome(r)
+        reason = _marker_reason(kind, r)
+        tag = {"task success": "ok", "planned, unfaithful": "unfaithful"}.get(kind)
+        tag = tag or ("error" if kind == "error" else _node_name(reason))
+        base = (
+            f"{groups[(r['command'], int(r['points']))]}/d{r['distance']:.3f}"
+            f"_h{r['height']:.3f}_b{r['bearing']:+.3f}_{tag}"
+        )
+        path, i = base, 1
+        while path in used:
+            i += 1
+            path = f"{base}_{i}"
+        used.add(path)
+        color = OUTCOME_COLORS[kind]
+        sphere = node[path]
+        sphere.set_object(mg.Sphere(radius), mg.MeshPhongMaterial(color=color))
+        sphere.set_transform(_translation(pos))
+        markers.append(
+            Marker(
+                id=r["id"],
+                command=r["command"],
+                points=int(r["points"]),
+                position=tuple(float(v) for v in pos),
+                outcome=kind,
+                color=color,
+                reason=reason,
+                node=path,
+            )
+        )
+    return markers
+
+
+def _lane_bounds(vr: ViewRobot, positions: np.ndarray, radius: float) -> np.ndarray:
+    """(2, 3) min / max corner [m] of a lane: the arm at home, its footprint, the spheres; the
+    floor (z = 0) included."""
+    from irmt.viz.scene import _link_origins
+
+    pts = np.vstack(
+        [
+            _link_origins(vr.robot, None, vr.robot.q_home),
+            _FOOTPRINT,
+            positions + radius,
+            positions - radius,
+        ]
+    )
+    bounds = np.array([pts.min(axis=0), pts.max(axis=0)])
+    bounds[0, 2] = min(bounds[0, 2], 0.0)
+    return bounds
+
+
 def add_study(
     vis: Any,
     study: Study | str | os.PathLike[str],
@@ -317,11 +406,7 @@ def add_study(
     ``/meshcat/studies/<first_lane + k>_<robot>``, every lane at the origin (see
     :func:`add_views` for side by side). ``view_robots``: the robots if already loaded
     (:func:`load_study_robots`); ``resolution`` [m]: mesh decimation grid."""
-    import meshcat.geometry as mg
-
-    from irmt.reach.maps import outcome
     from irmt.viz.meshes import DEFAULT_RESOLUTION
-    from irmt.viz.scene import _link_origins, _translation
 
     st = study if isinstance(study, Study) else read_study(study)
     robots = dict(view_robots) if view_robots is not None else load_study_robots(st)
@@ -335,63 +420,12 @@ def add_study(
         mine = [r for r in st.rows if r["robot"] == name]
         positions = np.array([_position(r) for r in mine], float).reshape(-1, 3)
         radius = _radius(positions)
-        groups: dict[tuple[str, int], str] = {}
-        for c in st.commands:
-            for n in st.points:
-                if any(r["command"] == c and int(r["points"]) == n for r in mine):
-                    groups[(c, n)] = f"placements/{_slug(c)}/n{n}"
-        markers: list[Marker] = []
-        used: set[str] = set()
-        for r, pos in zip(mine, positions, strict=True):
-            kind = outcome(r)
-            reason = (
-                r["error"]
-                if kind == "error"
-                else (r["failure_reason"] or "unknown")
-                if kind == "not planned"
-                else ""
-            )
-            tag = {"task success": "ok", "planned, unfaithful": "unfaithful"}.get(kind)
-            tag = tag or ("error" if kind == "error" else _node_name(reason))
-            base = (
-                f"{groups[(r['command'], int(r['points']))]}/d{r['distance']:.3f}"
-                f"_h{r['height']:.3f}_b{r['bearing']:+.3f}_{tag}"
-            )
-            path, i = base, 1
-            while path in used:
-                i += 1
-                path = f"{base}_{i}"
-            used.add(path)
-            color = OUTCOME_COLORS[kind]
-            sphere = node[path]
-            sphere.set_object(mg.Sphere(radius), mg.MeshPhongMaterial(color=color))
-            sphere.set_transform(_translation(pos))
-            markers.append(
-                Marker(
-                    id=r["id"],
-                    command=r["command"],
-                    points=int(r["points"]),
-                    position=tuple(float(v) for v in pos),
-                    outcome=kind,
-                    color=color,
-                    reason=reason,
-                    node=path,
-                )
-            )
+        groups = _lane_groups(st.commands, st.points, mine)
+        markers = _draw_markers(node, mine, positions, groups, radius)
         shown = next(iter(groups))
         for g, path in groups.items():
             if g != shown:
                 node[path].set_property("visible", False)
-        pts = np.vstack(
-            [
-                _link_origins(vr.robot, None, vr.robot.q_home),
-                _FOOTPRINT,
-                positions + radius,
-                positions - radius,
-            ]
-        )
-        bounds = np.array([pts.min(axis=0), pts.max(axis=0)])
-        bounds[0, 2] = min(bounds[0, 2], 0.0)
         lanes.append(
             StudyLane(
                 study=st,
@@ -402,7 +436,7 @@ def add_study(
                 markers=tuple(markers),
                 groups=groups,
                 shown=shown,
-                bounds=bounds,
+                bounds=_lane_bounds(vr, positions, radius),
                 radius=radius,
                 warnings=list(vr.warnings),
             )
@@ -431,6 +465,67 @@ def _front_camera(vis: Any, bounds: np.ndarray, fov_deg: float = 75.0) -> np.nda
     return target
 
 
+def _draw_items(
+    vis: Any,
+    items: Sequence[Any],
+    view_robots: Sequence[Any],
+    image: np.ndarray | None,
+    resolution: float,
+    fps: float,
+) -> list[Any]:
+    """Each item's lanes, in order: a study's one per robot, a plan's one."""
+    from irmt.viz.scene import add_plan
+
+    lanes: list[Any] = []
+    for item, vr in zip(items, view_robots, strict=True):
+        if isinstance(item, Study) or (
+            isinstance(item, (str, os.PathLike)) and is_study_path(item)
+        ):
+            lanes += add_study(
+                vis, item, view_robots=vr, resolution=resolution, first_lane=len(lanes)
+            )
+        else:
+            plan = read_plan(item)
+            name = _node_name(plan.get("robot"))
+            lanes.append(
+                add_plan(
+                    vis,
+                    plan,
+                    root=f"plans/{len(lanes)}_{name}",
+                    view_robot=vr,
+                    image=image,
+                    resolution=resolution,
+                    fps=fps,
+                )
+            )
+    return lanes
+
+
+def _place_lanes(vis: Any, lanes: Sequence[Any], margin: float, front: bool) -> None:
+    """Set the lanes side by side, ``margin`` [m] apart, each titled above its top."""
+    from irmt.viz.compare import lane_label, lane_offsets, lane_widths
+    from irmt.viz.scene import PlanScene, _scaled, _translation, label_scale, text_sprite
+
+    widths = lane_widths(lanes)
+    centres = [float(s.bounds[:, 1].mean()) for s in lanes]
+    offsets = lane_offsets(widths, margin)
+    if front:  # seen from +x, -y is on the left: the first lane goes there
+        offsets[:, 1] *= -1
+    for s, off, c in zip(lanes, offsets, centres, strict=True):
+        s.place(off - np.array([0.0, c, 0.0]))
+        top = s.bounds[1].copy()
+        top[:2] = [0.0, 0.0]
+        if isinstance(s, PlanScene):
+            label = lane_label(s.plan)
+        else:
+            label = s.label
+        node = vis[s.root]["title"]
+        node.set_object(text_sprite(label))
+        node.set_transform(
+            _scaled(_translation(top + np.array([0.0, 0.0, 0.12])), label_scale(label))
+        )
+
+
 def add_views(
     vis: Any,
     items: Sequence[Any],
@@ -454,63 +549,17 @@ def add_views(
     :class:`~irmt.viz.scene.PlanScene`) and the camera target [m].
     """
     from irmt.viz.animation import add_animation
-    from irmt.viz.compare import lane_label, lane_offsets, lane_widths
     from irmt.viz.meshes import DEFAULT_RESOLUTION
-    from irmt.viz.planio import read_plan
-    from irmt.viz.scene import (
-        PlanScene,
-        _scaled,
-        _translation,
-        add_plan,
-        label_scale,
-        set_camera,
-        text_sprite,
-    )
+    from irmt.viz.scene import PlanScene, set_camera
 
     if not items:
         raise ValueError("add_views needs at least one study or plan")
     res = DEFAULT_RESOLUTION if resolution is None else resolution
     robots_ = list(view_robots) if view_robots is not None else [None] * len(items)
-    lanes: list[Any] = []
-    for item, vr in zip(items, robots_, strict=True):
-        if isinstance(item, Study) or (
-            isinstance(item, (str, os.PathLike)) and is_study_path(item)
-        ):
-            lanes += add_study(vis, item, view_robots=vr, resolution=res, first_lane=len(lanes))
-        else:
-            plan = read_plan(item)
-            name = _node_name(plan.get("robot"))
-            lanes.append(
-                add_plan(
-                    vis,
-                    plan,
-                    root=f"plans/{len(lanes)}_{name}",
-                    view_robot=vr,
-                    image=image,
-                    resolution=res,
-                    fps=fps,
-                )
-            )
+    lanes = _draw_items(vis, items, robots_, image, res, fps)
     front = any(isinstance(s, StudyLane) for s in lanes)
     if len(lanes) > 1:
-        widths = lane_widths(lanes)
-        centres = [float(s.bounds[:, 1].mean()) for s in lanes]
-        offsets = lane_offsets(widths, margin)
-        if front:  # seen from +x, -y is on the left: the first lane goes there
-            offsets[:, 1] *= -1
-        for s, off, c in zip(lanes, offsets, centres, strict=True):
-            s.place(off - np.array([0.0, c, 0.0]))
-            top = s.bounds[1].copy()
-            top[:2] = [0.0, 0.0]
-            if isinstance(s, PlanScene):
-                label = lane_label(s.plan)
-            else:
-                label = s.label
-            node = vis[s.root]["title"]
-            node.set_object(text_sprite(label))
-            node.set_transform(
-                _scaled(_translation(top + np.array([0.0, 0.0, 0.12])), label_scale(label))
-            )
+        _place_lanes(vis, lanes, margin, front)
     lo = np.min([s.world_bounds[0] for s in lanes], axis=0)
     hi = np.max([s.world_bounds[1] for s in lanes], axis=0)
     if front:
@@ -615,7 +664,5 @@ def views_html(
 
 def write_views_html(path: str | os.PathLike[str], items: Any, **kwargs: Any) -> Path:
     """Write :func:`views_html` to ``path`` atomically; returns the path."""
-    from irmt.viz._io import write_text_atomic
-
     text, _ = views_html(items, **kwargs)
-    return write_text_atomic(path, text)
+    return atomic_write_text(path, text)
