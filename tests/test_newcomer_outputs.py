@@ -11,7 +11,7 @@ import numpy as np
 from typer.testing import CliRunner
 
 from irmt.cli import app
-from irmt.cli.plan import _low_margin
+from irmt.cli.actions.plan import low_margin as _low_margin
 from irmt.viz.plots import plot_plan
 
 runner = CliRunner()

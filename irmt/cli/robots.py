@@ -1,14 +1,16 @@
-"""``irmt robots``: list the built-in arms; ``irmt robots inspect``: describe any URDF."""
+"""``irmt robots``: list the built-in arms; ``irmt robots inspect``: describe any URDF.
+
+The options and help texts; the bodies are :mod:`irmt.cli.actions.robots`.
+"""
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Annotated
 
 import typer
 
-from irmt.cli._common import console, fail, package_dirs, safe
+from irmt.cli._lazy import runs
 
 
 def register(app: typer.Typer) -> None:
@@ -17,134 +19,38 @@ def register(app: typer.Typer) -> None:
         invoke_without_command=True,
         no_args_is_help=False,
     )
-
-    @group.callback()
-    def robots_list(
-        ctx: typer.Context,
-        json_out: Annotated[
-            bool, typer.Option("--json", help="Print JSON instead of a table.")
-        ] = False,
-    ) -> None:
-        """List the built-in arms (name, DOF, tool frame, reach bound: from the first joint,
-        every link straight, the bound the planner's out-of-reach verdict uses)."""
-        if ctx.invoked_subcommand is not None:
-            return
-        from rich.table import Table
-
-        from robots import RobotError, builtin_arms, load_robot
-        from robots.reach import REACH_DEFINITION, reach_bound
-
-        rows = []
-        for name in builtin_arms():
-            try:
-                r = load_robot(name, geometry="none")
-            except RobotError as exc:  # a built-in that does not load is reported, not fatal
-                rows.append({"name": name, "error": str(exc)})
-                continue
-            rows.append(
-                {
-                    "name": name,
-                    "dof": r.dof,
-                    "tool_frame": r.tool_frame,
-                    "reach_bound": round(reach_bound(r)[1], 3),
-                    "description": r.description,
-                }
-            )
-        if json_out:
-            print(json.dumps(rows, indent=2))
-            return
-        table = Table(title="Built-in arms (example-robot-data)")
-        for col in ("name", "DOF", "tool frame", "reach bound [m]", "description"):
-            table.add_column(col)
-        for row in rows:
-            if "error" in row:
-                table.add_row(row["name"], "-", "-", "-", f"[red]{safe(row['error'])}[/red]")
-            else:
-                table.add_row(
-                    row["name"],
-                    str(row["dof"]),
-                    row["tool_frame"],
-                    f"{row['reach_bound']:.3f}",
-                    row["description"],
-                )
-        table.caption = f"reach bound: {REACH_DEFINITION} (the planner's out-of-reach test)"
-        console.print(table)
-
-    @group.command("inspect")
-    def robots_inspect(
-        robot: Annotated[
-            str, typer.Argument(metavar="NAME|URDF", help="A built-in name or a URDF path.")
-        ],
-        tool_frame: Annotated[str | None, typer.Option(help="Tool frame (link) to use.")] = None,
-        package_dir: Annotated[
-            list[Path] | None, typer.Option(help="Folder holding package:// meshes (repeat).")
-        ] = None,
-        json_out: Annotated[bool, typer.Option("--json", help="Print JSON.")] = False,
-        geometry: Annotated[
-            str,
-            typer.Option(
-                help="Geometry to load: full (collision and visual meshes), collision, or none"
-                " (kinematics only: a URDF whose meshes are missing)."
-            ),
-        ] = "full",
-    ) -> None:
-        """Print the chain, each joint with type and limits, the tool frame, axes, warnings."""
-        from rich.table import Table
-
-        from robots import RobotError, load_robot
-        from robots.report import describe
-
-        try:
-            r = load_robot(
-                robot,
-                tool_frame=tool_frame,
-                package_dirs=package_dirs(package_dir),
-                geometry=geometry,
-            )
-        except RobotError as exc:
-            fail(str(exc))
-        info = describe(r)
-        if json_out:
-            print(json.dumps(info, indent=2))
-            return
-        console.print(f"[bold]{safe(info['name'])}[/bold]  {safe(info['description'])}")
-        console.print(f"URDF: {safe(info['urdf'])}")
-        console.print(
-            safe(
-                f"chain: {info['root_link']} -> {info['tool_frame']}"
-                f"  ({info['dof']} DOF, nq={info['nq']})"
-            )
-        )
-        console.print(
-            f"tool frame: {safe(info['tool_frame'])}  approach axis {info['approach_axis']}"
-            f"  closing axis {info['closing_axis']}  reach bound {info['reach_bound']:.3f} m"
-            " (from the first joint, every link straight)"
-        )
-        table = Table(title="Arm joints")
-        for col in ("joint", "type", "lower", "upper", "v max", "a max", "home"):
-            table.add_column(col)
-
-        def fmt(x):
-            return "—" if x is None else f"{x:.4g}"
-
-        for j in info["joints"]:
-            table.add_row(
-                safe(j["name"]),
-                safe(j["type"]),
-                fmt(j["lower"]),
-                fmt(j["upper"]),
-                fmt(j["velocity"]),
-                fmt(j["acceleration"]),
-                fmt(j["home"]),
-            )
-        console.print(table)
-        if info["locked"]:
-            locked = ", ".join(f"{k}={v:g}" for k, v in info["locked"].items())
-            console.print("locked: " + safe(locked))
-        console.print(f"collision pairs checked: {info['collision_pairs']}")
-        for n in info["notes"]:
-            console.print(f"[cyan]note:[/cyan] {safe(n)}")
-        for w in info["warnings"]:
-            console.print(f"[yellow]warning:[/yellow] {safe(w)}")
-
+    group.callback()(robots_list)
+    group.command("inspect")(robots_inspect)
     app.add_typer(group, name="robots")
+
+
+@runs("irmt.cli.actions.robots:list_arms")
+def robots_list(
+    ctx: typer.Context,
+    json_out: Annotated[
+        bool, typer.Option("--json", help="Print JSON instead of a table.")
+    ] = False,
+) -> None:
+    """List the built-in arms (name, DOF, tool frame, reach bound: from the first joint,
+    every link straight, the bound the planner's out-of-reach verdict uses)."""
+
+
+@runs("irmt.cli.actions.robots:inspect")
+def robots_inspect(
+    robot: Annotated[
+        str, typer.Argument(metavar="NAME|URDF", help="A built-in name or a URDF path.")
+    ],
+    tool_frame: Annotated[str | None, typer.Option(help="Tool frame (link) to use.")] = None,
+    package_dir: Annotated[
+        list[Path] | None, typer.Option(help="Folder holding package:// meshes (repeat).")
+    ] = None,
+    json_out: Annotated[bool, typer.Option("--json", help="Print JSON.")] = False,
+    geometry: Annotated[
+        str,
+        typer.Option(
+            help="Geometry to load: full (collision and visual meshes), collision, or none"
+            " (kinematics only: a URDF whose meshes are missing)."
+        ),
+    ] = "full",
+) -> None:
+    """Print the chain, each joint with type and limits, the tool frame, axes, warnings."""

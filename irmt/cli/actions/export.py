@@ -1,0 +1,90 @@
+"""The body of ``irmt export``: a plan's trajectory as ROS 2 YAML messages or a rosbag2 folder."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from irmt.cli._common import console, fail
+from predictor.atomic import atomic_write_text as write_text_atomic
+from retarget.errors import PlanningError
+from retarget.planfile.ros2 import (
+    check_stamp,
+    check_topic,
+    joint_trajectory_yaml,
+    ros_trajectory,
+    write_rosbag,
+)
+from retarget.planfile.writer import check_output_folder
+
+FORMATS = ("ros2", "rosbag")
+
+
+def _name(stem: str, partial: bool, suffix: str) -> str:
+    return f"{stem}{'.partial' if partial else ''}{suffix}"
+
+
+def _write_messages(tr: Any, folder: Path, topic: str) -> None:
+    """``--format ros2``: the JointTrajectory and FollowJointTrajectory goal YAML files, and
+    the commands that send them."""
+    msg = folder / _name("joint_trajectory", tr.partial, ".yaml")
+    goal = folder / _name("follow_joint_trajectory_goal", tr.partial, ".yaml")
+    write_text_atomic(msg, joint_trajectory_yaml(tr))
+    write_text_atomic(goal, joint_trajectory_yaml(tr, goal=True))
+    console.print(f"wrote {msg}", highlight=False, markup=False)
+    console.print(f"wrote {goal}", highlight=False, markup=False)
+    console.print(
+        f"publish: ros2 topic pub --once {topic} trajectory_msgs/msg/JointTrajectory"
+        f' "$(cat {msg})"',
+        highlight=False,
+        markup=False,
+    )
+    action = topic.rsplit("/", 1)[0] + "/follow_joint_trajectory"
+    console.print(
+        f"or: ros2 action send_goal {action} control_msgs/action/FollowJointTrajectory"
+        f' "$(cat {goal})"',
+        highlight=False,
+        markup=False,
+    )
+
+
+def _write_bag(tr: Any, folder: Path, topic: str, storage: str) -> None:
+    """``--format rosbag``: the rosbag2 folder, and the command that plays it."""
+    bag = folder / _name("trajectory_bag", tr.partial, "")
+    write_rosbag(tr, bag, topic=topic, storage=storage)
+    console.print(f"wrote {bag} ({storage})", highlight=False, markup=False)
+    console.print(f"play: ros2 bag play {bag}", highlight=False, markup=False)
+
+
+def export(
+    *,
+    plan: Path,
+    format_: str,
+    out: Path | None,
+    partial: bool,
+    topic: str,
+    frame_id: str,
+    stamp: float,
+    storage: str,
+) -> None:
+    """``irmt export``: write the files of ``format_``, then summarise the trajectory."""
+    if format_ not in FORMATS:
+        fail(f"--format {format_!r}: choose {' or '.join(FORMATS)}")
+    try:
+        check_stamp(stamp)  # before round(stamp * 1e9), which raises on NaN
+        check_topic(topic)
+        tr = ros_trajectory(plan, partial=partial, stamp_ns=round(stamp * 1e9), frame_id=frame_id)
+        folder = check_output_folder(out if out is not None else plan.parent)
+        if format_ == "ros2":
+            _write_messages(tr, folder, topic)
+        else:
+            _write_bag(tr, folder, topic, storage)
+    except PlanningError as exc:
+        fail(str(exc))
+    phases = ", ".join(f"{n} at {t:.2f} s" for n, t in tr.phases)
+    console.print(
+        f"{len(tr.t)} points over {tr.t[-1]:.3f} s, joints {', '.join(tr.joint_names)};"
+        f" phases: {phases}" + (" (PARTIAL: the plan failed)" if tr.partial else ""),
+        highlight=False,
+        markup=False,
+    )

@@ -1,0 +1,193 @@
+"""The body of ``irmt reach``: the study's grid from the options, a progress bar, the report."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import typer
+from rich.progress import (
+    BarColumn,
+    MofNCompleteColumn,
+    Progress,
+    ProgressColumn,
+    TextColumn,
+    TimeElapsedColumn,
+    TimeRemainingColumn,
+)
+from rich.text import Text
+
+from irmt.cli._common import console, fail
+from irmt.cli._units import parse_angles
+from irmt.reach import ReachSpecError, Runner, StudyGrid, parse_range, study
+from irmt.reach.run import SCENE_MODES
+from predictor.command import Command
+from predictor.errors import PredictionError
+from retarget.errors import PlanningError
+from retarget.place.scene import STANDARD_HEIGHT
+from robots import RobotError, load_robot
+
+
+class RateColumn(ProgressColumn):
+    """Finished runs a second."""
+
+    def render(self, task) -> Text:  # type: ignore[no-untyped-def]
+        speed = task.finished_speed or task.speed
+        return Text("— runs/s" if speed is None else f"{speed:.0f} runs/s", style="cyan")
+
+
+def _progress() -> Progress:
+    return Progress(
+        TextColumn("[bold]reach[/bold]"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        RateColumn(),
+        TextColumn("ok {task.fields[ok]}"),
+        TimeElapsedColumn(),
+        TextColumn("left"),
+        TimeRemainingColumn(),
+        console=console,
+    )
+
+
+def _grid(
+    robot: list[str],
+    command: list[str],
+    distances: str,
+    heights: str | None,
+    bearings: str,
+    points: str,
+    prediction: list[Path] | None,
+    max_runs: int,
+) -> StudyGrid:
+    return StudyGrid.build(
+        robot,
+        command,
+        _values("--distances", distances, max_runs),
+        _values("--heights", heights, max_runs) if heights else (STANDARD_HEIGHT,),
+        parse_angles(bearings, "--bearings"),
+        points,
+        prediction or [],
+        max_runs=max_runs,
+    )
+
+
+def _report(result: Any, out: Path, backend: str) -> None:
+    rows = result.rows
+    task = sum(bool(r["task_success"]) for r in rows)
+    planned = sum(bool(r["success"]) for r in rows)
+    errors = sum(r["status"] == "error" for r in rows)
+    console.print(
+        f"{len(rows)} runs ({result.ran} now, {result.runs_per_second:.1f} runs/s on "
+        f"{backend}): {planned} planned, {task} task-successful, {errors} errors"
+    )
+    console.print(f"results: {out / 'results.csv'}")
+    console.print(f"summary: {out / 'summary.md'}")
+    if result.maps:
+        console.print(f"maps:    {len(result.maps)} × {out}/reach_<robot>_<command>.png")
+
+
+def reach(
+    *,
+    out: Path,
+    robot: list[str],
+    command: list[str],
+    distances: str,
+    heights: str | None,
+    bearings: str,
+    points: str,
+    prediction: list[Path] | None,
+    backend: str,
+    address: str | None,
+    workers: int | None,
+    resume: bool,
+    threshold: float | None,
+    scene: str,
+    maps: bool,
+    physics: bool,
+    trials: int,
+    max_runs: int,
+) -> None:
+    """``irmt reach``: run the study with a progress bar, then say where its files are."""
+    if threshold is not None and not (math.isfinite(threshold) and threshold > 0):
+        fail(
+            f"--threshold {threshold!r}: the fidelity threshold must be a positive number"
+            " (e.g. 0.05), or leave it out for each motion's own"
+        )
+    if scene not in SCENE_MODES:
+        fail(f"--scene {scene!r}: choose one of {', '.join(SCENE_MODES)}")
+    try:
+        grid = _grid(robot, command, distances, heights, bearings, points, prediction, max_runs)
+        run_fn = Runner(threshold=threshold, scene=scene, physics=physics, trials=trials)
+        _check_robots(grid.robots)
+        _say_resolved(command)
+    except PlanningError as exc:
+        fail(str(exc))
+
+    progress = _progress()
+    state = {"task": None, "ok": 0}
+
+    def on_start(todo: int, done: int) -> None:
+        console.print(f"study: {len(grid):,} runs in the grid, {todo:,} to run", highlight=False)
+        if done:
+            console.print(f"resuming: {done} runs already in {out / 'results.csv'}")
+        state["task"] = progress.add_task("reach", total=todo, ok=0)
+
+    def on_row(row: dict) -> None:
+        state["ok"] += int(bool(row["task_success"]))
+        progress.update(state["task"], advance=1, ok=state["ok"])
+
+    try:
+        with progress:
+            result = study(
+                grid,
+                out,
+                run_fn=run_fn,
+                backend=backend,
+                workers=workers,
+                address=address,
+                resume=resume,
+                threshold=threshold,
+                maps=maps,
+                max_runs=max_runs,
+                on_start=on_start,
+                on_row=on_row,
+            )
+    except KeyboardInterrupt:
+        console.print(
+            f"[yellow]interrupted[/yellow]: finished runs are in {out / 'results.csv'}; "
+            "continue with the same command and --resume"
+        )
+        raise typer.Exit(130) from None
+    except PlanningError as exc:
+        fail(str(exc))
+    _report(result, out, backend)
+
+
+def _values(option: str, text: str, max_values: int) -> tuple[float, ...]:
+    """:func:`irmt.reach.parse_range` of ``text``, its error naming ``option``."""
+    try:
+        return parse_range(text, max_values=max_values)
+    except ReachSpecError as exc:
+        raise ReachSpecError(f"{option}: {exc}") from None
+
+
+def _say_resolved(texts: list[str]) -> None:
+    """Print each command as the parser reads it, where that differs from what was typed."""
+    for text in texts:
+        try:
+            resolved = str(Command.parse(text))
+        except PredictionError:
+            continue  # the grid reports it, naming --command
+        if " ".join(text.lower().split()) != resolved:
+            console.print(f"command: {text!r} read as {resolved}", highlight=False, markup=False)
+
+
+def _check_robots(names: tuple[str, ...]) -> None:
+    """Fail early, in the parent, on a robot that does not load (not once per run)."""
+    for name in names:
+        try:
+            load_robot(name, geometry="none")
+        except RobotError as exc:
+            raise ReachSpecError(f"--robot {name!r}: {exc}") from exc
