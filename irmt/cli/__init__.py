@@ -1,9 +1,11 @@
 """The ``irmt`` command line: one Typer app, one module per topic.
 
-Each topic module exposes ``register(app: typer.Typer) -> None``; heavy imports (torch, meshcat,
-matplotlib) happen inside the commands. Topics load lazily: :data:`COMMANDS` names every
-top-level command, its topic module and its one-line help, so ``irmt --help`` imports no topic
-and ``irmt plan`` imports only ``irmt.cli.plan`` (``tests/test_cli_startup.py`` keeps the
+Each topic module exposes ``register(app: typer.Typer) -> None`` and declares its commands'
+options; their bodies are in :mod:`irmt.cli.actions`, imported when a command runs
+(:func:`irmt.cli._lazy.runs`). Topics load lazily too: :data:`COMMANDS` names every
+top-level command, its topic module and its one-line help, so ``irmt --help`` imports no topic,
+``irmt plan --help`` only ``irmt.cli.plan``, and ``irmt plan`` that and
+``irmt.cli.actions.plan`` (``tests/test_cli_startup.py`` keeps the
 table equal to the commands the topics register).
 
 Exit codes, the same for every command (:data:`EXIT_CODES`), set here once for all of them:
@@ -21,18 +23,23 @@ Exit codes, the same for every command (:data:`EXIT_CODES`), set here once for a
 from __future__ import annotations
 
 import functools
+import gc
 import importlib
 import json
 import os
 import sys
 import time
+import traceback
 from collections.abc import Iterator, MutableMapping, Sequence
 from pathlib import Path
 from typing import Any
 
 import typer
 from typer._click import exceptions as _click_exceptions
+from typer._click.utils import make_default_short_help
 from typer.core import TyperGroup
+
+from irmt.cli._fastparse import fast_param, install_fast_coercion
 
 __all__ = [
     "COMMANDS",
@@ -122,6 +129,7 @@ _PASS_THROUGH = (typer.Exit, typer.Abort, _click_exceptions.ClickException)
 
 
 def _irmt_errors() -> tuple[type[BaseException], ...]:
+    # Imported on an error only: the libraries' packages cost ``irmt --help`` about 0.7 s.
     from predictor.errors import PredictionError
     from retarget.errors import PlanningError
     from robots.errors import RobotError
@@ -140,14 +148,13 @@ def _os_message(exc: OSError) -> str:
 
 def crash_log_dir() -> Path:
     """Where tracebacks of internal errors go: ``$IRMT_LOG_DIR`` or the system temp folder."""
-    import tempfile
+    import tempfile  # on a crash only: 10 ms of every command's start-up otherwise
 
     return Path(os.environ.get("IRMT_LOG_DIR") or tempfile.gettempdir())
 
 
 def _write_crash_log(exc: BaseException, argv: Sequence[str]) -> Path | None:
-    import tempfile
-    import traceback
+    import tempfile  # on a crash only, as in crash_log_dir
 
     text = (
         f"irmt internal error, {time.strftime('%Y-%m-%d %H:%M:%S %Z')}\n"
@@ -167,7 +174,7 @@ def _write_crash_log(exc: BaseException, argv: Sequence[str]) -> Path | None:
 
 def handle_error(exc: BaseException, argv: Sequence[str] = ()) -> int:
     """Print ``exc`` the irmt way and return its exit code (2 bad input, 3 internal)."""
-    from irmt.cli._common import print_error
+    from irmt.cli._common import print_error  # rich: not for ``irmt --help``
 
     if isinstance(exc, _irmt_errors()):
         print_error(str(exc))
@@ -196,8 +203,6 @@ def topic_commands(topic: str) -> dict[str, Any]:
     sub = typer.Typer(add_completion=False, pretty_exceptions_enable=False, rich_markup_mode=None)
     module.register(sub)
     commands = dict(typer.main.get_group(sub).commands)
-    from irmt.cli._fastparse import install_fast_coercion
-
     install_fast_coercion(commands.values())
     return commands
 
@@ -245,8 +250,6 @@ class IrmtGroup(TyperGroup):
         self.commands = _LazyCommands(self.commands)
 
     def get_help_option(self, ctx: Any) -> Any:
-        from irmt.cli._fastparse import fast_param
-
         opt = super().get_help_option(ctx)
         fast_param(opt)
         return opt
@@ -258,8 +261,6 @@ class IrmtGroup(TyperGroup):
     def format_commands(self, ctx: Any, formatter: Any) -> None:
         """The command list of ``--help``, from :data:`COMMANDS` for topics not loaded yet
         (the same text click would print from the commands themselves)."""
-        from typer._click.utils import make_default_short_help
-
         lazy = self.commands
         rows: list[tuple[str, Any]] = []
         for name in self.list_commands(ctx):
@@ -289,7 +290,7 @@ class IrmtGroup(TyperGroup):
         except _PASS_THROUGH:
             raise
         except KeyboardInterrupt:
-            from irmt.cli._common import err_console
+            from irmt.cli._common import err_console  # rich: not for ``irmt --help``
 
             err_console.print("interrupted", highlight=False, markup=False)
             raise typer.Exit(EXIT_INTERRUPTED) from None
@@ -354,8 +355,6 @@ def main() -> None:
     """
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     code = run()
-    import gc
-
     if "ompl" not in sys.modules:
         # Not after an OMPL search: its nanobind module objects are freed only by the
         # shutdown's collection, and nanobind prints a "leaked instances" report to stderr

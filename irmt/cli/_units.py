@@ -53,6 +53,7 @@ def parse_angle(text: str, option: str = "--bearing") -> float:
 def parse_angles(text: str, option: str = "--bearings") -> tuple[float, ...]:
     """Angles [rad] from ``"start:stop:step"``, ``"a,b,c"`` or ``"a"``, in degrees unless the
     whole text ends in ``rad`` (``"-30:30:15"`` = ``"-30:30:15deg"``; ``"0,0.5rad"``)."""
+    # The study's package costs ``irmt plan`` (which reads one angle) about 0.1 s at import.
     from irmt.reach import parse_range
 
     raw, scale = _split_unit(str(text), option)

@@ -4,372 +4,127 @@ torch is imported inside the commands only, so ``irmt --help`` works without the
 ``irmt train`` runs under ``torchrun`` as well (DistributedDataParallel, gloo back end)::
 
     torchrun --nproc_per_node 2 "$(command -v irmt)" train --data DIR --config FILE --out DIR
+
+The options and help texts; the bodies are :mod:`irmt.cli.actions.learn`.
 """
 
 from __future__ import annotations
 
-import json
-import logging
-import os
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated
 
 import typer
 
-from irmt.cli._common import console, fail
+from irmt.cli._lazy import runs
 
 __all__ = ["register"]
 
 
-def _need_torch() -> None:
-    try:
-        import torch  # noqa: F401
-        import torchvision  # noqa: F401
-    except ImportError as exc:
-        fail(
-            f"this command needs torch and torchvision ({exc}); install the learn extra: "
-            "pip install 'irmt[learn]'"
-        )
-
-
-def _setup_logging(verbose: bool) -> None:
-    logging.basicConfig(
-        level=logging.INFO if verbose else logging.WARNING,
-        format="%(levelname)s %(name)s: %(message)s",
-    )
-
-
 def register(app: typer.Typer) -> None:
-    @app.command("train")
-    def train_cmd(
-        data: Annotated[Path, typer.Option("--data", help="Data set folder (irmt.dataset/1).")],
-        out: Annotated[Path, typer.Option("--out", help="Output folder (checkpoint, logs).")],
-        config: Annotated[
-            Path | None,
-            typer.Option("--config", help="TOML or JSON config ([model], [loss], [train])."),
-        ] = None,
-        resume: Annotated[
-            bool,
-            typer.Option(
-                "--resume/--restart", help="Continue from OUT/checkpoint.pt when it exists."
-            ),
-        ] = True,
-        threads: Annotated[
-            int | None,
-            typer.Option(help="CPU threads for torch [-] (overrides the config's threads)."),
-        ] = None,
-        progress: Annotated[
-            bool, typer.Option("--progress/--no-progress", help="Show a progress bar per epoch.")
-        ] = True,
-        verbose: Annotated[
-            bool, typer.Option("--verbose", "-v", help="Log each step (INFO) to stderr.")
-        ] = False,
-    ) -> None:
-        """Train IRMT-Net (the loss of eq. 7, Adam); writes config.json, checkpoint.pt and
-        loss_log.csv/png."""
-        _need_torch()
-        _setup_logging(verbose)
-        from dataclasses import replace
-
-        from rich.progress import (
-            BarColumn,
-            MofNCompleteColumn,
-            Progress,
-            TextColumn,
-            TimeElapsedColumn,
-            TimeRemainingColumn,
-        )
-
-        from predictor.errors import PredictionError
-        from predictor.net.train import StepInfo, load_config, train
-
-        try:
-            cfg = load_config(config)
-            if threads is not None:
-                cfg = replace(cfg, train=replace(cfg.train, threads=threads))
-            bar = Progress(
-                TextColumn("[bold]train[/bold] epoch {task.fields[epoch]}"),
-                BarColumn(),
-                MofNCompleteColumn(),
-                TextColumn("loss {task.fields[loss]}"),
-                TimeElapsedColumn(),
-                TimeRemainingColumn(),
-                console=console,
-                disable=not progress or os.environ.get("RANK", "0") != "0",
-                transient=False,
-            )
-            task = None
-
-            def on_step(info: StepInfo) -> None:
-                nonlocal task
-                if task is None:
-                    task = bar.add_task("train", total=info.total_steps, epoch=0, loss="-")
-                bar.update(
-                    task,
-                    completed=info.step,
-                    total=info.total_steps,
-                    epoch=info.epoch,
-                    loss=f"{info.losses['total']:.4f}",
-                )
-
-            with bar:
-                result = train(data, out, cfg, resume=resume, on_step=on_step)
-        except PredictionError as exc:
-            fail(str(exc))
-        if result.checkpoint is None:  # a DDP rank other than 0: rank 0 reports
-            return
-        last = result.history[-1] if result.history else {}
-        console.print(
-            f"trained {result.steps} steps in {result.elapsed_s:.0f} s (stopped by "
-            f"{result.stopped_by}); last losses: "
-            + ", ".join(
-                f"{k} {last[k]:.4f}"
-                for k in ("total", "action", "margin", "object", "trajectory")
-                if k in last
-            )
-        )
-        console.print(f"checkpoint: {result.checkpoint}")
-        console.print(
-            f"config: {out / 'config.json'}  log: {out / 'loss_log.csv'}, {out / 'loss_curves.png'}"
-        )
-
-    @app.command("evaluate")
-    def evaluate_cmd(
-        checkpoint: Annotated[
-            list[Path],
-            typer.Option(
-                "--checkpoint",
-                help="checkpoint.pt (repeat: the full model, the ResNet + LSTM baseline and "
-                "the ablation runs, laid out as Tables III and VI).",
-            ),
-        ],
-        data: Annotated[Path, typer.Option("--data", help="Data set folder.")],
-        split: Annotated[str, typer.Option(help="Split to score.")] = "test",
-        protocol: Annotated[
-            str, typer.Option(help="'mit' (saliency benchmark) or 'hotspots' (28x28, blur).")
-        ] = "mit",
-        reference_split: Annotated[
-            str, typer.Option(help="Split of the per-motion mean baseline ('' for none).")
-        ] = "train",
-        variants: Annotated[
-            str, typer.Option(help="Gradient sources at test time: v, c, v+c, comma separated.")
-        ] = "v,v+c",
-        json_out: Annotated[
-            Path | None, typer.Option("--json", help="Also write the figures to this file.")
-        ] = None,
-        threads: Annotated[int | None, typer.Option(help="torch threads.")] = None,
-        verbose: Annotated[
-            bool, typer.Option("--verbose", "-v", help="Log each step (INFO) to stderr.")
-        ] = False,
-    ) -> None:
-        """Print Tables II, III, V and VI in the paper's shape, the paper's numbers beside."""
-        _need_torch()
-        _setup_logging(verbose)
-        import torch
-
-        from predictor.errors import PredictionError
-        from predictor.net.evaluate import evaluate_checkpoint
-        from predictor.net.heatmap import ALL_VARIANTS
-        from predictor.net.paper import format_tables, paper_tables
-
-        chosen = tuple(v.strip() for v in variants.split(",") if v.strip())
-        bad = [v for v in chosen if v not in ALL_VARIANTS]
-        if bad or not chosen:
-            fail(f"--variants {variants!r}: use some of {list(ALL_VARIANTS)}, comma separated")
-        if threads is not None and threads < 0:  # torch: "expects a positive integer"
-            fail(f"--threads {threads}: give a positive number of threads (0: torch's default)")
-        if json_out is not None:  # refused now, not after the whole evaluation
-            from retarget.planfile.writer import check_output_file
-
-            check_output_file(json_out, what="--json")
-        if threads:
-            torch.set_num_threads(threads)
-        try:
-            results = [
-                evaluate_checkpoint(
-                    ckpt,
-                    data,
-                    split,
-                    protocol=protocol,
-                    variants=chosen,
-                    reference_split=reference_split or None,
-                )
-                for ckpt in checkpoint
-            ]
-        except PredictionError as exc:
-            fail(str(exc))
-        tables = paper_tables(results)
-        # plain aligned columns: the tables are wider than a terminal and must not wrap
-        console.print(format_tables(tables), soft_wrap=True, highlight=False, markup=False)
-        for ckpt, result in zip(checkpoint, results, strict=True):
-            console.print(
-                f"{ckpt}: object accuracy {result.object_accuracy:.3f}, action accuracy (from "
-                f"the image) {result.action_accuracy:.3f}"
-            )
-        if json_out is not None:
-            from predictor.net.train import atomic_write_text
-
-            payload = dict(results[0].to_json())
-            payload["runs"] = [r.to_json() for r in results]
-            payload["paper_tables"] = [{"title": t, "header": h, "rows": r} for t, h, r in tables]
-            atomic_write_text(json_out, json.dumps(payload, indent=2) + "\n")
-            console.print(f"figures: {json_out}")
-
-    @app.command("predict")
-    def predict_cmd(
-        image: Annotated[Path, typer.Option("--image", help="Object image (PNG/JPEG).")],
-        command: Annotated[str, typer.Option("--command", help="e.g. 'pull open drawer'.")],
-        checkpoint: Annotated[
-            Path, typer.Option("--checkpoint", help="The checkpoint.pt of irmt train.")
-        ],
-        out: Annotated[Path, typer.Option("--out", help="Output folder.")],
-        crop: Annotated[
-            str | None,
-            typer.Option(
-                help="The object's box x1,y1,x2,y2 in IMAGE [px] (a square crop is made)."
-            ),
-        ] = None,
-        variant: Annotated[
-            str, typer.Option(help="Eq. 4 variant: 'v+c' (grad. from v and c) or 'v'.")
-        ] = "v+c",
-        detect: Annotated[
-            bool,
-            typer.Option(
-                "--detect",
-                help="Detect the objects (Faster R-CNN) and predict for each one (Fig. 9).",
-            ),
-        ] = False,
-        detector_weights: Annotated[
-            Path | None,
-            typer.Option(help="fasterrcnn_resnet50_fpn state dict (default: the irmt home)."),
-        ] = None,
-        detector_classes: Annotated[
-            int, typer.Option(help="Classes of the detector weights (COCO: 91).")
-        ] = 91,
-        threshold: Annotated[
-            float, typer.Option(help="Keep detections scoring at least this [0-1].")
-        ] = 0.5,
-        max_objects: Annotated[int, typer.Option(help="At most this many detections.")] = 10,
-        verbose: Annotated[
-            bool, typer.Option("--verbose", "-v", help="Log each step (INFO) to stderr.")
-        ] = False,
-    ) -> None:
-        """Write OUT/prediction.json (for irmt plan --prediction) and OUT/heatmap.png.
-
-        With --detect: one OUT/prediction_N.json and heatmap_N.png per detected object (N = 0
-        is the highest score; OUT/prediction.json is that one too) and OUT/detections.json,
-        which irmt plan --prediction OUT --object N reads. Exit 1 when nothing is detected.
-        """
-        _need_torch()
-        _setup_logging(verbose)
-        import numpy as np
-        from PIL import Image, UnidentifiedImageError
-
-        from predictor.command import Command
-        from predictor.errors import PredictionError
-        from predictor.net.infer import Predictor, save_overlay
-        from predictor.region import square_crop
-
-        if variant not in ("v", "v+c"):
-            fail(f"--variant {variant!r} is not known; use 'v+c' or 'v'")
-        if detect and crop is not None:
-            fail("--detect finds the boxes itself: drop --crop (or drop --detect)")
-        if not 0.0 <= threshold <= 1.0:  # NaN too: every score compared False, "nothing found"
-            fail(f"--threshold {threshold}: a detection score threshold within 0..1")
-        if max_objects < 1:
-            fail(f"--max-objects {max_objects}: keep at least 1 detection")
-        if detector_classes < 2:
-            fail(
-                f"--detector-classes {detector_classes}: the background and at least one object"
-                " class (COCO weights: 91)"
-            )
-        try:
-            with Image.open(image) as im:
-                rgb = np.asarray(im.convert("RGB"), dtype=np.uint8).copy()
-        except Image.DecompressionBombError as exc:
-            fail(f"--image {image}: {str(exc).rstrip('.')}; give a smaller image")
-        except (OSError, UnidentifiedImageError) as exc:
-            fail(f"--image {image} cannot be read as an image ({exc})")
-        try:
-            box = None
-            if crop is not None:
-                try:
-                    values = [float(v) for v in crop.split(",")]
-                except ValueError:
-                    fail(f"--crop {crop!r} must be four numbers x1,y1,x2,y2 [px]")
-                box = square_crop(values, (rgb.shape[1], rgb.shape[0]))
-                if box.width > 2 * max(rgb.shape[:2]):  # the padded crop would fill memory
-                    fail(
-                        f"--crop {crop!r}: a {box.width:g} px box, more than twice the"
-                        f" {rgb.shape[1]}×{rgb.shape[0]} image; give the object's box in"
-                        " IMAGE pixels"
-                    )
-            cmd = Command.parse(command)
-            if detect:
-                _predict_detected(
-                    rgb, image, cmd, checkpoint, out, variant,
-                    detector_weights, detector_classes, threshold, max_objects,
-                )  # fmt: skip
-                return
-            predictor = Predictor.from_checkpoint(checkpoint)
-            prediction = predictor.predict(rgb, cmd, crop=box, variant=variant)  # type: ignore[arg-type]
-            out.mkdir(parents=True, exist_ok=True)
-            json_path = prediction.save(out / "prediction.json")
-            png_path = save_overlay(out / "heatmap.png", rgb, prediction)
-        except PredictionError as exc:
-            fail(str(exc))
-        end = prediction.trajectory[-1]
-        console.print(
-            f"{cmd.action} / {cmd.object} / {cmd.motion}: trajectory end "
-            f"({end[0]:+.3f}, {end[1]:+.3f}, {end[2]:+.3f}) m, heatmap "
-            f"{prediction.heatmap.shape[1]}x{prediction.heatmap.shape[0]}"
-        )
-        console.print(f"prediction: {json_path}")
-        console.print(f"heatmap: {png_path}")
+    app.command("train")(train_cmd)
+    app.command("evaluate")(evaluate_cmd)
+    app.command("predict")(predict_cmd)
 
 
-def _predict_detected(
-    rgb: Any,
-    image: Path,
-    cmd: Any,
-    checkpoint: Path,
-    out: Path,
-    variant: str,
-    weights: Path | None,
-    classes: int,
-    threshold: float,
-    max_objects: int,
+@runs("irmt.cli.actions.learn:train")
+def train_cmd(
+    data: Annotated[Path, typer.Option("--data", help="Data set folder (irmt.dataset/1).")],
+    out: Annotated[Path, typer.Option("--out", help="Output folder (checkpoint, logs).")],
+    config: Annotated[
+        Path | None,
+        typer.Option("--config", help="TOML or JSON config ([model], [loss], [train])."),
+    ] = None,
+    resume: Annotated[
+        bool,
+        typer.Option("--resume/--restart", help="Continue from OUT/checkpoint.pt when it exists."),
+    ] = True,
+    threads: Annotated[
+        int | None,
+        typer.Option(help="CPU threads for torch [-] (overrides the config's threads)."),
+    ] = None,
+    progress: Annotated[
+        bool, typer.Option("--progress/--no-progress", help="Show a progress bar per epoch.")
+    ] = True,
+    verbose: Annotated[
+        bool, typer.Option("--verbose", "-v", help="Log each step (INFO) to stderr.")
+    ] = False,
 ) -> None:
-    """``irmt predict --detect``: one prediction per detected object, and detections.json."""
-    import shutil
+    """Train IRMT-Net (the loss of eq. 7, Adam); writes config.json, checkpoint.pt and
+    loss_log.csv/png."""
 
-    from predictor.detect import load_detector, save_detections
-    from predictor.net.infer import Predictor, save_overlay
 
-    detector = load_detector(
-        weights, num_classes=classes, score_threshold=threshold, max_detections=max_objects
-    )
-    found = detector.detect(rgb)
-    if not found:
-        console.print(
-            f"no object detected in {image} with a score >= {threshold}; lower --threshold"
-        )
-        raise typer.Exit(1)
-    predictor = Predictor.from_checkpoint(checkpoint)
-    out.mkdir(parents=True, exist_ok=True)
-    names = []
-    for k, det in enumerate(found):
-        prediction = predictor.predict(rgb, cmd, crop=det.crop, variant=variant)  # type: ignore[arg-type]
-        path = prediction.save(out / f"prediction_{k}.json")
-        save_overlay(out / f"heatmap_{k}.png", rgb, prediction)
-        names.append(path.name)
-        end = prediction.trajectory[-1]
-        console.print(
-            f"object {k}: box {[round(v) for v in det.box]} score {det.score:.3f} label "
-            f"{det.label}: {cmd} ends at ({end[0]:+.3f}, {end[1]:+.3f}, {end[2]:+.3f}) m"
-        )
-    shutil.copyfile(out / names[0], out / "prediction.json")
-    listing = save_detections(
-        out, found, names, image=str(image), image_size=(rgb.shape[1], rgb.shape[0])
-    )
-    console.print(f"detections: {listing} (irmt plan --prediction {out} --object N)")
+@runs("irmt.cli.actions.learn:evaluate")
+def evaluate_cmd(
+    checkpoint: Annotated[
+        list[Path],
+        typer.Option(
+            "--checkpoint",
+            help="checkpoint.pt (repeat: the full model, the ResNet + LSTM baseline and "
+            "the ablation runs, laid out as Tables III and VI).",
+        ),
+    ],
+    data: Annotated[Path, typer.Option("--data", help="Data set folder.")],
+    split: Annotated[str, typer.Option(help="Split to score.")] = "test",
+    protocol: Annotated[
+        str, typer.Option(help="'mit' (saliency benchmark) or 'hotspots' (28x28, blur).")
+    ] = "mit",
+    reference_split: Annotated[
+        str, typer.Option(help="Split of the per-motion mean baseline ('' for none).")
+    ] = "train",
+    variants: Annotated[
+        str, typer.Option(help="Gradient sources at test time: v, c, v+c, comma separated.")
+    ] = "v,v+c",
+    json_out: Annotated[
+        Path | None, typer.Option("--json", help="Also write the figures to this file.")
+    ] = None,
+    threads: Annotated[int | None, typer.Option(help="torch threads.")] = None,
+    verbose: Annotated[
+        bool, typer.Option("--verbose", "-v", help="Log each step (INFO) to stderr.")
+    ] = False,
+) -> None:
+    """Print Tables II, III, V and VI in the paper's shape, the paper's numbers beside."""
+
+
+@runs("irmt.cli.actions.learn:predict")
+def predict_cmd(
+    image: Annotated[Path, typer.Option("--image", help="Object image (PNG/JPEG).")],
+    command: Annotated[str, typer.Option("--command", help="e.g. 'pull open drawer'.")],
+    checkpoint: Annotated[
+        Path, typer.Option("--checkpoint", help="The checkpoint.pt of irmt train.")
+    ],
+    out: Annotated[Path, typer.Option("--out", help="Output folder.")],
+    crop: Annotated[
+        str | None,
+        typer.Option(help="The object's box x1,y1,x2,y2 in IMAGE [px] (a square crop is made)."),
+    ] = None,
+    variant: Annotated[
+        str, typer.Option(help="Eq. 4 variant: 'v+c' (grad. from v and c) or 'v'.")
+    ] = "v+c",
+    detect: Annotated[
+        bool,
+        typer.Option(
+            "--detect",
+            help="Detect the objects (Faster R-CNN) and predict for each one (Fig. 9).",
+        ),
+    ] = False,
+    detector_weights: Annotated[
+        Path | None,
+        typer.Option(help="fasterrcnn_resnet50_fpn state dict (default: the irmt home)."),
+    ] = None,
+    detector_classes: Annotated[
+        int, typer.Option(help="Classes of the detector weights (COCO: 91).")
+    ] = 91,
+    threshold: Annotated[
+        float, typer.Option(help="Keep detections scoring at least this [0-1].")
+    ] = 0.5,
+    max_objects: Annotated[int, typer.Option(help="At most this many detections.")] = 10,
+    verbose: Annotated[
+        bool, typer.Option("--verbose", "-v", help="Log each step (INFO) to stderr.")
+    ] = False,
+) -> None:
+    """Write OUT/prediction.json (for irmt plan --prediction) and OUT/heatmap.png.
+
+    With --detect: one OUT/prediction_N.json and heatmap_N.png per detected object (N = 0
+    is the highest score; OUT/prediction.json is that one too) and OUT/detections.json,
+    which irmt plan --prediction OUT --object N reads. Exit 1 when nothing is detected.
+    """

@@ -1,0 +1,331 @@
+"""The bodies of ``irmt train``, ``irmt evaluate`` and ``irmt predict``.
+
+:func:`need_torch` runs first in each: the modules of :mod:`predictor.net` import torch, so
+they load inside the commands, after a missing learn extra got its message.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import os
+import shutil
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import typer
+from PIL import Image, UnidentifiedImageError
+from rich.progress import (
+    BarColumn,
+    MofNCompleteColumn,
+    Progress,
+    TextColumn,
+    TimeElapsedColumn,
+    TimeRemainingColumn,
+)
+
+from irmt.cli._common import console, fail
+from predictor.atomic import atomic_write_text
+from predictor.command import Command
+from predictor.detect import load_detector, save_detections
+from predictor.errors import PredictionError
+from predictor.region import square_crop
+from retarget.planfile.writer import check_output_file
+
+
+def need_torch() -> None:
+    """Fail (exit 2) with the install hint when torch or torchvision is missing."""
+    try:
+        import torch  # noqa: F401
+        import torchvision  # noqa: F401
+    except ImportError as exc:
+        fail(
+            f"this command needs torch and torchvision ({exc}); install the learn extra: "
+            "pip install 'irmt[learn]'"
+        )
+
+
+def _setup_logging(verbose: bool) -> None:
+    logging.basicConfig(
+        level=logging.INFO if verbose else logging.WARNING,
+        format="%(levelname)s %(name)s: %(message)s",
+    )
+
+
+def _train_bar(progress: bool) -> Progress:
+    """The epoch's progress bar: shown by rank 0 only, and only with ``progress``."""
+    return Progress(
+        TextColumn("[bold]train[/bold] epoch {task.fields[epoch]}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("loss {task.fields[loss]}"),
+        TimeElapsedColumn(),
+        TimeRemainingColumn(),
+        console=console,
+        disable=not progress or os.environ.get("RANK", "0") != "0",
+        transient=False,
+    )
+
+
+def train(
+    *,
+    data: Path,
+    out: Path,
+    config: Path | None,
+    resume: bool,
+    threads: int | None,
+    progress: bool,
+    verbose: bool,
+) -> None:
+    """``irmt train``: train with a progress bar, then print the last losses and the files."""
+    need_torch()
+    _setup_logging(verbose)
+    from predictor.net.train import StepInfo, load_config
+    from predictor.net.train import train as train_net
+
+    try:
+        cfg = load_config(config)
+        if threads is not None:
+            cfg = replace(cfg, train=replace(cfg.train, threads=threads))
+        bar = _train_bar(progress)
+        task = None
+
+        def on_step(info: StepInfo) -> None:
+            nonlocal task
+            if task is None:
+                task = bar.add_task("train", total=info.total_steps, epoch=0, loss="-")
+            bar.update(
+                task,
+                completed=info.step,
+                total=info.total_steps,
+                epoch=info.epoch,
+                loss=f"{info.losses['total']:.4f}",
+            )
+
+        with bar:
+            result = train_net(data, out, cfg, resume=resume, on_step=on_step)
+    except PredictionError as exc:
+        fail(str(exc))
+    if result.checkpoint is None:  # a DDP rank other than 0: rank 0 reports
+        return
+    last = result.history[-1] if result.history else {}
+    console.print(
+        f"trained {result.steps} steps in {result.elapsed_s:.0f} s (stopped by "
+        f"{result.stopped_by}); last losses: "
+        + ", ".join(
+            f"{k} {last[k]:.4f}"
+            for k in ("total", "action", "margin", "object", "trajectory")
+            if k in last
+        )
+    )
+    console.print(f"checkpoint: {result.checkpoint}")
+    console.print(
+        f"config: {out / 'config.json'}  log: {out / 'loss_log.csv'}, {out / 'loss_curves.png'}"
+    )
+
+
+def evaluate(
+    *,
+    checkpoint: list[Path],
+    data: Path,
+    split: str,
+    protocol: str,
+    reference_split: str,
+    variants: str,
+    json_out: Path | None,
+    threads: int | None,
+    verbose: bool,
+) -> None:
+    """``irmt evaluate``: score each checkpoint, print the paper's tables (and write them)."""
+    need_torch()
+    _setup_logging(verbose)
+    import torch
+
+    from predictor.net.evaluate import evaluate_checkpoint
+    from predictor.net.heatmap import ALL_VARIANTS
+    from predictor.net.paper import format_tables, paper_tables
+
+    chosen = tuple(v.strip() for v in variants.split(",") if v.strip())
+    bad = [v for v in chosen if v not in ALL_VARIANTS]
+    if bad or not chosen:
+        fail(f"--variants {variants!r}: use some of {list(ALL_VARIANTS)}, comma separated")
+    if threads is not None and threads < 0:  # torch: "expects a positive integer"
+        fail(f"--threads {threads}: give a positive number of threads (0: torch's default)")
+    if json_out is not None:  # refused now, not after the whole evaluation
+        check_output_file(json_out, what="--json")
+    if threads:
+        torch.set_num_threads(threads)
+    try:
+        results = [
+            evaluate_checkpoint(
+                ckpt,
+                data,
+                split,
+                protocol=protocol,
+                variants=chosen,
+                reference_split=reference_split or None,
+            )
+            for ckpt in checkpoint
+        ]
+    except PredictionError as exc:
+        fail(str(exc))
+    tables = paper_tables(results)
+    # plain aligned columns: the tables are wider than a terminal and must not wrap
+    console.print(format_tables(tables), soft_wrap=True, highlight=False, markup=False)
+    for ckpt, result in zip(checkpoint, results, strict=True):
+        console.print(
+            f"{ckpt}: object accuracy {result.object_accuracy:.3f}, action accuracy (from "
+            f"the image) {result.action_accuracy:.3f}"
+        )
+    if json_out is not None:
+        payload = dict(results[0].to_json())
+        payload["runs"] = [r.to_json() for r in results]
+        payload["paper_tables"] = [{"title": t, "header": h, "rows": r} for t, h, r in tables]
+        atomic_write_text(json_out, json.dumps(payload, indent=2) + "\n")
+        console.print(f"figures: {json_out}")
+
+
+def _check_predict_options(
+    variant: str,
+    detect: bool,
+    crop: str | None,
+    threshold: float,
+    max_objects: int,
+    detector_classes: int,
+) -> None:
+    if variant not in ("v", "v+c"):
+        fail(f"--variant {variant!r} is not known; use 'v+c' or 'v'")
+    if detect and crop is not None:
+        fail("--detect finds the boxes itself: drop --crop (or drop --detect)")
+    if not 0.0 <= threshold <= 1.0:  # NaN too: every score compared False, "nothing found"
+        fail(f"--threshold {threshold}: a detection score threshold within 0..1")
+    if max_objects < 1:
+        fail(f"--max-objects {max_objects}: keep at least 1 detection")
+    if detector_classes < 2:
+        fail(
+            f"--detector-classes {detector_classes}: the background and at least one object"
+            " class (COCO weights: 91)"
+        )
+
+
+def _read_rgb(image: Path) -> np.ndarray:
+    """The image as (H, W, 3) uint8 RGB; else fail naming ``--image``."""
+    try:
+        with Image.open(image) as im:
+            return np.asarray(im.convert("RGB"), dtype=np.uint8).copy()
+    except Image.DecompressionBombError as exc:
+        fail(f"--image {image}: {str(exc).rstrip('.')}; give a smaller image")
+    except (OSError, UnidentifiedImageError) as exc:
+        fail(f"--image {image} cannot be read as an image ({exc})")
+
+
+def _crop_box(crop: str, rgb: np.ndarray) -> Any:
+    """The square crop around ``--crop``'s box x1,y1,x2,y2 [px] in the image."""
+    try:
+        values = [float(v) for v in crop.split(",")]
+    except ValueError:
+        fail(f"--crop {crop!r} must be four numbers x1,y1,x2,y2 [px]")
+    box = square_crop(values, (rgb.shape[1], rgb.shape[0]))
+    if box.width > 2 * max(rgb.shape[:2]):  # the padded crop would fill memory
+        fail(
+            f"--crop {crop!r}: a {box.width:g} px box, more than twice the"
+            f" {rgb.shape[1]}×{rgb.shape[0]} image; give the object's box in"
+            " IMAGE pixels"
+        )
+    return box
+
+
+def predict(
+    *,
+    image: Path,
+    command: str,
+    checkpoint: Path,
+    out: Path,
+    crop: str | None,
+    variant: str,
+    detect: bool,
+    detector_weights: Path | None,
+    detector_classes: int,
+    threshold: float,
+    max_objects: int,
+    verbose: bool,
+) -> None:
+    """``irmt predict``: one prediction (or one per detected object) and its heatmap."""
+    need_torch()
+    _setup_logging(verbose)
+    from predictor.net.infer import Predictor, save_overlay
+
+    _check_predict_options(variant, detect, crop, threshold, max_objects, detector_classes)
+    rgb = _read_rgb(image)
+    try:
+        box = None
+        if crop is not None:
+            box = _crop_box(crop, rgb)
+        cmd = Command.parse(command)
+        if detect:
+            _predict_detected(
+                rgb, image, cmd, checkpoint, out, variant,
+                detector_weights, detector_classes, threshold, max_objects,
+            )  # fmt: skip
+            return
+        predictor = Predictor.from_checkpoint(checkpoint)
+        prediction = predictor.predict(rgb, cmd, crop=box, variant=variant)  # type: ignore[arg-type]
+        out.mkdir(parents=True, exist_ok=True)
+        json_path = prediction.save(out / "prediction.json")
+        png_path = save_overlay(out / "heatmap.png", rgb, prediction)
+    except PredictionError as exc:
+        fail(str(exc))
+    end = prediction.trajectory[-1]
+    console.print(
+        f"{cmd.action} / {cmd.object} / {cmd.motion}: trajectory end "
+        f"({end[0]:+.3f}, {end[1]:+.3f}, {end[2]:+.3f}) m, heatmap "
+        f"{prediction.heatmap.shape[1]}x{prediction.heatmap.shape[0]}"
+    )
+    console.print(f"prediction: {json_path}")
+    console.print(f"heatmap: {png_path}")
+
+
+def _predict_detected(
+    rgb: Any,
+    image: Path,
+    cmd: Any,
+    checkpoint: Path,
+    out: Path,
+    variant: str,
+    weights: Path | None,
+    classes: int,
+    threshold: float,
+    max_objects: int,
+) -> None:
+    """``irmt predict --detect``: one prediction per detected object, and detections.json."""
+    from predictor.net.infer import Predictor, save_overlay
+
+    detector = load_detector(
+        weights, num_classes=classes, score_threshold=threshold, max_detections=max_objects
+    )
+    found = detector.detect(rgb)
+    if not found:
+        console.print(
+            f"no object detected in {image} with a score >= {threshold}; lower --threshold"
+        )
+        raise typer.Exit(1)
+    predictor = Predictor.from_checkpoint(checkpoint)
+    out.mkdir(parents=True, exist_ok=True)
+    names = []
+    for k, det in enumerate(found):
+        prediction = predictor.predict(rgb, cmd, crop=det.crop, variant=variant)  # type: ignore[arg-type]
+        path = prediction.save(out / f"prediction_{k}.json")
+        save_overlay(out / f"heatmap_{k}.png", rgb, prediction)
+        names.append(path.name)
+        end = prediction.trajectory[-1]
+        console.print(
+            f"object {k}: box {[round(v) for v in det.box]} score {det.score:.3f} label "
+            f"{det.label}: {cmd} ends at ({end[0]:+.3f}, {end[1]:+.3f}, {end[2]:+.3f}) m"
+        )
+    shutil.copyfile(out / names[0], out / "prediction.json")
+    listing = save_detections(
+        out, found, names, image=str(image), image_size=(rgb.shape[1], rgb.shape[0])
+    )
+    console.print(f"detections: {listing} (irmt plan --prediction {out} --object N)")
