@@ -18,6 +18,8 @@ Example::
 
 from __future__ import annotations
 
+import fcntl
+import hashlib
 import json
 import logging
 import math
@@ -38,7 +40,15 @@ from irmt.reach.backends import (
     make_backend,
     safe_run,
 )
-from irmt.reach.fidelity import Fidelity, fidelity_threshold, motion_size, path_fidelity
+from irmt.reach.fidelity import (
+    ARTICULATED_THRESHOLD,
+    FREE_THRESHOLD,
+    Fidelity,
+    fidelity_threshold,
+    motion_size,
+    path_fidelity,
+)
+from irmt.reach.maps import write_maps
 from irmt.reach.results import (
     COLUMN_TYPES,
     COLUMNS,
@@ -59,6 +69,7 @@ from irmt.reach.spec import (
     parse_points,
     parse_range,
 )
+from retarget.planfile.writer import check_output_folder
 
 __all__ = [
     "BACKENDS",
@@ -229,8 +240,6 @@ def study(
     t0 = time.perf_counter()
     ran = 0
     if out_dir is not None:
-        from retarget.planfile.writer import check_output_folder
-
         check_output_folder(out_dir, what="study folder")
         out_dir.mkdir(parents=True, exist_ok=True)
         with _StudyLock(out_dir), ResultsLog(out_dir / "results.csv", resume=resume) as results:
@@ -253,8 +262,6 @@ def study(
             write_atomic(out_dir / "summary.md", summary)
             written: list[Path] = []
             if maps and rows:
-                from irmt.reach.maps import write_maps
-
                 written = write_maps(rows + history, out_dir)
         rows.sort(key=lambda r: ids[r["id"]])
         return StudyResult(grid, tuple(rows), ran, elapsed, out_dir, summary, tuple(written))
@@ -324,8 +331,6 @@ class _StudyLock:
         self._fd: int | None = None
 
     def __enter__(self) -> _StudyLock:
-        import fcntl
-
         fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
@@ -345,8 +350,6 @@ class _StudyLock:
 
     def __exit__(self, *exc: object) -> None:
         if self._fd is not None:
-            import fcntl
-
             fcntl.flock(self._fd, fcntl.LOCK_UN)
             os.close(self._fd)
             self._fd = None
@@ -358,8 +361,6 @@ def _fn_name(fn: Any) -> str:
 
 
 def _file_digest(path: str) -> str | None:
-    import hashlib
-
     try:
         with open(path, "rb") as f:
             return hashlib.sha256(f.read()).hexdigest()[:16]
@@ -462,8 +463,6 @@ def _check_provenance(
 def _threshold_note(threshold: float | None) -> str:
     if threshold is not None:
         return f"fidelity ≤ {threshold:g} for every motion"
-    from irmt.reach.fidelity import ARTICULATED_THRESHOLD, FREE_THRESHOLD
-
     return (
         f"fidelity ≤ {ARTICULATED_THRESHOLD:g} for motions of articulated objects (drawers, "
         f"doors, lids, taps), ≤ {FREE_THRESHOLD:g} for free motions"

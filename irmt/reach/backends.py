@@ -27,9 +27,11 @@ whatever the backend, and no OpenBLAS threads spinning against the other workers
 
 from __future__ import annotations
 
+import ctypes
 import logging
 import multiprocessing as mp
 import os
+import signal
 import sys
 import uuid
 from collections.abc import Callable, Iterator, Mapping, Sequence
@@ -88,8 +90,6 @@ _BLAS_API = (  # (setter, getter) of the BLAS builds numpy and scipy ship, and a
 
 def _blas_libraries() -> list[Any]:
     """The OpenBLAS libraries loaded in this process (Linux: from /proc/self/maps)."""
-    import ctypes
-
     try:
         with open("/proc/self/maps", encoding="utf-8", errors="replace") as f:
             paths = {ln.split()[-1] for ln in f if "openblas" in ln.lower() and "/" in ln}
@@ -194,8 +194,6 @@ def _pool_init(run_fn: RunFunction, prepare: bool = False) -> None:
     if prepare:  # spawned workers start from scratch
         _prepare(run_fn, ())
     try:  # the parent handles Ctrl-C; workers are terminated by the pool
-        import signal
-
         signal.signal(signal.SIGINT, signal.SIG_IGN)
     except (ValueError, OSError):  # pragma: no cover - not the main thread
         pass

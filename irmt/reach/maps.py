@@ -19,6 +19,8 @@ from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from predictor.atomic import atomic_write
 
 __all__ = ["OUTCOME_COLOURS", "map_height", "map_name", "outcome", "plot_map", "write_maps"]
@@ -158,8 +160,6 @@ def plot_map(rows: Sequence[Mapping[str, Any]], *, title: str = "") -> Any:
 
 def _spacing(xs: Sequence[float], ys: Sequence[float]) -> float:
     """The smallest distance [m] between two distinct placements (0.05 if only one)."""
-    import numpy as np
-
     p = np.unique(np.round(np.column_stack([xs, ys]), 9), axis=0)
     if len(p) < 2:
         return 0.05

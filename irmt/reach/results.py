@@ -71,6 +71,7 @@ from pathlib import Path
 from typing import Any
 
 from irmt.reach.spec import RunSpec
+from irmt.sim.trials import PAPER_TABLE_VII
 from predictor.atomic import atomic_write_text
 from retarget.errors import PlanningError
 
@@ -525,8 +526,6 @@ def physics_markdown(
     """The "Table VII in physics" section: per robot, distance × command rows, one cell per
     point count: trials completed in MuJoCo / trials, the paper's real-robot figure beside it
     (``sim (paper)``), then the averages and every short cell's reasons."""
-    from irmt.sim.trials import PAPER_TABLE_VII
-
     out = ["## Table VII in physics", ""]
     out.append(
         "Each plan executed in MuJoCo (irmt.sim), trials with the object's pose (±1 cm, "

@@ -1,5 +1,6 @@
-"""One run of a study: plan a :class:`RunSpec` and turn the :class:`~retarget.plan.pipeline.Plan` into a
-result row (:mod:`irmt.reach.results` lists the columns).
+"""One run of a study: plan a :class:`RunSpec` and turn the
+:class:`~retarget.plan.pipeline.Plan` into a result row (:mod:`irmt.reach.results` lists the
+columns).
 
 :class:`Runner` is the study's run function. It is a small picklable object (its options);
 each process that calls it keeps its own caches — robots (loaded once per process, with their
@@ -12,6 +13,7 @@ from __future__ import annotations
 
 import logging
 import math
+import zlib
 from collections import OrderedDict
 from typing import Any
 
@@ -20,6 +22,15 @@ import pinocchio as pin
 
 from irmt.reach.fidelity import fidelity_threshold, motion_size, path_fidelity
 from irmt.reach.spec import RunSpec
+from irmt.sim.trials import run_trials
+from predictor.prediction import Prediction
+from predictor.templates import template_prediction
+from retarget.errors import PlanningError
+from retarget.path.waypoints import interaction_points, rotation_about, tool_angles
+from retarget.place.scene import Scene
+from retarget.plan.pipeline import Placement, PlanOptions, plan_interaction
+from retarget.timing.toppra import ensure_toppra
+from robots import load_robot
 
 __all__ = [
     "SCENE_MODES",
@@ -40,8 +51,6 @@ _SCENE_CACHE = 16  # placements kept per process (a standard scene holds ~3.3 MB
 def reference_points(plan: Any) -> np.ndarray:
     """(32, 3) [m]: the 32 interaction points of ``plan``'s prediction in the base frame
     (the start point plus the trajectory turned by the plan's bearing)."""
-    from retarget.path.waypoints import interaction_points, rotation_about
-
     local = interaction_points(plan.prediction)
     rot = rotation_about([0.0, 0.0, 1.0], float(plan.bearing))
     points = np.asarray(plan.start, dtype=float) + local @ rot.T
@@ -49,8 +58,6 @@ def reference_points(plan: Any) -> np.ndarray:
     if "grasp" in labels:
         # The tool point may sit a grasp depth past the start (retarget.plan.pipeline.grasp_depth);
         # that offset turns with the tool (a door's hinge turn) from where it is at the grasp.
-        from retarget.path.waypoints import tool_angles
-
         depth = plan.path.positions()[labels.index("grasp")] - points[0]
         if np.linalg.norm(depth) > 0.0:
             angles, axis = tool_angles(plan.prediction, plan.preset)
@@ -180,8 +187,6 @@ class Runner:
         seed: int = 0,
     ) -> None:
         if scene not in SCENE_MODES:
-            from retarget.errors import PlanningError
-
             raise PlanningError(f"scene={scene!r}: choose one of {', '.join(SCENE_MODES)}")
         self.threshold = threshold
         self.scene = scene
@@ -192,8 +197,6 @@ class Runner:
         self.trials = int(trials)
         self.seed = int(seed)
         if self.physics and self.trials < 1:
-            from retarget.errors import PlanningError
-
             raise PlanningError(f"trials={trials!r}: give at least 1 physics trial per run")
         self._reset()
 
@@ -243,13 +246,10 @@ class Runner:
     # ----------------------------------------------------------------- per-process caches
 
     def prepare(self, specs: Any = ()) -> None:
-        """Import the planner (and toppra, which imports matplotlib: ~1.5 s) and load the
-        robots of ``specs``. Backends call it once per process before the first run; the pool
-        calls it in the parent before forking, so the workers inherit both."""
-        import retarget.plan.pipeline  # noqa: F401
-        from retarget.timing import toppra as timing
-
-        timing._toppra()
+        """Import toppra and load the robots of ``specs``. Backends call it once per process
+        before the first run; the pool calls it in the parent before forking, so the workers
+        inherit both."""
+        ensure_toppra()
         for spec in specs:
             try:
                 self.robot(spec.robot)
@@ -259,8 +259,6 @@ class Runner:
     def robot(self, name: str) -> Any:
         r = self._robots.get(name)
         if r is None:
-            from robots import load_robot
-
             r = load_robot(name, geometry=self.geometry)
             self._robots[name] = r
             self._data[name] = r.model.createData()
@@ -272,26 +270,18 @@ class Runner:
         p = self._predictions.get(key)
         if p is None:
             if spec.prediction:
-                from predictor.prediction import Prediction
-
                 p = Prediction.load(spec.prediction)
             else:
-                from predictor.templates import template_prediction
-
                 p = template_prediction(spec.command)
             self._predictions[key] = p
         return p
 
     def place(self, spec: RunSpec) -> Any:
         if self.scene == "placement":
-            from retarget.plan.pipeline import Placement
-
             return Placement(spec.distance, spec.height, spec.bearing)
         key = spec.scene_key
         s = self._scenes.get(key)
         if s is None:
-            from retarget.place.scene import Scene
-
             s = Scene.standard(spec.distance, spec.height, spec.bearing)
             self._scenes[key] = s
             if len(self._scenes) > _SCENE_CACHE:
@@ -303,8 +293,6 @@ class Runner:
     def options(self, points: int) -> Any:
         o = self._options.get(points)
         if o is None:
-            from retarget.plan.pipeline import PlanOptions
-
             o = PlanOptions(points=points, speed=self.speed, rate_hz=self.rate_hz)
             self._options[points] = o
         return o
@@ -313,8 +301,6 @@ class Runner:
 
     def plan(self, spec: RunSpec) -> Any:
         """The :class:`~retarget.plan.pipeline.Plan` of ``spec``."""
-        from retarget.plan.pipeline import plan_interaction
-
         return plan_interaction(
             self.robot(spec.robot),
             self.prediction(spec),
@@ -335,8 +321,6 @@ def physics_row(plan: Any, spec: RunSpec, *, trials: int = 3, seed: int = 0) -> 
     object's pose and friction perturbed (:func:`irmt.sim.trials.run_trials`, seeded by
     ``seed`` and a CRC of the run's id, so every backend gives the same rows). A plan that
     failed counts as ``trials`` failed trials, reason "plan failed: <its reason>"."""
-    import zlib
-
     if not plan.success:
         reason = (plan.failure or {}).get("reason", "unknown")
         return {
@@ -346,8 +330,6 @@ def physics_row(plan: Any, spec: RunSpec, *, trials: int = 3, seed: int = 0) -> 
             "sim_completion": 0.0,
             "sim_reason": f"plan failed: {reason}",
         }
-    from irmt.sim.trials import run_trials
-
     cell_seed = (zlib.crc32(spec.id.encode()) ^ int(seed)) & 0x7FFFFFFF
     res = run_trials(plan.to_json(), trials=trials, seed=cell_seed)
     done = sum(bool(r["task_completed"]) for r in res)

@@ -23,7 +23,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from predictor.command import Command
-from predictor.prediction import MAX_TRAJECTORY_EXTENT
+from predictor.errors import PredictionError
+from predictor.prediction import MAX_TRAJECTORY_EXTENT, Prediction
 from retarget.errors import PlanningError
 from retarget.place.scene import STANDARD_HEIGHT
 
@@ -239,9 +240,6 @@ class StudyGrid:
         commands when not already there). A grid of more than ``max_runs`` runs is refused.
         Raises :class:`ReachSpecError` naming the argument.
         """
-        from predictor.errors import PredictionError
-        from predictor.prediction import Prediction
-
         for name, axis in (
             ("robots", robots),
             ("commands", commands),
