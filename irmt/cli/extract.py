@@ -1,7 +1,7 @@
 """``irmt extract`` (a demonstration → the data set) and ``irmt motions add`` (→ a template).
 
-The options and help texts; the bodies are :mod:`irmt.cli.actions.extract` and
-:mod:`irmt.cli.actions.motions`.
+The options and help texts (the longest named below); the bodies are
+:mod:`irmt.cli.actions.extract` and :mod:`irmt.cli.actions.motions`.
 """
 
 from __future__ import annotations
@@ -12,6 +12,38 @@ from typing import Annotated
 import typer
 
 from irmt.cli._lazy import runs
+
+RecordingArgument = Annotated[
+    Path,
+    typer.Argument(
+        metavar="RECORDING",
+        help="A recording folder (depth/*.png, intrinsics.json), a .npz, or a rosbag2 "
+        "bag (a folder with metadata.yaml, sqlite3 or MCAP, or one .mcap file): its "
+        "sensor_msgs/Image depth topic (16UC1/mono16 mm or 32FC1 m), CameraInfo "
+        "intrinsics and header stamps; frame i = the i-th depth message.",
+    ),
+]
+DepthTopicOption = Annotated[
+    str | None,
+    typer.Option(
+        help="rosbag2 only: the depth Image topic (default: the only one with a depth "
+        "encoding, 16UC1, mono16 or 32FC1)."
+    ),
+]
+ColorTopicOption = Annotated[
+    str | None,
+    typer.Option(
+        help="rosbag2 only: a colour Image topic (rgb8/bgr8) registered to the depth, "
+        "paired by index (default: none read)."
+    ),
+]
+InfoTopicOption = Annotated[
+    str | None,
+    typer.Option(
+        help="rosbag2 only: the CameraInfo topic of the depth stream (default: the only "
+        "one, or the camera_info beside the depth topic); ignored with --intrinsics."
+    ),
+]
 
 
 def register(app: typer.Typer) -> None:
@@ -29,16 +61,7 @@ def register(app: typer.Typer) -> None:
 
 @runs("irmt.cli.actions.extract:extract")
 def extract_cmd(
-    recording: Annotated[
-        Path,
-        typer.Argument(
-            metavar="RECORDING",
-            help="A recording folder (depth/*.png, intrinsics.json), a .npz, or a rosbag2 "
-            "bag (a folder with metadata.yaml, sqlite3 or MCAP, or one .mcap file): its "
-            "sensor_msgs/Image depth topic (16UC1/mono16 mm or 32FC1 m), CameraInfo "
-            "intrinsics and header stamps; frame i = the i-th depth message.",
-        ),
-    ],
+    recording: RecordingArgument,
     boxes: Annotated[
         Path, typer.Option(help="Hand boxes: CSV or JSON rows frame,x1,y1,x2,y2,score.")
     ],
@@ -61,27 +84,9 @@ def extract_cmd(
     depth_scale: Annotated[
         float | None, typer.Option(help="Depth scale [m/unit] (default: the recording's).")
     ] = None,
-    depth_topic: Annotated[
-        str | None,
-        typer.Option(
-            help="rosbag2 only: the depth Image topic (default: the only one with a depth "
-            "encoding, 16UC1, mono16 or 32FC1)."
-        ),
-    ] = None,
-    color_topic: Annotated[
-        str | None,
-        typer.Option(
-            help="rosbag2 only: a colour Image topic (rgb8/bgr8) registered to the depth, "
-            "paired by index (default: none read)."
-        ),
-    ] = None,
-    info_topic: Annotated[
-        str | None,
-        typer.Option(
-            help="rosbag2 only: the CameraInfo topic of the depth stream (default: the only "
-            "one, or the camera_info beside the depth topic); ignored with --intrinsics."
-        ),
-    ] = None,
+    depth_topic: DepthTopicOption = None,
+    color_topic: ColorTopicOption = None,
+    info_topic: InfoTopicOption = None,
     depth_window: Annotated[int, typer.Option(help="Depth median window [px].")] = 5,
     min_depth: Annotated[float, typer.Option(help="Nearest valid depth [m].")] = 0.1,
     max_depth: Annotated[float, typer.Option(help="Farthest valid depth [m].")] = 10.0,

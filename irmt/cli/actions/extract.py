@@ -243,13 +243,8 @@ def extract(
         cam = None
         if intrinsics is not None:
             cam = Intrinsics.from_json(_read_text("--intrinsics", intrinsics))
-        rec = load_recording(
-            recording,
-            cam,
-            depth_topic=depth_topic,
-            color_topic=color_topic,
-            info_topic=info_topic,
-        )
+        topics = {"depth_topic": depth_topic, "color_topic": color_topic, "info_topic": info_topic}
+        rec = load_recording(recording, cam, **topics)
         pose = _camera_pose(camera_pose)
         hand = load_hand_boxes(boxes)
         opts = ExtractionOptions(
@@ -273,9 +268,8 @@ def extract(
         pred = None
         if prediction is not None:
             command = Command(action=act, object=obj, motion=name)
-            pred = Prediction(
-                trajectory=ex.trajectory, command=command, source=f"extraction:{recording}"
-            )
+            source = f"extraction:{recording}"
+            pred = Prediction(trajectory=ex.trajectory, command=command, source=source)
         plot_path = plot if plot is not None else out / "plots" / f"{sid}.png"
         outputs: list[tuple[Path, Any]] = [(plot_path, lambda: write_bytes_atomic(plot_path, png))]
         if pred is not None:

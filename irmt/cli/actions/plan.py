@@ -9,6 +9,7 @@ import numpy as np
 import typer
 from rich.table import Table
 
+import retarget.plan.pipeline as pipeline  # called through the module: replaceable in tests
 from irmt.cli._common import console, fail, package_dirs, safe
 from irmt.cli._units import parse_angle
 from predictor.command import Command
@@ -20,7 +21,7 @@ from retarget.errors import PlanningError
 from retarget.ik.options import IkOptions
 from retarget.path.tolerance import PathTolerance
 from retarget.place.scene import STANDARD_HEIGHT, Scene
-from retarget.plan.pipeline import Placement, PlanOptions, plan_interaction
+from retarget.plan.pipeline import Placement, PlanOptions
 from retarget.planfile.writer import (
     PLAN_SET_FILES,
     check_output_file,
@@ -263,7 +264,7 @@ def plan(
             ),
         )
         obs = () if obstacles is None else load_obstacles(obstacles)
-        result = plan_interaction(r, pred, where, opts, start_q=start_q, obstacles=obs)
+        result = pipeline.plan_interaction(r, pred, where, opts, start_q=start_q, obstacles=obs)
     except (PredictionError, PlanningError, RobotError) as exc:
         fail(str(exc))
     image = getattr(where, "image", None)
@@ -279,7 +280,7 @@ def demo(*, out: Path, robot: str, command: str, distance: float) -> None:
         r = load_robot(robot)
         pred = template_prediction(command)
         scene = Scene.standard(distance)
-        result = plan_interaction(r, pred, scene, PlanOptions(), start_q="home")
+        result = pipeline.plan_interaction(r, pred, scene, PlanOptions(), start_q="home")
     except (PlanningError, RobotError) as exc:
         fail(str(exc))
     files = write(result, out, view=True, plots=True, image=scene.image)
