@@ -199,31 +199,7 @@ def study(
     While it writes ``out``, the study holds ``out/.study.lock``: a second study on the same
     folder raises :class:`StudyLockError` instead of running every job twice.
     """
-    if not isinstance(grid, StudyGrid):
-        raise ReachSpecError(
-            f"study(grid=...): expected a StudyGrid (StudyGrid.build(...)), got"
-            f" {type(grid).__name__}"
-        )
-    if out is not None and not isinstance(out, (str, os.PathLike)):
-        raise ReachSpecError(f"study(out=...): expected a folder path or None, got {out!r}")
-    if run_fn is not None and not callable(run_fn):
-        raise ReachSpecError(
-            f"study(run_fn=...): expected a callable f(spec) -> dict, got {run_fn!r}"
-        )
-    if threshold is not None and (
-        isinstance(threshold, bool)
-        or not isinstance(threshold, (int, float))
-        or not math.isfinite(threshold)
-        or threshold <= 0
-    ):
-        raise ReachSpecError(f"study(threshold=...): expected a positive number, got {threshold!r}")
-    if not isinstance(resume, bool):
-        raise ReachSpecError(f"study(resume=...): expected True or False, got {resume!r}")
-    if len(grid) > max_runs:
-        raise ReachSpecError(
-            f"the study grid holds {len(grid):,} runs, more than {max_runs:,}; use coarser ranges,"
-            " or raise the cap with --max-runs (max_runs=)"
-        )
+    _check_study_arguments(grid, out, run_fn, threshold, resume, max_runs)
     specs = grid.specs()
     ids = {s.id: i for i, s in enumerate(specs)}
     if len(ids) != len(specs):
@@ -265,6 +241,55 @@ def study(
                 written = write_maps(rows + history, out_dir)
         rows.sort(key=lambda r: ids[r["id"]])
         return StudyResult(grid, tuple(rows), ran, elapsed, out_dir, summary, tuple(written))
+    return _study_in_memory(grid, be, fn, specs, ids, threshold, t0, on_start, on_row)
+
+
+def _check_study_arguments(
+    grid: Any, out: Any, run_fn: Any, threshold: Any, resume: Any, max_runs: int
+) -> None:
+    """Raise :class:`ReachSpecError` naming the first argument of :func:`study` that is not
+    what it takes."""
+    if not isinstance(grid, StudyGrid):
+        raise ReachSpecError(
+            f"study(grid=...): expected a StudyGrid (StudyGrid.build(...)), got"
+            f" {type(grid).__name__}"
+        )
+    if out is not None and not isinstance(out, (str, os.PathLike)):
+        raise ReachSpecError(f"study(out=...): expected a folder path or None, got {out!r}")
+    if run_fn is not None and not callable(run_fn):
+        raise ReachSpecError(
+            f"study(run_fn=...): expected a callable f(spec) -> dict, got {run_fn!r}"
+        )
+    if threshold is not None and (
+        isinstance(threshold, bool)
+        or not isinstance(threshold, (int, float))
+        or not math.isfinite(threshold)
+        or threshold <= 0
+    ):
+        raise ReachSpecError(f"study(threshold=...): expected a positive number, got {threshold!r}")
+    if not isinstance(resume, bool):
+        raise ReachSpecError(f"study(resume=...): expected True or False, got {resume!r}")
+    if len(grid) > max_runs:
+        raise ReachSpecError(
+            f"the study grid holds {len(grid):,} runs, more than {max_runs:,}; use coarser ranges,"
+            " or raise the cap with --max-runs (max_runs=)"
+        )
+
+
+def _study_in_memory(
+    grid: StudyGrid,
+    be: Backend,
+    fn: Callable[[RunSpec], Mapping[str, Any]],
+    specs: Sequence[RunSpec],
+    ids: Mapping[str, int],
+    threshold: float | None,
+    t0: float,
+    on_start: Callable[[int, int], None] | None,
+    on_row: Callable[[dict[str, Any]], None] | None,
+) -> StudyResult:
+    """:func:`study` without an output folder: every run, the rows kept in memory."""
+    rows: list[dict[str, Any]] = []
+    ran = 0
     if on_start is not None:
         on_start(len(specs), 0)
     for row in be.run(fn, specs):

@@ -21,6 +21,7 @@ import re
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from predictor.command import Command
 from predictor.errors import PredictionError
@@ -240,25 +241,7 @@ class StudyGrid:
         commands when not already there). A grid of more than ``max_runs`` runs is refused.
         Raises :class:`ReachSpecError` naming the argument.
         """
-        for name, axis in (
-            ("robots", robots),
-            ("commands", commands),
-            ("distances", distances),
-            ("heights", heights),
-            ("bearings", bearings),
-            ("predictions", predictions),
-        ):
-            if isinstance(axis, (str, bytes, Path)) or not isinstance(axis, Iterable):
-                raise ReachSpecError(
-                    f"StudyGrid.build({name}=...): expected a list, got {type(axis).__name__}"
-                    f" {axis!r}" + (f"; write [{axis!r}]" if isinstance(axis, str) else "")
-                )
-        for name, axis in (("distances", distances), ("heights", heights), ("bearings", bearings)):
-            bad = [v for v in axis if isinstance(v, bool) or not isinstance(v, numbers.Real)]
-            if bad:
-                raise ReachSpecError(
-                    f"StudyGrid.build({name}=...): values must be numbers, got {bad[0]!r}"
-                )
+        _check_axis_types(robots, commands, distances, heights, bearings, predictions)
         if not isinstance(max_runs, int) or isinstance(max_runs, bool) or max_runs < 1:
             raise ReachSpecError(f"max_runs={max_runs!r}: give a positive whole number")
         if not robots:
@@ -266,27 +249,7 @@ class StudyGrid:
         bad_r = [r for r in robots if not isinstance(r, (str, Path)) or not str(r).strip()]
         if bad_r:
             raise ReachSpecError(f"--robot {bad_r[0]!r}: give a built-in arm name or URDF path")
-        texts: list[str] = []
-        for text in commands:
-            try:
-                texts.append(str(Command.parse(text)))
-            except PredictionError as exc:
-                raise ReachSpecError(f"--command {text!r}: {exc}") from exc
-        pred_map: dict[str, str] = {}
-        for path in predictions:
-            p = Path(path).expanduser().resolve()
-            try:
-                pred = Prediction.load(p)
-            except PredictionError as exc:
-                raise ReachSpecError(f"--prediction {str(path)!r}: {exc}") from exc
-            cmd = str(pred.command)
-            if cmd in pred_map:
-                raise ReachSpecError(
-                    f"two prediction files answer {cmd!r} ({pred_map[cmd]} and {p}); give one "
-                    "per command"
-                )
-            pred_map[cmd] = str(p)
-            texts.append(cmd)
+        texts, pred_map = _command_texts(commands, predictions)
         if not texts:
             raise ReachSpecError("a study needs a command (--command 'pull open drawer')")
         for name, axis in (("distances", distances), ("heights", heights), ("bearings", bearings)):
@@ -364,3 +327,58 @@ class StudyGrid:
             "points": list(self.points),
             "predictions": dict(self.predictions),
         }
+
+
+def _check_axis_types(
+    robots: Any, commands: Any, distances: Any, heights: Any, bearings: Any, predictions: Any
+) -> None:
+    """Each axis of :meth:`StudyGrid.build` a list, the numeric ones of numbers; else
+    :class:`ReachSpecError` naming it."""
+    for name, axis in (
+        ("robots", robots),
+        ("commands", commands),
+        ("distances", distances),
+        ("heights", heights),
+        ("bearings", bearings),
+        ("predictions", predictions),
+    ):
+        if isinstance(axis, (str, bytes, Path)) or not isinstance(axis, Iterable):
+            raise ReachSpecError(
+                f"StudyGrid.build({name}=...): expected a list, got {type(axis).__name__}"
+                f" {axis!r}" + (f"; write [{axis!r}]" if isinstance(axis, str) else "")
+            )
+    for name, axis in (("distances", distances), ("heights", heights), ("bearings", bearings)):
+        bad = [v for v in axis if isinstance(v, bool) or not isinstance(v, numbers.Real)]
+        if bad:
+            raise ReachSpecError(
+                f"StudyGrid.build({name}=...): values must be numbers, got {bad[0]!r}"
+            )
+
+
+def _command_texts(
+    commands: Sequence[str], predictions: Sequence[str | Path]
+) -> tuple[list[str], dict[str, str]]:
+    """The commands as parsed, then one per prediction file; and command → resolved
+    prediction path. Raises :class:`ReachSpecError` naming the option."""
+    texts: list[str] = []
+    for text in commands:
+        try:
+            texts.append(str(Command.parse(text)))
+        except PredictionError as exc:
+            raise ReachSpecError(f"--command {text!r}: {exc}") from exc
+    pred_map: dict[str, str] = {}
+    for path in predictions:
+        p = Path(path).expanduser().resolve()
+        try:
+            pred = Prediction.load(p)
+        except PredictionError as exc:
+            raise ReachSpecError(f"--prediction {str(path)!r}: {exc}") from exc
+        cmd = str(pred.command)
+        if cmd in pred_map:
+            raise ReachSpecError(
+                f"two prediction files answer {cmd!r} ({pred_map[cmd]} and {p}); give one "
+                "per command"
+            )
+        pred_map[cmd] = str(p)
+        texts.append(cmd)
+    return texts, pred_map
