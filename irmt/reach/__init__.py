@@ -211,10 +211,7 @@ def study(
         else make_backend(backend, workers=workers, address=address)
     )
     out_dir = Path(out) if out is not None else None
-    rows: list[dict[str, Any]] = []
-    history: list[dict[str, Any]] = []
     t0 = time.perf_counter()
-    ran = 0
     if out_dir is not None:
         check_output_folder(out_dir, what="study folder")
         out_dir.mkdir(parents=True, exist_ok=True)
@@ -226,11 +223,7 @@ def study(
             if on_start is not None:
                 on_start(len(todo), len(done))
             t0 = time.perf_counter()
-            for row in be.run(fn, todo):
-                results.append(row)
-                ran += 1
-                if on_row is not None:
-                    on_row(row)
+            ran = _run_all(be, fn, todo, results.append, on_row)
             elapsed = time.perf_counter() - t0
             rows = [r for r in results.rows if r["id"] in ids]
             history = [r for r in results.rows if r["id"] not in ids]
@@ -242,6 +235,24 @@ def study(
         rows.sort(key=lambda r: ids[r["id"]])
         return StudyResult(grid, tuple(rows), ran, elapsed, out_dir, summary, tuple(written))
     return _study_in_memory(grid, be, fn, specs, ids, threshold, t0, on_start, on_row)
+
+
+def _run_all(
+    be: Backend,
+    fn: Callable[[RunSpec], Mapping[str, Any]],
+    specs: Sequence[RunSpec],
+    add: Callable[[dict[str, Any]], Any],
+    on_row: Callable[[dict[str, Any]], None] | None,
+) -> int:
+    """Run ``specs`` on ``be``, each row to ``add`` (then ``on_row``) as it finishes; returns
+    how many ran."""
+    ran = 0
+    for row in be.run(fn, specs):
+        add(row)
+        ran += 1
+        if on_row is not None:
+            on_row(row)
+    return ran
 
 
 def _check_study_arguments(
@@ -289,14 +300,9 @@ def _study_in_memory(
 ) -> StudyResult:
     """:func:`study` without an output folder: every run, the rows kept in memory."""
     rows: list[dict[str, Any]] = []
-    ran = 0
     if on_start is not None:
         on_start(len(specs), 0)
-    for row in be.run(fn, specs):
-        rows.append(row)
-        ran += 1
-        if on_row is not None:
-            on_row(row)
+    ran = _run_all(be, fn, specs, rows.append, on_row)
     elapsed = time.perf_counter() - t0
     rows.sort(key=lambda r: ids[r["id"]])
     summary = _summary(rows, [], grid, threshold)

@@ -65,8 +65,6 @@ def plot_map(rows: Sequence[Mapping[str, Any]], *, title: str = "") -> Any:
     """A matplotlib ``Figure`` of one robot × command's rows (see the module docstring)."""
     from matplotlib.colors import Normalize
     from matplotlib.figure import Figure
-    from matplotlib.lines import Line2D
-    from matplotlib.patches import FancyArrow, Rectangle
 
     height = map_height(r["height"] for r in rows)
     rows = [r for r in rows if r["height"] == height]
@@ -119,30 +117,47 @@ def plot_map(rows: Sequence[Mapping[str, Any]], *, title: str = "") -> Any:
                 linewidths=0.8,
             )
         for ax, what in ((left, "task success"), (right, "fidelity")):
-            # the base: a white square outlined in black, unlike every outcome's dot
-            ax.add_patch(
-                Rectangle(
-                    (-0.05, -0.05),
-                    0.1,
-                    0.1,
-                    facecolor="white",
-                    edgecolor="black",
-                    lw=1.2,
-                    zorder=3,
-                    gid="robot_base",
-                )
-            )
-            ax.add_patch(
-                FancyArrow(0, 0, 0.12, 0, width=0.012, head_width=0.04, color="#222222", zorder=4)
-            )
-            ax.set_xlim(*lim_x)
-            ax.set_ylim(*lim_y)
-            ax.set_aspect("equal")
-            ax.grid(True, lw=0.3, alpha=0.5)
-            ax.set_title(f"{n} points: {what}", fontsize=9)
-            ax.set_xlabel("x [m]", fontsize=8)
-            ax.set_ylabel("y [m]", fontsize=8)
-            ax.tick_params(labelsize=7)
+            _dress(ax, f"{n} points: {what}", lim_x, lim_y)
+    _legend(fig)
+    if mappable is not None:
+        bar = fig.colorbar(mappable, ax=axes[:, 1].tolist(), shrink=0.8)
+        bar.set_label("fidelity (deviation / motion size)", fontsize=8)
+    fig.suptitle(f"{title}  (height {height:.2f} m; base at the origin)", fontsize=10)
+    return fig
+
+
+def _dress(ax: Any, title: str, lim_x: tuple[float, float], lim_y: tuple[float, float]) -> None:
+    """One panel's base marker, limits [m], grid and labels."""
+    from matplotlib.patches import FancyArrow, Rectangle
+
+    # the base: a white square outlined in black, unlike every outcome's dot
+    ax.add_patch(
+        Rectangle(
+            (-0.05, -0.05),
+            0.1,
+            0.1,
+            facecolor="white",
+            edgecolor="black",
+            lw=1.2,
+            zorder=3,
+            gid="robot_base",
+        )
+    )
+    ax.add_patch(FancyArrow(0, 0, 0.12, 0, width=0.012, head_width=0.04, color="#222222", zorder=4))
+    ax.set_xlim(*lim_x)
+    ax.set_ylim(*lim_y)
+    ax.set_aspect("equal")
+    ax.grid(True, lw=0.3, alpha=0.5)
+    ax.set_title(title, fontsize=9)
+    ax.set_xlabel("x [m]", fontsize=8)
+    ax.set_ylabel("y [m]", fontsize=8)
+    ax.tick_params(labelsize=7)
+
+
+def _legend(fig: Any) -> None:
+    """The outcome colours, the no-fidelity ring and the base, under the panels."""
+    from matplotlib.lines import Line2D
+
     handles = [
         Line2D([], [], marker="o", ls="", color=c, label=k) for k, c in OUTCOME_COLOURS.items()
     ]
@@ -151,11 +166,6 @@ def plot_map(rows: Sequence[Mapping[str, Any]], *, title: str = "") -> Any:
     )
     handles.append(Line2D([], [], marker="s", ls="", mfc="white", mec="black", label="robot base"))
     fig.legend(handles=handles, loc="outside lower center", ncol=5, fontsize=8, frameon=False)
-    if mappable is not None:
-        bar = fig.colorbar(mappable, ax=axes[:, 1].tolist(), shrink=0.8)
-        bar.set_label("fidelity (deviation / motion size)", fontsize=8)
-    fig.suptitle(f"{title}  (height {height:.2f} m; base at the origin)", fontsize=10)
-    return fig
 
 
 def _spacing(xs: Sequence[float], ys: Sequence[float]) -> float:

@@ -405,6 +405,94 @@ def _md(text: str) -> str:
     return re.sub(r"[\x00-\x1f\x7f|]", " ", str(text))
 
 
+def _success_tables(
+    mine: Sequence[Mapping[str, Any]], commands: Sequence[str], points: Sequence[int]
+) -> tuple[list[str], list[str]]:
+    """One robot's Table VII-shaped rows (distance × command, a cell per point count) and the
+    same cells' reasons, each with its header."""
+    cols = [f"{n} points" for n in points]
+    head = ["Distance", "Motion", "Object", *cols, "Avg. task success (%)"]
+    out = ["| " + " | ".join(head) + " |"]
+    out.append("|" + "|".join(["---"] * 3 + ["---:"] * (len(points) + 1)) + "|")
+    why = ["| " + " | ".join(["Distance", "Motion", "Object", *cols]) + " |"]
+    why.append("|" + "|".join(["---"] * (3 + len(points))) + "|")
+    for d in sorted({r["distance"] for r in mine}):
+        first = True
+        for c in commands:
+            sel = [r for r in mine if r["distance"] == d and r["command"] == c]
+            if not sel:
+                continue
+            motion = sel[0]["motion"]
+            obj = c[len(motion) :].strip()
+            by_n = [[r for r in sel if r["points"] == n] for n in points]
+            rate = 100.0 * sum(bool(r["task_success"]) for r in sel) / len(sel)
+            lead = [_fmt_m(d) if first else "", _md(motion), _md(obj)]
+            out.append("| " + " | ".join([*lead, *[_cell(b) for b in by_n], f"{rate:.1f}"]) + " |")
+            why.append("| " + " | ".join([*lead, *[_reasons(b) for b in by_n]]) + " |")
+            first = False
+    return out, why
+
+
+def _totals_line(mine: Sequence[Mapping[str, Any]]) -> str:
+    """One robot's runs: planned, task-successful, unfaithful, raised; reasons not planned."""
+    total = len(mine)
+    planned = sum(bool(r["success"]) for r in mine)
+    task = sum(bool(r["task_success"]) for r in mine)
+    errors = sum(r["status"] == "error" for r in mine)
+    reasons: dict[str, int] = {}
+    for r in mine:
+        if not r["success"] and r["status"] == "ok":
+            key = r["failure_reason"] or "unknown"
+            reasons[key] = reasons.get(key, 0) + 1
+    return (
+        f"{total} runs: {planned} planned, {task} task-successful, {planned - task} planned "
+        f"but unfaithful, {errors} raised an error."
+        + (
+            " Not planned: " + ", ".join(f"{k} {v}" for k, v in sorted(reasons.items())) + "."
+            if reasons
+            else ""
+        )
+    )
+
+
+def _fidelity_table(
+    mine: Sequence[Mapping[str, Any]], commands: Sequence[str], points: Sequence[int]
+) -> list[str]:
+    """One robot's median fidelity of the planned runs, command × point count."""
+    out = ["| Motion | " + " | ".join(f"{n} points" for n in points) + " |"]
+    out.append("|---|" + "|".join(["---:"] * len(points)) + "|")
+    for c in commands:
+        vals = []
+        for n in points:
+            f = sorted(
+                r["fidelity"]
+                for r in mine
+                if r["command"] == c
+                and r["points"] == n
+                and r["success"]
+                and not math.isnan(r["fidelity"])
+            )
+            vals.append(f"{statistics.median(f):.3f}" if f else "—")
+        if any(r["command"] == c for r in mine):
+            out.append(f"| {_md(c)} | " + " | ".join(vals) + " |")
+    return out
+
+
+def _robot_tables(
+    mine: Sequence[Mapping[str, Any]], commands: Sequence[str], points: Sequence[int]
+) -> list[str]:
+    """One robot's section of ``summary.md`` under its heading: success table, totals,
+    reasons, median fidelity."""
+    out, why = _success_tables(mine, commands, points)
+    out += ["", _totals_line(mine)]
+    out += ["", "Why runs were not task-successful, per cell (runs by reason):", ""]
+    out += why
+    out += ["", "Median fidelity of the planned runs (deviation / motion size):", ""]
+    out += _fidelity_table(mine, commands, points)
+    out.append("")
+    return out
+
+
 def summary_markdown(
     rows: Iterable[Mapping[str, Any]],
     *,
@@ -451,67 +539,7 @@ def summary_markdown(
             footnotes.append(f"[^{len(footnotes) + 1}]: {_md(name)}: URDF `{_md(urdf)}`")
             mark = f"[^{len(footnotes)}]"
         out += [f"## {_md(name)}{mark}", ""]
-        cols = [f"{n} points" for n in points]
-        head = ["Distance", "Motion", "Object", *cols, "Avg. task success (%)"]
-        out.append("| " + " | ".join(head) + " |")
-        out.append("|" + "|".join(["---"] * 3 + ["---:"] * (len(points) + 1)) + "|")
-        why = ["| " + " | ".join(["Distance", "Motion", "Object", *cols]) + " |"]
-        why.append("|" + "|".join(["---"] * (3 + len(points))) + "|")
-        for d in sorted({r["distance"] for r in mine}):
-            first = True
-            for c in commands:
-                sel = [r for r in mine if r["distance"] == d and r["command"] == c]
-                if not sel:
-                    continue
-                motion = sel[0]["motion"]
-                obj = c[len(motion) :].strip()
-                by_n = [[r for r in sel if r["points"] == n] for n in points]
-                rate = 100.0 * sum(bool(r["task_success"]) for r in sel) / len(sel)
-                lead = [_fmt_m(d) if first else "", _md(motion), _md(obj)]
-                out.append(
-                    "| " + " | ".join([*lead, *[_cell(b) for b in by_n], f"{rate:.1f}"]) + " |"
-                )
-                why.append("| " + " | ".join([*lead, *[_reasons(b) for b in by_n]]) + " |")
-                first = False
-        total = len(mine)
-        planned = sum(bool(r["success"]) for r in mine)
-        task = sum(bool(r["task_success"]) for r in mine)
-        errors = sum(r["status"] == "error" for r in mine)
-        reasons: dict[str, int] = {}
-        for r in mine:
-            if not r["success"] and r["status"] == "ok":
-                key = r["failure_reason"] or "unknown"
-                reasons[key] = reasons.get(key, 0) + 1
-        out.append("")
-        out.append(
-            f"{total} runs: {planned} planned, {task} task-successful, {planned - task} planned "
-            f"but unfaithful, {errors} raised an error."
-            + (
-                " Not planned: " + ", ".join(f"{k} {v}" for k, v in sorted(reasons.items())) + "."
-                if reasons
-                else ""
-            )
-        )
-        out += ["", "Why runs were not task-successful, per cell (runs by reason):", ""]
-        out += why
-        out += ["", "Median fidelity of the planned runs (deviation / motion size):", ""]
-        out.append("| Motion | " + " | ".join(f"{n} points" for n in points) + " |")
-        out.append("|---|" + "|".join(["---:"] * len(points)) + "|")
-        for c in commands:
-            vals = []
-            for n in points:
-                f = sorted(
-                    r["fidelity"]
-                    for r in mine
-                    if r["command"] == c
-                    and r["points"] == n
-                    and r["success"]
-                    and not math.isnan(r["fidelity"])
-                )
-                vals.append(f"{statistics.median(f):.3f}" if f else "—")
-            if any(r["command"] == c for r in mine):
-                out.append(f"| {_md(c)} | " + " | ".join(vals) + " |")
-        out.append("")
+        out += _robot_tables(mine, commands, points)
     if any(r.get("physics") for r in rows):
         out += physics_markdown(rows, commands, points)
     if footnotes:
