@@ -251,10 +251,10 @@ class StudyLane:
 
     def place(self, offset: Sequence[float]) -> None:
         """Move the lane (robot and spheres) to ``offset`` [m] in the scene."""
-        from irmt.viz.scene import _translation
+        from irmt.viz.geometry import translation
 
         self.offset = np.asarray(offset, float).reshape(3).copy()
-        self.visualizer.viewer.set_transform(_translation(self.offset))
+        self.visualizer.viewer.set_transform(translation(self.offset))
 
     def counts(self, group: tuple[str, int] | None = None) -> dict[str, int]:
         """Runs per outcome (every key of :data:`OUTCOME_COLORS`), of one group or all."""
@@ -339,7 +339,7 @@ def _draw_markers(
     """One sphere per run under ``node``, coloured by outcome, named after its placement."""
     import meshcat.geometry as mg
 
-    from irmt.viz.scene import _translation
+    from irmt.viz.geometry import translation
 
     markers: list[Marker] = []
     used: set[str] = set()
@@ -360,7 +360,7 @@ def _draw_markers(
         color = OUTCOME_COLORS[kind]
         sphere = node[path]
         sphere.set_object(mg.Sphere(radius), mg.MeshPhongMaterial(color=color))
-        sphere.set_transform(_translation(pos))
+        sphere.set_transform(translation(pos))
         markers.append(
             Marker(
                 id=r["id"],
@@ -379,11 +379,11 @@ def _draw_markers(
 def _lane_bounds(vr: ViewRobot, positions: np.ndarray, radius: float) -> np.ndarray:
     """(2, 3) min / max corner [m] of a lane: the arm at home, its footprint, the spheres; the
     floor (z = 0) included."""
-    from irmt.viz.scene import _link_origins
+    from irmt.viz.geometry import link_origins
 
     pts = np.vstack(
         [
-            _link_origins(vr.robot, None, vr.robot.q_home),
+            link_origins(vr.robot, None, vr.robot.q_home),
             _FOOTPRINT,
             positions + radius,
             positions - radius,
@@ -504,7 +504,8 @@ def _draw_items(
 def _place_lanes(vis: Any, lanes: Sequence[Any], margin: float, front: bool) -> None:
     """Set the lanes side by side, ``margin`` [m] apart, each titled above its top."""
     from irmt.viz.compare import lane_label, lane_offsets, lane_widths
-    from irmt.viz.scene import PlanScene, _scaled, _translation, label_scale, text_sprite
+    from irmt.viz.geometry import scaled, translation
+    from irmt.viz.scene import PlanScene, label_scale, text_sprite
 
     widths = lane_widths(lanes)
     centres = [float(s.bounds[:, 1].mean()) for s in lanes]
@@ -522,7 +523,7 @@ def _place_lanes(vis: Any, lanes: Sequence[Any], margin: float, front: bool) -> 
         node = vis[s.root]["title"]
         node.set_object(text_sprite(label))
         node.set_transform(
-            _scaled(_translation(top + np.array([0.0, 0.0, 0.12])), label_scale(label))
+            scaled(translation(top + np.array([0.0, 0.0, 0.12])), label_scale(label))
         )
 
 
