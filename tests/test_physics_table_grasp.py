@@ -12,10 +12,10 @@ import pytest
 
 from predictor.templates import template_prediction
 from retarget import Placement, PlanOptions, plan_interaction
-from retarget.plan import pipeline as plan_module
 from retarget.errors import PlanningError
 from retarget.path.approach import APPROACH_ALIGNMENT
 from retarget.path.tool import grasp_depth, insert_tool
+from retarget.plan import pipeline as plan_module
 from robots import load_robot
 
 

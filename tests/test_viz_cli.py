@@ -10,8 +10,8 @@ import pytest
 from typer.testing import CliRunner
 
 from irmt.cli import app
-from irmt.viz.synthetic import synthetic_plan
 from irmt.viz.live import port_is_free, start_viewer
+from irmt.viz.synthetic import synthetic_plan
 from robots import load_robot
 
 runner = CliRunner()

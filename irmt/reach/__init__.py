@@ -18,6 +18,8 @@ Example::
 
 from __future__ import annotations
 
+import fcntl
+import hashlib
 import json
 import logging
 import math
@@ -38,7 +40,15 @@ from irmt.reach.backends import (
     make_backend,
     safe_run,
 )
-from irmt.reach.fidelity import Fidelity, fidelity_threshold, motion_size, path_fidelity
+from irmt.reach.fidelity import (
+    ARTICULATED_THRESHOLD,
+    FREE_THRESHOLD,
+    Fidelity,
+    fidelity_threshold,
+    motion_size,
+    path_fidelity,
+)
+from irmt.reach.maps import write_maps
 from irmt.reach.results import (
     COLUMN_TYPES,
     COLUMNS,
@@ -59,6 +69,7 @@ from irmt.reach.spec import (
     parse_points,
     parse_range,
 )
+from retarget.planfile.writer import check_output_folder
 
 __all__ = [
     "BACKENDS",
@@ -188,6 +199,67 @@ def study(
     While it writes ``out``, the study holds ``out/.study.lock``: a second study on the same
     folder raises :class:`StudyLockError` instead of running every job twice.
     """
+    _check_study_arguments(grid, out, run_fn, threshold, resume, max_runs)
+    specs = grid.specs()
+    ids = {s.id: i for i, s in enumerate(specs)}
+    if len(ids) != len(specs):
+        raise ReachSpecError(_shared_id_message(specs))
+    fn = run_fn if run_fn is not None else Runner(threshold=threshold)
+    be = (
+        backend
+        if isinstance(backend, Backend)
+        else make_backend(backend, workers=workers, address=address)
+    )
+    out_dir = Path(out) if out is not None else None
+    t0 = time.perf_counter()
+    if out_dir is not None:
+        check_output_folder(out_dir, what="study folder")
+        out_dir.mkdir(parents=True, exist_ok=True)
+        with _StudyLock(out_dir), ResultsLog(out_dir / "results.csv", resume=resume) as results:
+            meta = _check_provenance(out_dir, grid, threshold, fn, resume, bool(results.rows))
+            write_atomic(out_dir / "study.json", json.dumps(meta, indent=2) + "\n")
+            done = results.done & set(ids)
+            todo = [s for s in specs if s.id not in done]
+            if on_start is not None:
+                on_start(len(todo), len(done))
+            t0 = time.perf_counter()
+            ran = _run_all(be, fn, todo, results.append, on_row)
+            elapsed = time.perf_counter() - t0
+            rows = [r for r in results.rows if r["id"] in ids]
+            history = [r for r in results.rows if r["id"] not in ids]
+            summary = _summary(rows, history, grid, threshold)
+            write_atomic(out_dir / "summary.md", summary)
+            written: list[Path] = []
+            if maps and rows:
+                written = write_maps(rows + history, out_dir)
+        rows.sort(key=lambda r: ids[r["id"]])
+        return StudyResult(grid, tuple(rows), ran, elapsed, out_dir, summary, tuple(written))
+    return _study_in_memory(grid, be, fn, specs, ids, threshold, t0, on_start, on_row)
+
+
+def _run_all(
+    be: Backend,
+    fn: Callable[[RunSpec], Mapping[str, Any]],
+    specs: Sequence[RunSpec],
+    add: Callable[[dict[str, Any]], Any],
+    on_row: Callable[[dict[str, Any]], None] | None,
+) -> int:
+    """Run ``specs`` on ``be``, each row to ``add`` (then ``on_row``) as it finishes; returns
+    how many ran."""
+    ran = 0
+    for row in be.run(fn, specs):
+        add(row)
+        ran += 1
+        if on_row is not None:
+            on_row(row)
+    return ran
+
+
+def _check_study_arguments(
+    grid: Any, out: Any, run_fn: Any, threshold: Any, resume: Any, max_runs: int
+) -> None:
+    """Raise :class:`ReachSpecError` naming the first argument of :func:`study` that is not
+    what it takes."""
     if not isinstance(grid, StudyGrid):
         raise ReachSpecError(
             f"study(grid=...): expected a StudyGrid (StudyGrid.build(...)), got"
@@ -213,58 +285,24 @@ def study(
             f"the study grid holds {len(grid):,} runs, more than {max_runs:,}; use coarser ranges,"
             " or raise the cap with --max-runs (max_runs=)"
         )
-    specs = grid.specs()
-    ids = {s.id: i for i, s in enumerate(specs)}
-    if len(ids) != len(specs):
-        raise ReachSpecError(_shared_id_message(specs))
-    fn = run_fn if run_fn is not None else Runner(threshold=threshold)
-    be = (
-        backend
-        if isinstance(backend, Backend)
-        else make_backend(backend, workers=workers, address=address)
-    )
-    out_dir = Path(out) if out is not None else None
+
+
+def _study_in_memory(
+    grid: StudyGrid,
+    be: Backend,
+    fn: Callable[[RunSpec], Mapping[str, Any]],
+    specs: Sequence[RunSpec],
+    ids: Mapping[str, int],
+    threshold: float | None,
+    t0: float,
+    on_start: Callable[[int, int], None] | None,
+    on_row: Callable[[dict[str, Any]], None] | None,
+) -> StudyResult:
+    """:func:`study` without an output folder: every run, the rows kept in memory."""
     rows: list[dict[str, Any]] = []
-    history: list[dict[str, Any]] = []
-    t0 = time.perf_counter()
-    ran = 0
-    if out_dir is not None:
-        from retarget.planfile.writer import check_output_folder
-
-        check_output_folder(out_dir, what="study folder")
-        out_dir.mkdir(parents=True, exist_ok=True)
-        with _StudyLock(out_dir), ResultsLog(out_dir / "results.csv", resume=resume) as results:
-            meta = _check_provenance(out_dir, grid, threshold, fn, resume, bool(results.rows))
-            write_atomic(out_dir / "study.json", json.dumps(meta, indent=2) + "\n")
-            done = results.done & set(ids)
-            todo = [s for s in specs if s.id not in done]
-            if on_start is not None:
-                on_start(len(todo), len(done))
-            t0 = time.perf_counter()
-            for row in be.run(fn, todo):
-                results.append(row)
-                ran += 1
-                if on_row is not None:
-                    on_row(row)
-            elapsed = time.perf_counter() - t0
-            rows = [r for r in results.rows if r["id"] in ids]
-            history = [r for r in results.rows if r["id"] not in ids]
-            summary = _summary(rows, history, grid, threshold)
-            write_atomic(out_dir / "summary.md", summary)
-            written: list[Path] = []
-            if maps and rows:
-                from irmt.reach.maps import write_maps
-
-                written = write_maps(rows + history, out_dir)
-        rows.sort(key=lambda r: ids[r["id"]])
-        return StudyResult(grid, tuple(rows), ran, elapsed, out_dir, summary, tuple(written))
     if on_start is not None:
         on_start(len(specs), 0)
-    for row in be.run(fn, specs):
-        rows.append(row)
-        ran += 1
-        if on_row is not None:
-            on_row(row)
+    ran = _run_all(be, fn, specs, rows.append, on_row)
     elapsed = time.perf_counter() - t0
     rows.sort(key=lambda r: ids[r["id"]])
     summary = _summary(rows, [], grid, threshold)
@@ -324,8 +362,6 @@ class _StudyLock:
         self._fd: int | None = None
 
     def __enter__(self) -> _StudyLock:
-        import fcntl
-
         fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
@@ -345,8 +381,6 @@ class _StudyLock:
 
     def __exit__(self, *exc: object) -> None:
         if self._fd is not None:
-            import fcntl
-
             fcntl.flock(self._fd, fcntl.LOCK_UN)
             os.close(self._fd)
             self._fd = None
@@ -358,8 +392,6 @@ def _fn_name(fn: Any) -> str:
 
 
 def _file_digest(path: str) -> str | None:
-    import hashlib
-
     try:
         with open(path, "rb") as f:
             return hashlib.sha256(f.read()).hexdigest()[:16]
@@ -462,8 +494,6 @@ def _check_provenance(
 def _threshold_note(threshold: float | None) -> str:
     if threshold is not None:
         return f"fidelity ≤ {threshold:g} for every motion"
-    from irmt.reach.fidelity import ARTICULATED_THRESHOLD, FREE_THRESHOLD
-
     return (
         f"fidelity ≤ {ARTICULATED_THRESHOLD:g} for motions of articulated objects (drawers, "
         f"doors, lids, taps), ≤ {FREE_THRESHOLD:g} for free motions"
