@@ -5,7 +5,7 @@ cycles and private names imported across modules, counted from the source alone 
 
 Library packages: robots, predictor, retarget, irmt. An import inside a function counts as
 *deferred* when it brings a heavy optional dependency (torch, torchvision, mujoco, ray, meshcat,
-matplotlib, ompl); ``--list`` prints every other one with its place. Cycles are strongly
+matplotlib, ompl), itself or through the module-level imports of the project module it imports; ``--list`` prints every other one with its place. Cycles are strongly
 connected components of the module import graph (imports at any depth, ``from pkg import name``
 resolved to the submodule when ``name`` is one); a package's ``__init__`` re-exporting its own
 submodules is not an edge back from them.
@@ -62,6 +62,38 @@ def imports(mod: str, path: Path, tree: ast.AST, mods: dict) -> list[tuple[str, 
     return out
 
 
+def top_level_imports(mod: str, path: Path, tree: ast.AST, mods: dict) -> set[str]:
+    """The modules ``mod`` imports when it is imported (not those inside its functions)."""
+    inner = {id(n) for n in inside_functions(tree)}
+    out = set()
+    for target, _, node in imports(mod, path, tree, mods):
+        if id(node) not in inner:
+            out.add(target)
+    return out
+
+
+def heavy_closure(mods: dict, trees: dict) -> dict[str, set[str]]:
+    """Per project module, the heavy packages importing it brings in (transitively, through
+    module-level imports only)."""
+    direct = {m: top_level_imports(m, mods[m], trees[m], mods) for m in mods}
+    memo: dict[str, set[str]] = {}
+
+    def heavy(m: str, seen: frozenset) -> set[str]:
+        if m in memo:
+            return memo[m]
+        found = set()
+        for t in direct.get(m, ()):
+            head = t.split(".")[0]
+            if head in HEAVY:
+                found.add(head)
+            elif t in mods and t not in seen:
+                found |= heavy(t, seen | {t})
+        memo[m] = found
+        return found
+
+    return {m: heavy(m, frozenset({m})) for m in mods}
+
+
 def inside_functions(tree: ast.AST) -> list[ast.AST]:
     found = []
 
@@ -116,9 +148,11 @@ def main() -> None:
     lines = files = 0
     big_files, big_functions, deferred, other_inner, private = [], [], 0, [], []
     graph: dict[str, set[str]] = defaultdict(set)
+    trees = {m: ast.parse(p.read_text()) for m, p in mods.items()}
+    brings = heavy_closure(mods, trees)
     for mod, path in mods.items():
         text = path.read_text()
-        tree = ast.parse(text)
+        tree = trees[mod]
         n = len(text.splitlines())
         lines, files = lines + n, files + 1
         rel = path.relative_to(ROOT)
@@ -133,6 +167,8 @@ def main() -> None:
             names = [a.name for a in node.names] if isinstance(node, ast.Import) else []
             target = resolve(mod, path, node) if isinstance(node, ast.ImportFrom) else ""
             heads = {t.split(".")[0] for t in [*names, target] if t}
+            for t in [*names, target]:
+                heads |= brings.get(t, set())
             if heads & HEAVY:
                 deferred += 1
             else:

@@ -46,6 +46,7 @@ import numpy as np
 from irmt.reach.maps import outcome
 from irmt.reach.results import COLUMNS, ResultsError, read_results
 from irmt.viz.errors import PlanRobotError, StudyInputError
+from irmt.viz.geometry import link_origins, scaled, translation
 from irmt.viz.planio import ViewRobot, load_plan_robot, read_plan
 from predictor.atomic import atomic_write_text
 
@@ -251,8 +252,6 @@ class StudyLane:
 
     def place(self, offset: Sequence[float]) -> None:
         """Move the lane (robot and spheres) to ``offset`` [m] in the scene."""
-        from irmt.viz.geometry import translation
-
         self.offset = np.asarray(offset, float).reshape(3).copy()
         self.visualizer.viewer.set_transform(translation(self.offset))
 
@@ -339,8 +338,6 @@ def _draw_markers(
     """One sphere per run under ``node``, coloured by outcome, named after its placement."""
     import meshcat.geometry as mg
 
-    from irmt.viz.geometry import translation
-
     markers: list[Marker] = []
     used: set[str] = set()
     for r, pos in zip(rows, positions, strict=True):
@@ -379,8 +376,6 @@ def _draw_markers(
 def _lane_bounds(vr: ViewRobot, positions: np.ndarray, radius: float) -> np.ndarray:
     """(2, 3) min / max corner [m] of a lane: the arm at home, its footprint, the spheres; the
     floor (z = 0) included."""
-    from irmt.viz.geometry import link_origins
-
     pts = np.vstack(
         [
             link_origins(vr.robot, None, vr.robot.q_home),
@@ -504,7 +499,6 @@ def _draw_items(
 def _place_lanes(vis: Any, lanes: Sequence[Any], margin: float, front: bool) -> None:
     """Set the lanes side by side, ``margin`` [m] apart, each titled above its top."""
     from irmt.viz.compare import lane_label, lane_offsets, lane_widths
-    from irmt.viz.geometry import scaled, translation
     from irmt.viz.scene import PlanScene, label_scale, text_sprite
 
     widths = lane_widths(lanes)

@@ -30,6 +30,7 @@ import numpy as np
 import pinocchio as pin
 
 from irmt.viz.errors import PlanInputError
+from retarget.world.layout import shape_geometry
 
 __all__ = ["FingerRig", "contact_closure", "finger_rig", "gripper_closure", "sim_closure"]
 
@@ -312,10 +313,6 @@ def contact_closure(
     collision model) does not yet touch ``shapes`` [(fixture Shape, 4x4 base-frame pose [m])],
     with the arm at configuration ``q`` (nq,): where the fingers stop on the grasped part.
     1 when they close on nothing (or already touch it open), to within 1/``steps`` / 2**10."""
-    import coal
-
-    from retarget.world.layout import shape_geometry
-
     if not shapes or robot.collision_model is None:
         return 1.0
     data = robot.new_data()
