@@ -58,13 +58,19 @@ def _cpu() -> float:
     return r.ru_utime + r.ru_stime
 
 
+def _entry(tree: Path) -> str:
+    """The CLI's module in ``tree`` (trees laid out before the applications left ``retarget/``
+    keep it there)."""
+    return "irmt.cli" if (tree / "irmt" / "cli").is_dir() else "retarget.cli"
+
+
 def _run(args: list[str], tree: Path = ROOT) -> tuple[float, float]:
     """(wall, CPU) seconds of one whole process running ``tree``'s irmt (its folder is the
     working directory, first on ``sys.path`` for ``python -m``)."""
     c0 = _cpu()
     t0 = time.perf_counter()
     proc = subprocess.run(
-        [sys.executable, *_PY_FLAGS, "-m", "irmt.cli", *args],
+        [sys.executable, *_PY_FLAGS, "-m", _entry(tree), *args],
         cwd=tree,
         stdout=subprocess.DEVNULL,
         stderr=subprocess.PIPE,
