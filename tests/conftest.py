@@ -1,4 +1,3 @@
-import sys
-from pathlib import Path
-
-sys.path.insert(0, str(Path(__file__).parent))
+"""Shared test set-up. The helper modules beside this file (``plan_check``, ``limits_check``,
+``scenes``, ``urdf_factory``) are importable from every test folder: ``pyproject.toml`` puts
+``tests/`` on the path (``[tool.pytest.ini_options] pythonpath``)."""

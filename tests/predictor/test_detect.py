@@ -123,7 +123,7 @@ def _two_object_scene() -> tuple[np.ndarray, list[list[float]]]:
 def test_predict_detect_writes_one_prediction_per_object_and_plan_picks_one(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    from test_net_data import make_tiny_dataset
+    from tests.predictor.net.test_data import make_tiny_dataset
 
     from predictor.net.model import NetConfig
     from predictor.net.train import RunConfig, TrainConfig, train

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from test_import_hotspots import DEMOS, make_hotspots_layout
+from tests.predictor.datasets.test_hotspots import DEMOS, make_hotspots_layout
 from typer.testing import CliRunner
 
 from irmt.cli import app

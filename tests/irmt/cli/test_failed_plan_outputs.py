@@ -15,7 +15,7 @@ from irmt.cli.plan import _low_margin
 from irmt.viz.plots import plot_plan
 
 runner = CliRunner()
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[3]
 
 
 def _plan(out, distance):

@@ -12,7 +12,7 @@ import pytest
 torch = pytest.importorskip("torch")
 
 from PIL import Image  # noqa: E402
-from test_net_data import make_tiny_dataset  # noqa: E402
+from tests.predictor.net.test_data import make_tiny_dataset  # noqa: E402
 from typer.testing import CliRunner  # noqa: E402
 
 from irmt.cli import app  # noqa: E402

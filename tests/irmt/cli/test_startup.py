@@ -21,7 +21,7 @@ import irmt.cli as cli
 from irmt.cli import COMMANDS, TOPICS, app, topic_commands
 from irmt.cli._fastparse import fast_coercion_installed
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[3]
 
 HEAVY = ("toppra", "scipy.interpolate", "matplotlib", "torch", "mujoco", "meshcat", "yourdfpy")
 HEAVY += ("trimesh", "pydantic")

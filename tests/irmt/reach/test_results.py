@@ -154,7 +154,7 @@ _KILL_SCRIPT = textwrap.dedent(
     """
     import sys, time
     sys.path.insert(0, {tests!r})
-    import test_reach_results as t
+    import test_results as t
     from irmt.reach import study
 
     def slow(spec):
@@ -172,7 +172,7 @@ def test_killed_subprocess_study_resumes(tmp_path):
     script = tmp_path / "kill_me.py"
     script.write_text(_KILL_SCRIPT.format(tests=str(Path(__file__).parent)))
     out = tmp_path / "out"
-    env = dict(os.environ, PYTHONPATH=str(Path(__file__).parents[1]))
+    env = dict(os.environ, PYTHONPATH=str(Path(__file__).parents[3]))
     proc = subprocess.Popen(
         [sys.executable, str(script), str(out)], env=env, start_new_session=True
     )

@@ -249,7 +249,7 @@ def test_phase_tracks_name_each_phase_and_the_gripper(demo_plan):
 
 @pytest.fixture(scope="module")
 def browser():
-    from test_viz_browser import Browser, _chromium
+    from tests.irmt.viz.test_browser import Browser, _chromium
 
     exe = _chromium()
     if exe is None:
@@ -270,7 +270,7 @@ def _label(browser) -> str:
 
 @pytest.mark.browser
 def test_page_fingers_close_and_the_label_follows_the_phase(browser, demo_plan, tmp_path):
-    from test_viz_browser import changed
+    from tests.irmt.viz.test_browser import changed
 
     html, _ = plans_html(demo_plan)
     page = tmp_path / "plan.html"

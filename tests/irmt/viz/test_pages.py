@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from test_viz_browser import SIZE, Browser, _chromium, changed
+from tests.irmt.viz.test_browser import SIZE, Browser, _chromium, changed
 
 from irmt.viz.compare import lane_label
 from irmt.viz.fixture import fixture_frames, plan_fixture, task_values

@@ -200,7 +200,7 @@ def test_cli_rejects_a_csv_of_another_shape(tmp_path):
 
 @pytest.fixture(scope="module")
 def browser():
-    from test_viz_browser import Browser, _chromium
+    from tests.irmt.viz.test_browser import Browser, _chromium
 
     exe = _chromium()
     if exe is None:
@@ -212,7 +212,7 @@ def browser():
 
 @pytest.mark.browser
 def test_page_renders_green_and_red_placements(browser, page, tmp_path):
-    from test_viz_browser import changed
+    from tests.irmt.viz.test_browser import changed
 
     path, _ = page
     full = browser.shot(path, "ui=0", tmp_path / "study.png")

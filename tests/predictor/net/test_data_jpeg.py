@@ -9,7 +9,7 @@ import pytest
 
 torch = pytest.importorskip("torch")
 
-from test_import_hotspots import DEMOS, make_hotspots_layout  # noqa: E402
+from tests.predictor.datasets.test_hotspots import DEMOS, make_hotspots_layout  # noqa: E402
 from torch.utils.data import DataLoader  # noqa: E402
 
 from predictor.datasets import Demonstrations, import_hotspots  # noqa: E402

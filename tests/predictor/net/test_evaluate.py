@@ -9,7 +9,7 @@ import pytest
 
 torch = pytest.importorskip("torch")
 
-from test_net_data import make_tiny_dataset  # noqa: E402
+from tests.predictor.net.test_data import make_tiny_dataset  # noqa: E402
 
 from predictor import dataset as ds  # noqa: E402
 from predictor import metrics  # noqa: E402

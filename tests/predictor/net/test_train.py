@@ -12,7 +12,7 @@ import pytest
 
 torch = pytest.importorskip("torch")
 
-from test_net_data import make_tiny_dataset  # noqa: E402
+from tests.predictor.net.test_data import make_tiny_dataset  # noqa: E402
 
 from predictor.net.model import ConfigError, NetConfig, NetError  # noqa: E402
 from predictor.net.train import (  # noqa: E402

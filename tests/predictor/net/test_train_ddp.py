@@ -10,7 +10,7 @@ import pytest
 
 torch = pytest.importorskip("torch")
 
-from test_net_data import make_tiny_dataset  # noqa: E402
+from tests.predictor.net.test_data import make_tiny_dataset  # noqa: E402
 
 pytestmark = [pytest.mark.torch, pytest.mark.slow]
 
