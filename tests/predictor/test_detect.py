@@ -12,16 +12,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from PIL import Image
+from typer.testing import CliRunner
 
-torch = pytest.importorskip("torch")
-pytest.importorskip("torchvision")
-
-from PIL import Image  # noqa: E402
-from typer.testing import CliRunner  # noqa: E402
-
-from irmt.cli import app  # noqa: E402
-from predictor import detect  # noqa: E402
-from predictor.detect import (  # noqa: E402
+from irmt.cli import app
+from predictor import detect
+from predictor.detect import (
     Detector,
     DetectorWeightsError,
     best_crop,
@@ -29,7 +25,16 @@ from predictor.detect import (  # noqa: E402
     load_detected_prediction,
     load_detector,
 )
-from predictor.region import square_crop  # noqa: E402
+from predictor.region import square_crop
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _torch_imports() -> None:
+    """torch, and what imports it, loaded when a test of this module runs: not at collection."""
+    global torch
+    torch = pytest.importorskip("torch")
+    pytest.importorskip("torchvision")
+
 
 pytestmark = pytest.mark.torch
 
@@ -123,10 +128,9 @@ def _two_object_scene() -> tuple[np.ndarray, list[list[float]]]:
 def test_predict_detect_writes_one_prediction_per_object_and_plan_picks_one(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    from tests.predictor.net.test_data import make_tiny_dataset
-
     from predictor.net.model import NetConfig
     from predictor.net.train import RunConfig, TrainConfig, train
+    from tests.predictor.net.test_data import make_tiny_dataset
 
     data = make_tiny_dataset(tmp_path / "data", n=6, test=1)
     cfg = RunConfig(

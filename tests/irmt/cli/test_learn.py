@@ -8,16 +8,21 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from PIL import Image
+from typer.testing import CliRunner
 
-torch = pytest.importorskip("torch")
+from irmt.cli import app
+from predictor.command import Command
+from predictor.prediction import Prediction
+from tests.predictor.net.test_data import make_tiny_dataset
 
-from PIL import Image  # noqa: E402
-from tests.predictor.net.test_data import make_tiny_dataset  # noqa: E402
-from typer.testing import CliRunner  # noqa: E402
 
-from irmt.cli import app  # noqa: E402
-from predictor.command import Command  # noqa: E402
-from predictor.prediction import Prediction  # noqa: E402
+@pytest.fixture(scope="module", autouse=True)
+def _torch_imports() -> None:
+    """torch, and what imports it, loaded when a test of this module runs: not at collection."""
+    global torch
+    torch = pytest.importorskip("torch")
+
 
 pytestmark = pytest.mark.torch
 

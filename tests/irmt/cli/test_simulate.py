@@ -9,9 +9,14 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-pytest.importorskip("mujoco")
-
 from irmt.cli import app
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _mujoco_imports() -> None:
+    """mujoco, loaded when a test of this module runs: not at collection."""
+    pytest.importorskip("mujoco")
+
 
 runner = CliRunner()
 

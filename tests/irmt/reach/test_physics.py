@@ -5,10 +5,15 @@ from __future__ import annotations
 
 import pytest
 
-pytest.importorskip("mujoco")
-
 from irmt.reach import Runner, StudyGrid, read_results, study
 from irmt.sim.trials import trial_options
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _mujoco_imports() -> None:
+    """mujoco, loaded when a test of this module runs: not at collection."""
+    pytest.importorskip("mujoco")
+
 
 SIM = (
     "sim_trials",

@@ -11,9 +11,7 @@ from functools import cache
 import numpy as np
 import pytest
 
-mujoco = pytest.importorskip("mujoco")
-
-from irmt.sim import (  # noqa: E402
+from irmt.sim import (
     MeshCompileError,
     SimInputError,
     SimOptions,
@@ -21,10 +19,17 @@ from irmt.sim import (  # noqa: E402
     load_fixture,
     simulate,
 )
-from predictor.templates import template_prediction  # noqa: E402
-from retarget import Placement, PlanOptions, plan_interaction  # noqa: E402
-from retarget.objects import Body, Joint, Shape, build_fixture, transform  # noqa: E402
-from robots import load_robot  # noqa: E402
+from predictor.templates import template_prediction
+from retarget import Placement, PlanOptions, plan_interaction
+from retarget.objects import Body, Joint, Shape, build_fixture, transform
+from robots import load_robot
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _mujoco_imports() -> None:
+    """mujoco, loaded when a test of this module runs: not at collection."""
+    global mujoco
+    mujoco = pytest.importorskip("mujoco")
 
 
 @cache

@@ -11,12 +11,16 @@ from functools import cache
 
 import pytest
 
-pytest.importorskip("mujoco")
-
 from irmt.sim import SimOptions, simulate
 from predictor.templates import template_prediction
 from retarget import Placement, PlanOptions, plan_interaction
 from robots import load_robot
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _mujoco_imports() -> None:
+    """mujoco, loaded when a test of this module runs: not at collection."""
+    pytest.importorskip("mujoco")
 
 
 @cache

@@ -8,11 +8,17 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-torch = pytest.importorskip("torch")
+from predictor import dataset as ds
 
-from predictor import dataset as ds  # noqa: E402
-from predictor.net.data import IRMTDataset, Labels, frame_indices  # noqa: E402
-from predictor.net.model import NetError  # noqa: E402
+
+@pytest.fixture(scope="module", autouse=True)
+def _torch_imports() -> None:
+    """torch, and what imports it, loaded when a test of this module runs: not at collection."""
+    global torch, IRMTDataset, Labels, frame_indices, NetError
+    torch = pytest.importorskip("torch")
+    from predictor.net.data import IRMTDataset, Labels, frame_indices
+    from predictor.net.model import NetError
+
 
 pytestmark = pytest.mark.torch
 

@@ -7,13 +7,19 @@ from pathlib import Path
 
 import pytest
 
-torch = pytest.importorskip("torch")
+from predictor.datasets import Demonstrations, import_hotspots
+from tests.predictor.datasets.test_hotspots import DEMOS, make_hotspots_layout
 
-from tests.predictor.datasets.test_hotspots import DEMOS, make_hotspots_layout  # noqa: E402
-from torch.utils.data import DataLoader  # noqa: E402
 
-from predictor.datasets import Demonstrations, import_hotspots  # noqa: E402
-from predictor.net.data import IRMTDataset  # noqa: E402
+@pytest.fixture(scope="module", autouse=True)
+def _torch_imports() -> None:
+    """torch, and what imports it, loaded when a test of this module runs: not at collection."""
+    global torch, DataLoader, IRMTDataset
+    torch = pytest.importorskip("torch")
+    from torch.utils.data import DataLoader
+
+    from predictor.net.data import IRMTDataset
+
 
 pytestmark = pytest.mark.torch
 

@@ -7,16 +7,31 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-torch = pytest.importorskip("torch")
+from predictor import dataset as ds
+from predictor import metrics
+from tests.predictor.net.test_data import make_tiny_dataset
 
-from tests.predictor.net.test_data import make_tiny_dataset  # noqa: E402
 
-from predictor import dataset as ds  # noqa: E402
-from predictor import metrics  # noqa: E402
-from predictor.net.data import Labels, to_tensor_image  # noqa: E402
-from predictor.net.evaluate import CENTER_BIAS, METHOD_NAMES, evaluate  # noqa: E402
-from predictor.net.heatmap import gradient_heatmap  # noqa: E402
-from predictor.net.model import IRMTNet, NetConfig, NetError  # noqa: E402
+@pytest.fixture(scope="module", autouse=True)
+def _torch_imports() -> None:
+    """torch, and what imports it, loaded when a test of this module runs: not at collection."""
+    global \
+        torch, \
+        Labels, \
+        to_tensor_image, \
+        CENTER_BIAS, \
+        METHOD_NAMES, \
+        evaluate, \
+        gradient_heatmap, \
+        IRMTNet, \
+        NetConfig, \
+        NetError
+    torch = pytest.importorskip("torch")
+    from predictor.net.data import Labels, to_tensor_image
+    from predictor.net.evaluate import CENTER_BIAS, METHOD_NAMES, evaluate
+    from predictor.net.heatmap import gradient_heatmap
+    from predictor.net.model import IRMTNet, NetConfig, NetError
+
 
 pytestmark = pytest.mark.torch
 

@@ -4,15 +4,28 @@ from __future__ import annotations
 
 import pytest
 
-torch = pytest.importorskip("torch")
 
-from predictor.net.heatmap import (  # noqa: E402
-    VARIANTS,
-    gradient_heatmap,
-    heatmap_from_features,
-    resize_heatmap,
-)
-from predictor.net.model import IRMTNet, NetConfig, NetError  # noqa: E402
+@pytest.fixture(scope="module", autouse=True)
+def _torch_imports() -> None:
+    """torch, and what imports it, loaded when a test of this module runs: not at collection."""
+    global \
+        torch, \
+        VARIANTS, \
+        gradient_heatmap, \
+        heatmap_from_features, \
+        resize_heatmap, \
+        IRMTNet, \
+        NetConfig, \
+        NetError
+    torch = pytest.importorskip("torch")
+    from predictor.net.heatmap import (
+        VARIANTS,
+        gradient_heatmap,
+        heatmap_from_features,
+        resize_heatmap,
+    )
+    from predictor.net.model import IRMTNet, NetConfig, NetError
+
 
 pytestmark = pytest.mark.torch
 

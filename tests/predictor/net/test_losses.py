@@ -4,15 +4,20 @@ from __future__ import annotations
 
 import pytest
 
-torch = pytest.importorskip("torch")
 
-from predictor.net.losses import (  # noqa: E402
-    LossWeights,
-    margin_loss,
-    total_loss,
-    trajectory_loss,
-)
-from predictor.net.model import NetError, NetOutput  # noqa: E402
+@pytest.fixture(scope="module", autouse=True)
+def _torch_imports() -> None:
+    """torch, and what imports it, loaded when a test of this module runs: not at collection."""
+    global torch, LossWeights, margin_loss, total_loss, trajectory_loss, NetError, NetOutput
+    torch = pytest.importorskip("torch")
+    from predictor.net.losses import (
+        LossWeights,
+        margin_loss,
+        total_loss,
+        trajectory_loss,
+    )
+    from predictor.net.model import NetError, NetOutput
+
 
 pytestmark = pytest.mark.torch
 

@@ -6,12 +6,18 @@ import logging
 
 import pytest
 
-torch = pytest.importorskip("torch")
-torchvision = pytest.importorskip("torchvision")
+from predictor.errors import PredictionError
 
-from predictor.errors import PredictionError  # noqa: E402
-from predictor.net.losses import total_loss  # noqa: E402
-from predictor.net.model import ConfigError, IRMTNet, NetConfig, l2_pool  # noqa: E402
+
+@pytest.fixture(scope="module", autouse=True)
+def _torch_imports() -> None:
+    """torch, and what imports it, loaded when a test of this module runs: not at collection."""
+    global torch, torchvision, total_loss, ConfigError, IRMTNet, NetConfig, l2_pool
+    torch = pytest.importorskip("torch")
+    torchvision = pytest.importorskip("torchvision")
+    from predictor.net.losses import total_loss
+    from predictor.net.model import ConfigError, IRMTNet, NetConfig, l2_pool
+
 
 pytestmark = pytest.mark.torch
 

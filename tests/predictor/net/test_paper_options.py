@@ -6,12 +6,27 @@ from __future__ import annotations
 
 import pytest
 
-torch = pytest.importorskip("torch")
-torchvision = pytest.importorskip("torchvision")
 
-from predictor.net.losses import total_loss  # noqa: E402
-from predictor.net.model import ConfigError, IRMTNet, NetConfig  # noqa: E402
-from predictor.net.train import RunConfig, TrainConfig, _Dist, _step  # noqa: E402
+@pytest.fixture(scope="module", autouse=True)
+def _torch_imports() -> None:
+    """torch, and what imports it, loaded when a test of this module runs: not at collection."""
+    global \
+        torch, \
+        torchvision, \
+        total_loss, \
+        ConfigError, \
+        IRMTNet, \
+        NetConfig, \
+        RunConfig, \
+        TrainConfig, \
+        _Dist, \
+        _step
+    torch = pytest.importorskip("torch")
+    torchvision = pytest.importorskip("torchvision")
+    from predictor.net.losses import total_loss
+    from predictor.net.model import ConfigError, IRMTNet, NetConfig
+    from predictor.net.train import RunConfig, TrainConfig, _Dist, _step
+
 
 pytestmark = pytest.mark.torch
 

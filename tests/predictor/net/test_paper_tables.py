@@ -8,14 +8,19 @@ import json
 from pathlib import Path
 
 import pytest
+from typer.testing import CliRunner
 
-torch = pytest.importorskip("torch")
+from irmt.cli import app
+from predictor.synthetic import generate_dataset
 
-from typer.testing import CliRunner  # noqa: E402
 
-from irmt.cli import app  # noqa: E402
-from predictor.net.paper import PAPER_TABLE_II, PAPER_TABLE_V, paper_tables  # noqa: E402
-from predictor.synthetic import generate_dataset  # noqa: E402
+@pytest.fixture(scope="module", autouse=True)
+def _torch_imports() -> None:
+    """torch, and what imports it, loaded when a test of this module runs: not at collection."""
+    global torch, PAPER_TABLE_II, PAPER_TABLE_V, paper_tables
+    torch = pytest.importorskip("torch")
+    from predictor.net.paper import PAPER_TABLE_II, PAPER_TABLE_V, paper_tables
+
 
 pytestmark = [pytest.mark.torch, pytest.mark.slow]
 

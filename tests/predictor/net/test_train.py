@@ -10,20 +10,36 @@ from pathlib import Path
 
 import pytest
 
-torch = pytest.importorskip("torch")
+from tests.predictor.net.test_data import make_tiny_dataset
 
-from tests.predictor.net.test_data import make_tiny_dataset  # noqa: E402
 
-from predictor.net.model import ConfigError, NetConfig, NetError  # noqa: E402
-from predictor.net.train import (  # noqa: E402
-    LOG_COLUMNS,
-    RunConfig,
-    TrainConfig,
-    load_checkpoint,
-    load_config,
-    load_model,
-    train,
-)
+@pytest.fixture(scope="module", autouse=True)
+def _torch_imports() -> None:
+    """torch, and what imports it, loaded when a test of this module runs: not at collection."""
+    global \
+        torch, \
+        ConfigError, \
+        NetConfig, \
+        NetError, \
+        LOG_COLUMNS, \
+        RunConfig, \
+        TrainConfig, \
+        load_checkpoint, \
+        load_config, \
+        load_model, \
+        train
+    torch = pytest.importorskip("torch")
+    from predictor.net.model import ConfigError, NetConfig, NetError
+    from predictor.net.train import (
+        LOG_COLUMNS,
+        RunConfig,
+        TrainConfig,
+        load_checkpoint,
+        load_config,
+        load_model,
+        train,
+    )
+
 
 pytestmark = pytest.mark.torch
 

@@ -8,9 +8,15 @@ from pathlib import Path
 
 import pytest
 
-torch = pytest.importorskip("torch")
+from tests.predictor.net.test_data import make_tiny_dataset
 
-from tests.predictor.net.test_data import make_tiny_dataset  # noqa: E402
+
+@pytest.fixture(scope="module", autouse=True)
+def _torch_imports() -> None:
+    """torch, and what imports it, loaded when a test of this module runs: not at collection."""
+    global torch
+    torch = pytest.importorskip("torch")
+
 
 pytestmark = [pytest.mark.torch, pytest.mark.slow]
 
@@ -30,6 +36,8 @@ def _worker(rank: int, world: int, port: int, data: str, out: str) -> None:
         LOCAL_RANK=str(rank),
         WORLD_SIZE=str(world),
     )
+    import torch  # a spawned process: the module fixture that imports it does not run here
+
     torch.set_num_threads(1)
     from predictor.net.model import NetConfig
     from predictor.net.train import RunConfig, TrainConfig, train
