@@ -8,11 +8,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from tests.predictor.datasets.test_hotspots import DEMOS, make_hotspots_layout
 from typer.testing import CliRunner
 
 from irmt.cli import app
 from predictor import dataset as ds
+from tests.predictor.datasets.test_hotspots import DEMOS, make_hotspots_layout
 
 runner = CliRunner()
 

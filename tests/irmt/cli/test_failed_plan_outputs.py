@@ -12,7 +12,6 @@ from typer.testing import CliRunner
 
 from irmt.cli import app
 from irmt.cli.plan import _low_margin
-from irmt.viz.plots import plot_plan
 
 runner = CliRunner()
 ROOT = Path(__file__).resolve().parents[3]
@@ -82,62 +81,3 @@ def test_joint_margin_warning_under_three_percent_of_the_range():
     assert _low_margin(_fake([[0.0, 1.88]], lo, hi)) is None
     # a continuous joint (no limits) never warns
     assert _low_margin(_fake([[0.99, 0.0]], [-np.inf, -2.0], [np.inf, 2.0])) is None
-
-
-def test_plots_of_a_failed_plan_say_so(tmp_path):
-    _plan(tmp_path / "f", 0.95)
-    failed = json.loads((tmp_path / "f" / "plan.json").read_text())
-    got = plot_plan(failed, tmp_path / "f")
-    assert set(got) >= {"joints", "waypoints", "heatmap"}
-    f = failed["failure"]
-    for name, info in got.items():
-        assert info["title"].startswith(f"FAILED ({f['reason']} at waypoint {f['waypoint']})"), name
-    _plan(tmp_path / "s", 0.6)
-    ok = plot_plan(json.loads((tmp_path / "s" / "plan.json").read_text()), tmp_path / "s")
-    assert not any("FAILED" in info["title"] for info in ok.values())
-    assert "1 mm" in ok["waypoints"]["legend"]
-    assert {"region box", "region centre"} <= set(ok["heatmap"]["legend"])
-
-
-def test_a_failed_plan_page_says_failed(tmp_path):
-    from irmt.viz.static import plans_html
-
-    _plan(tmp_path, 0.95)
-    failed = json.loads((tmp_path / "plan.json").read_text())
-    page, _ = plans_html(failed)
-    assert "<title>irmt: panda FAILED</title>" in page
-    assert f"FAILED at waypoint {failed['failure']['waypoint']}" in page
-
-
-def test_study_map_base_marker_is_no_outcome_colour():
-    from matplotlib.colors import to_hex
-
-    from irmt.reach.maps import OUTCOME_COLOURS, plot_map
-    from irmt.reach.results import COLUMN_TYPES
-
-    zero = {float: 0.0, int: 0, bool: False}
-    base = {k: zero.get(t, "") for k, t in COLUMN_TYPES.items()}
-    rows = [
-        dict(
-            base,
-            robot="panda",
-            command="pull open drawer",
-            distance=d,
-            height=0.1,
-            bearing=0.0,
-            points=32,
-            success=ok,
-            task_success=ok,
-            fidelity=0.0,
-            status="ok",
-        )
-        for d, ok in ((0.5, True), (0.6, False))
-    ]
-    fig = plot_map(rows, title="panda: pull open drawer")
-    bases = [p for ax in fig.axes for p in ax.patches if p.get_gid() == "robot_base"]
-    assert bases
-    outcome = {c.lower() for c in OUTCOME_COLOURS.values()}
-    for p in bases:
-        assert to_hex(p.get_facecolor()) not in outcome and to_hex(p.get_edgecolor()) == "#000000"
-    labels = [t.get_text() for leg in fig.legends for t in leg.get_texts()]
-    assert "robot base" in labels

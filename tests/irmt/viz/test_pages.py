@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from tests.irmt.viz.test_browser import SIZE, Browser, _chromium, changed
 
 from irmt.viz.compare import lane_label
 from irmt.viz.fixture import fixture_frames, plan_fixture, task_values
@@ -14,6 +13,7 @@ from irmt.viz.planio import read_plan
 from irmt.viz.scene import add_plan
 from irmt.viz.static import recording_visualizer, write_html
 from robots import load_robot
+from tests.irmt.viz.test_browser import SIZE, Browser, _chromium, changed
 
 TOTAL = SIZE[0] * SIZE[1]
 

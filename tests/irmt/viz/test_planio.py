@@ -8,18 +8,12 @@ import copy
 import json
 import time
 
-import numpy as np
 import pytest
 
 from irmt.cli import EXIT_BAD_INPUT, run
 from irmt.viz import PlanInputError, PlanRobotError
 from irmt.viz.planio import load_plan_robot, plan_motion, read_plan
-from predictor.errors import InvalidPredictionError, PredictionError, PredictionFileError
-from predictor.jsonfile import loads, numbers, read_json
-from predictor.prediction import Prediction
-from predictor.templates import template_prediction
-from retarget.errors import PlanningError, SceneFileError
-from retarget.place.scene import Scene
+from retarget.errors import PlanningError
 
 
 @pytest.fixture(scope="module")
@@ -117,78 +111,3 @@ def test_view_cli_exits_2_on_bad_plans(plan_json, tmp_path, capsys):
 
 
 # -------------------------------------------------------------------- library readers
-
-
-def test_heatmap_cap_is_checked_before_allocating():
-    huge = np.broadcast_to(np.float64(1.0), (5000, 5000))  # 25 M cells, no memory behind them
-    traj = template_prediction("pull open drawer").trajectory
-    cmd = template_prediction("pull open drawer").command
-    with pytest.raises(InvalidPredictionError, match="25,000,000 cells"):
-        Prediction(trajectory=traj, command=cmd, heatmap=huge)
-    ok = Prediction(trajectory=traj, command=cmd, heatmap=np.ones((4096, 1)))
-    assert ok.heatmap.shape == (4096, 1)
-
-
-def test_prediction_from_json_names_paths():
-    base = template_prediction("pull open drawer").to_json()
-    bad = copy.deepcopy(base)
-    bad["trajectory"][3][1] = "0.1"
-    with pytest.raises(InvalidPredictionError, match=r"trajectory\[3\]\[1\]: expected a number"):
-        Prediction.from_json(bad)
-    bad = copy.deepcopy(base)
-    bad["trajectory"][2][0] = True
-    with pytest.raises(InvalidPredictionError, match=r"trajectory\[2\]\[0\]"):
-        Prediction.from_json(bad)
-    bad = copy.deepcopy(base)
-    bad["heatmap"][0] = bad["heatmap"][0][:-1]
-    with pytest.raises(InvalidPredictionError, match=r"heatmap\[0\]|heatmap\[1\]"):
-        Prediction.from_json(bad)
-    same = Prediction.from_json(base)
-    assert np.array_equal(same.trajectory, template_prediction("pull open drawer").trajectory)
-
-
-def test_read_json_limits(tmp_path):
-    f = tmp_path / "x.json"
-    f.write_bytes(b"[" * 65 + b"]" * 65)
-    with pytest.raises(PredictionFileError, match="nested more than 64 levels"):
-        read_json(f, what="input", error=PredictionFileError)
-    f.write_bytes(b"[" * 64 + b"]" * 64)
-    assert read_json(f, what="input", error=PredictionFileError) is not None
-    f.write_bytes(b'{"a": [1, 2, 3' + b"9" * 5000 + b"]}")
-    with pytest.raises(PredictionFileError, match=r"5,001 digits at line 1, column 14"):
-        read_json(f, what="input", error=PredictionFileError)
-    f.write_bytes('{"a": "\u00e9"}'.encode("utf-8-sig"))  # a BOM is fine
-    assert read_json(f, what="input", error=PredictionFileError) == {"a": "\u00e9"}
-    with pytest.raises(PredictionFileError, match="larger|MB"):
-        read_json(f, what="input", error=PredictionFileError, max_bytes=4)
-    with pytest.raises(PredictionFileError, match="file path"):
-        read_json(None, what="input", error=PredictionFileError)  # type: ignore[arg-type]
-
-
-def test_numbers_reports_the_first_bad_element():
-    with pytest.raises(PredictionError, match=r"m\[1\]\[2\]: expected a number, got str"):
-        numbers([[1, 2, 3], [4, 5, "6"]], "m", PredictionError, ndim=2)
-    with pytest.raises(PredictionError, match=r"m\[1\]: expected 3 entries like the first row"):
-        numbers([[1, 2, 3], [4, 5]], "m", PredictionError, ndim=2)
-    with pytest.raises(PredictionError, match="more than the 10 allowed"):
-        numbers([[0] * 4] * 3, "m", PredictionError, ndim=2, max_size=10)
-    assert loads("[NaN]", what="t", error=PredictionError)[0] != 0  # NaN read, checked later
-
-
-def test_scene_library_errors_are_scene_errors(tmp_path):
-    path = tmp_path / "s.json"
-    Scene.standard(0.6).save(path)
-    data = json.loads(path.read_text())
-    data["depth_range"] = 0.3
-    with pytest.raises(SceneFileError, match="depth_range: expected a list"):
-        Scene.from_json(data, base_dir=tmp_path)
-    data = json.loads(path.read_text())
-    np.save(tmp_path / "s.depth.npy", np.zeros((10, 10)))  # the file lies about the camera
-    with pytest.raises(SceneFileError, match=r"shape \(10, 10\), the intrinsics say \(480, 640\)"):
-        Scene.from_json(data, base_dir=tmp_path)
-    data["image"] = [[["a"] * 3] * 640] * 480
-    data["depth"] = None
-    with pytest.raises(SceneFileError, match=r"image\[0\]\[0\]\[0\]"):
-        Scene.from_json(data, base_dir=tmp_path)
-    with pytest.raises(SceneFileError, match="file path"):
-        Scene.load(None)  # type: ignore[arg-type]

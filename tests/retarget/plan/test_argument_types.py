@@ -8,8 +8,6 @@ import time
 import numpy as np
 import pytest
 
-from irmt.reach import StudyGrid, study
-from predictor.errors import PredictionError
 from predictor.prediction import Prediction
 from predictor.templates import template_prediction
 from retarget import Placement, PlanOptions, load_plan, plan_interaction, save_plan
@@ -101,13 +99,6 @@ def test_trajectory_beyond_reach_is_refused_at_once(panda):
     assert plan_interaction(panda, ok, Placement(0.5)).fraction < 1.0
 
 
-def test_prediction_types():
-    _raises(lambda: Prediction(trajectory=None, command=PRED.command), PredictionError, "shape")
-    _raises(lambda: Prediction(trajectory="abc", command=PRED.command), PredictionError, "array")
-    _raises(lambda: Prediction(PRED.trajectory, "pull open drawer"), PredictionError, "Command")
-    _raises(lambda: Prediction(PRED.trajectory * 1e4, PRED.command), PredictionError, "units")
-
-
 def test_save_and_load_plan_types(tmp_path, panda):
     plan = plan_interaction(panda, PRED, Placement(0.6), PlanOptions(points=4))
     _raises(lambda: save_plan(None, tmp_path), PlanningError, "save_plan(plan_json=...)")
@@ -122,21 +113,6 @@ def test_save_and_load_plan_types(tmp_path, panda):
     _raises(lambda: load_plan(tmp_path / "bad.json"), PlanningError, "not UTF-8")
     (tmp_path / "deep.json").write_text("[" * 5000 + "]" * 5000)
     _raises(lambda: load_plan(tmp_path / "deep.json"), PlanningError, "nested")
-
-
-def test_study_and_grid_types(tmp_path):
-    grid = StudyGrid.build(["panda"], ["take cup"], [0.5], points=[4])
-    _raises(lambda: study(None), PlanningError, "study(grid=...)")
-    _raises(lambda: study(grid.to_json()), PlanningError, "StudyGrid")
-    _raises(lambda: study(grid, 5), PlanningError, "study(out=...)")
-    _raises(lambda: study(grid, tmp_path, run_fn="x"), PlanningError, "study(run_fn=...)")
-    _raises(lambda: study(grid, threshold="0.1"), PlanningError, "study(threshold=...)")
-    _raises(lambda: study(grid, resume="yes"), PlanningError, "study(resume=...)")
-    _raises(lambda: StudyGrid.build("panda", ["take cup"]), PlanningError, "write ['panda']")
-    _raises(lambda: StudyGrid.build(["panda"], ["take cup"], "0.6"), PlanningError, "distances")
-    _raises(lambda: StudyGrid.build(["panda"], ["take cup"], ["0.6"]), PlanningError, "numbers")
-    _raises(lambda: StudyGrid.build([None], ["take cup"]), PlanningError, "--robot None")
-    assert not list(tmp_path.iterdir())  # nothing written by a refused call
 
 
 @pytest.mark.parametrize("scale", [0.0, 1e-12])

@@ -12,8 +12,8 @@ import pytest
 
 from predictor.templates import template_prediction
 from retarget import Placement, PlanOptions, plan_interaction
-from retarget.plan import pipeline as plan_module
 from retarget.errors import PlanningError
+from retarget.plan import pipeline as plan_module
 from retarget.plan.pipeline import APPROACH_ALIGNMENT, grasp_depth, insert_tool
 from robots import load_robot
 
