@@ -22,6 +22,7 @@ def robot(request):
     return load_robot(request.param)
 
 
+@pytest.mark.slow
 def test_shapes_and_limits(robot):
     nv, nq = robot.nv, robot.nq
     assert len(robot.joint_names) == nv

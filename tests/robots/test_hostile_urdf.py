@@ -630,6 +630,7 @@ def _plan(robot, distance=0.6):
     )
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind", ["floating", "planar"])
 def test_floating_and_planar_roots_lock_at_neutral_and_plan_right(tmp_path, kind):
     def add_root(text: str) -> str:
@@ -666,6 +667,7 @@ def test_a_value_for_a_floating_joint_is_refused(tmp_path):
     assert e.value.argument == "locked" and "neutral" in str(e.value)
 
 
+@pytest.mark.slow
 def test_fixed_joints_named_like_their_child_links(tmp_path):
     def rename(text: str) -> str:
         blocks = re.findall(r'<joint name="[^"]+" type="fixed">.*?</joint>', text, re.S)
@@ -761,6 +763,7 @@ def test_huge_but_allowed_shapes_warn_that_pairs_are_unchecked(tmp_path):
     assert not any("touch at the home posture" in w for w in normal.warnings)
 
 
+@pytest.mark.slow
 def test_long_chains_do_not_recurse(tmp_path):
     """Chain discovery is iterative: a 1,500-joint tree (read by yourdfpy, no Pinocchio model)
     gives its chain without RecursionError; a 150-joint arm loads."""
@@ -830,6 +833,7 @@ JUNK = ["", "nan", "inf", "-inf", "1e308", "0", "-0", "abc", "1 2", "1 2 3 4", "
 JUNK += ["0x10", "1_0", " ", "-1", "1e-320", "package://", "..", "/", "link1", "fixed"]
 
 
+@pytest.mark.slow
 def test_mutated_urdfs_never_escape_the_error_tree(tmp_path):
     """300 seeded mutations of an arm with meshes (attribute values replaced by junk or
     dropped, elements dropped or doubled): each loads or raises a RobotError, never another

@@ -7,6 +7,7 @@ import json
 import math
 
 import numpy as np
+import pytest
 from typer.testing import CliRunner
 
 from irmt.cli import app
@@ -183,6 +184,7 @@ def test_prediction_file_is_used(tmp_path):
     assert abs(np.linalg.norm(end - grasp) - 0.1) < 1e-12
 
 
+@pytest.mark.slow
 def test_demo_prints_its_table_and_writes_everything(tmp_path):
     out = tmp_path / "demo"
     res = runner.invoke(app, ["demo", "--out", str(out)])

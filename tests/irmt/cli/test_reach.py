@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import pytest
 from typer.testing import CliRunner
 
 from irmt.cli import app
@@ -10,6 +11,7 @@ from irmt.reach import read_results
 runner = CliRunner()
 
 
+@pytest.mark.slow
 def test_reach_writes_results_summary_and_maps_and_resumes(tmp_path):
     out = tmp_path / "study"
     base = [

@@ -87,6 +87,7 @@ def test_task_failure_exits_1_and_names_the_rule(pull_plan, tmp_path):
     assert s["task_measure"] < s["task_required"]
 
 
+@pytest.mark.slow
 @pytest.mark.browser
 def test_sim_html_shows_the_drawer_at_two_openings(simulated, tmp_path):
     from tests.irmt.viz.test_browser import SIZE, Browser, _chromium, changed

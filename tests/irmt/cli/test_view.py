@@ -59,6 +59,7 @@ def test_view_names_the_robot_that_cannot_be_loaded(tmp_path, plan_file):
     assert "the plan's robot 'ghost_arm'" in text and "URDF not found" in text
 
 
+@pytest.mark.slow
 def test_live_viewer_takes_a_free_port_when_asked_one_is_taken(plan_file):
     with socket.socket() as busy:
         busy.bind(("127.0.0.1", 0))
@@ -94,6 +95,7 @@ def _png_header_only(path, width, height):
     path.write_bytes(b"\x89PNG\r\n\x1a\n" + body + chunk(b"IEND", b""))
 
 
+@pytest.mark.slow
 def test_view_image_that_cannot_be_shown_is_named(tmp_path, plan_file):
     # before: an empty or one-channel .npy and a PNG over PIL's pixel limit were internal
     # errors (exit 3: "cannot write empty image", "Cannot handle this data type")

@@ -34,6 +34,7 @@ def test_trials_are_seeded_and_within_the_stated_spreads():
         assert 0.8 <= o.friction_scale <= 1.2
 
 
+@pytest.mark.slow
 def test_reach_physics_rows_and_table(tmp_path):
     grid = StudyGrid.build(["panda"], ["pull open drawer"], [0.6], points="32,4")
     runner = Runner(physics=True, trials=2)

@@ -286,6 +286,7 @@ def test_summary_escapes_table_breaking_text():
     assert "## evil robot ## injected" in md and "\n## injected" not in md
 
 
+@pytest.mark.slow
 def test_cli_resume_with_other_settings_exits_2(tmp_path, capsys):
     out = tmp_path / "s"
     base = ["reach", "--robot", "so101", "--command", "take cup", "--distances", "0.2"]

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 
+import pytest
 from typer.testing import CliRunner
 
 from irmt.cli import app
@@ -32,6 +33,7 @@ def _plan(out, distance):
     return res
 
 
+@pytest.mark.slow
 def test_plots_of_a_failed_plan_say_so(tmp_path):
     _plan(tmp_path / "f", 0.95)
     failed = json.loads((tmp_path / "f" / "plan.json").read_text())

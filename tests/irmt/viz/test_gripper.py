@@ -152,6 +152,7 @@ def test_closure_ramps_over_the_grasp_and_release_dwells(demo_plan):
     assert np.all(ci[(tt >= g1) & (tt <= r0)] == 1)
 
 
+@pytest.mark.slow
 def test_plan_without_phases_keeps_the_hand_open(demo_plan):
     old = {k: v for k, v in demo_plan.items() if k != "phases"}
     assert gripper_closure(old, [0.0, 2.0]) is None
@@ -337,6 +338,7 @@ def test_label_names_the_last_phase_once_the_clip_has_finished(browser, demo_pla
 # ------------------------------------------------------------------ the physics replay
 
 
+@pytest.mark.slow
 def test_sim_replay_fingers_take_the_recorded_openings(demo_plan):
     pytest.importorskip("mujoco")
     from irmt.sim import replay

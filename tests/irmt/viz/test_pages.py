@@ -150,6 +150,7 @@ def test_side_by_side_arms_do_not_overlap(browser, panda_plan, tmp_path):
     assert apart_rows or apart_cols
 
 
+@pytest.mark.slow
 def test_door_swings_and_cup_rides_with_the_hand():
     door = add_plan(recording_visualizer(), read_plan(_planned("panda", "revolute open cupboard")))
     assert door.fixture.kind == "door_cupboard"

@@ -42,6 +42,7 @@ def _png(path):
         return im.size
 
 
+@pytest.mark.slow
 def test_plotted_limits_are_the_robots(tmp_path, ur5, ur5_plan):
     info = plot_joints(ur5_plan, tmp_path / "joints.png")
     w, h = _png(info["path"])
@@ -55,6 +56,7 @@ def test_plotted_limits_are_the_robots(tmp_path, ur5, ur5_plan):
         assert drawn["a_max"] == pytest.approx(ur5.a_max[j]) == -drawn["a_min"]
 
 
+@pytest.mark.slow
 def test_limits_from_the_robot_when_the_plan_has_none(tmp_path):
     kinova = load_robot("kinova", geometry="none")
     plan = synthetic_plan(kinova)
@@ -105,6 +107,7 @@ def test_plan_without_trajectory_still_plots(tmp_path, ur5_plan):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["joints.png", "waypoints.png"]
 
 
+@pytest.mark.slow
 def test_write_plan_outputs_writes_page_and_plots(tmp_path, ur5_plan, monkeypatch):
     monkeypatch.delenv("DISPLAY", raising=False)  # no display anywhere
     plan = dict(ur5_plan, prediction=_heatmap_prediction(ur5_plan))
@@ -122,6 +125,7 @@ def test_write_plan_outputs_writes_page_and_plots(tmp_path, ur5_plan, monkeypatc
         write_plan_outputs({"schema": "nope"}, tmp_path / "x")
 
 
+@pytest.mark.slow
 def test_outputs_of_a_real_plan(tmp_path):
     """The planner's own Plan (whatever it reached) goes through page and plots."""
     plan_mod = pytest.importorskip("retarget.plan.pipeline")

@@ -88,6 +88,7 @@ def _world_pair(robot, fixture, obstacles):
     return two, mesh
 
 
+@pytest.mark.slow
 def test_self_check_equals_mesh_check_on_random_and_boundary_postures(arm):
     robot, _ = arm
     checker = SelfCollisionChecker(robot)
@@ -118,6 +119,7 @@ def test_self_check_equals_mesh_check_on_random_and_boundary_postures(arm):
     )
 
 
+@pytest.mark.slow
 def test_world_check_equals_mesh_check_with_fixture_shelf_and_box(arm):
     robot, plan = arm
     two, mesh = _world_pair(robot, plan.fixture, obstacles_from_json(SHELF_AND_BOX))
@@ -156,6 +158,7 @@ def _pair_by_pair(world, q, state):
     ]
 
 
+@pytest.mark.slow
 def test_contacts_through_the_broad_phase_are_every_pair_in_contact(arm):
     """contacts() names pairs through the broad phase (its overlapping pairs, each then tested
     on its own): the same pairs as each pair's narrow phase, on colliding postures, near
@@ -212,6 +215,7 @@ def test_checks_along_motions_are_unchanged(arm):
     assert two.contacts(q_end) == mesh.contacts(q_end)
 
 
+@pytest.mark.slow
 def test_budget_and_chronically_touching_pairs():
     """Meshes over the vertex budget keep the one-stage check; UR5's base / upper arm and
     forearm / wrist 2 hulls touch at most sampled free postures, so they stay mesh to mesh."""
@@ -233,6 +237,7 @@ def test_budget_and_chronically_touching_pairs():
         ik_collision.HULL_VERTEX_BUDGET = old
 
 
+@pytest.mark.slow
 def test_screen_hulls_a_joint_or_a_body_as_one_object():
     """The screen is smaller than the model it screens: Panda's 17 collision objects (the
     hand and 8 finger boxes on its last joint) are 8 hulls, one a joint; in the drawer world

@@ -86,6 +86,7 @@ def test_slerp_reference_is_matched():
     assert np.allclose(da2, 0.02, atol=1e-3)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("arm", "command", "distance", "points"),
     [

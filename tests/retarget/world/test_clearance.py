@@ -52,6 +52,7 @@ def _grid(world, q0, q1):
     return inner, interpolate(world.model, q0, q1, inner)
 
 
+@pytest.mark.slow
 def test_each_pair_distance_changes_within_the_bounds(world):
     """Along random segments, every active screen pair's distance changes between grid
     postures a < b by no more than the smaller of the chain bound (f_b - f_a) Σ V |Δq| and
@@ -83,6 +84,7 @@ def test_each_pair_distance_changes_within_the_bounds(world):
     assert worst > 0.2  # the bounds are not vacuous: some pair moves at a fifth of its bound
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind", ["rest", "grasping", "drawer open"])
 def test_walk_gives_the_dense_answer_on_its_grid(world, kind):
     """On random segments between free postures, the walk's answer is the first grid

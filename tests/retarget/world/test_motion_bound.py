@@ -58,6 +58,7 @@ def _step(robot, rng, scale):
     return q0, q1
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["panda", "ur5", "kinova", "xarm7", "slide"])
 def test_no_point_moves_more_than_max_step_between_checks(arms, name):
     robot = arms[name]
@@ -75,6 +76,7 @@ def test_no_point_moves_more_than_max_step_between_checks(arms, name):
     assert worst > 0.3 * STEP  # a bound, not a wildly loose one
 
 
+@pytest.mark.slow
 @settings(
     max_examples=8,
     deadline=None,

@@ -43,6 +43,7 @@ def _grid(name: str, points: tuple[int, ...], start_q=None) -> tuple[int, int, l
     return ok, collided, hits
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["panda", "ur5"])
 def test_table_vii_plans_are_collision_free_at_1khz(name):
     ok, _, hits = _grid(name, (32, 4))

@@ -184,6 +184,7 @@ def test_searched_transit_keeps_the_joint_margin(panda, drawer, frac):
         TransitOptions(limit_margin_fraction=0.7)
 
 
+@pytest.mark.slow
 def test_cli_transit_search_exits_quietly(tmp_path):
     """`irmt plan --start-q home --obstacles` through the shelf searches with OMPL and exits
     0 with nothing from nanobind on stderr (freezing the collector at exit, as the CLI does
