@@ -1,7 +1,8 @@
-"""The property test of ``tests/test_property_plans.py`` at scale: N random cases (default
-10,000; Table I command × distance 0.2–1.2 m × height −0.2–0.6 m × bearing −90–90° × point
-count × built-in arm × geometry none/collision), uniform from a seeded generator, each
-successful plan checked independently (``tests/plan_check.py`` + limits at 1 kHz).
+"""The property test of ``tests/retarget/plan/test_random_plans.py`` at scale: N random
+cases (default 10,000; Table I command × distance 0.2–1.2 m × height −0.2–0.6 m × bearing
+−90–90° × point count × built-in arm × geometry none/collision), uniform from a seeded
+generator, each successful plan checked independently (``tests/plan_check.py`` + limits at
+1 kHz).
 
 Prints one row per arm: cases, successes, not reached, refused with an irmt error, successes
 failing the check, exceptions outside the irmt error tree, and the mean time per case.
@@ -22,8 +23,10 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+# The repository before tests/, which holds folders named like the packages (tests/retarget).
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from test_property_plans import ARMS, COMMANDS, plan_case
+from tests.retarget.plan.test_random_plans import ARMS, COMMANDS, plan_case
 
 
 def main() -> int:
