@@ -4,7 +4,7 @@ its samples, every waypoint met in order, limits at every sample, ``qd`` consist
 the tool within the plan's path tolerance of the polyline through its waypoints at 1 kHz, and
 every joint the plan's default margin from its URDF limits.
 
-Used by ``tests/test_property_plans.py`` and ``benchmarks/property_plans.py``.
+Used by ``tests/retarget/plan/test_random_plans.py`` and ``benchmarks/property_plans.py``.
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Deprojection and projection agree with OpenCV (the retarget issue's acceptance).
+"""Deprojection and projection agree with OpenCV.
 
 OpenCV's ``undistortPoints`` runs 5 fixed-point iterations by default; we compare against it with
 ``criteria=(COUNT + EPS, 1000, 1e-13)`` (an EPS threshold in pixels of reprojection error), so the
@@ -72,7 +72,7 @@ def test_deproject_matches_opencv_undistort_points_to_a_micrometre():
         ).reshape(-1, 2)
         ref = np.column_stack([ref_n * depth[:, None], depth])
         worst_m = max(worst_m, float(np.abs(ours - ref).max()))
-    # The acceptance asks 1e-6 m; measured about 1e-14 m (both converge to round-off).
+    # Required: 1e-6 m; measured about 1e-14 m (both converge to round-off).
     assert worst_m < 1e-6
     assert worst_m < 1e-10
 

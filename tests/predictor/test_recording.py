@@ -189,7 +189,7 @@ def test_a_registered_detector(monkeypatch):
     ['"x"', '{"matrix": "abc"}', '{"matrix": [[1, 0, 0, 0], [0, 1, 0]]}', "null"],
 )
 def test_a_camera_pose_that_is_not_numbers_names_the_file(tmp_path, pose):
-    """camera_pose.json holding text or ragged lists: a RecordingError naming the file (was a
+    """camera_pose.json holding text or ragged lists: a RecordingError naming the file (not a
     bare ValueError from numpy: exit code 3)."""
     folder = save_recording(_rec(np.random.default_rng(1)), tmp_path / "r")
     (folder / "camera_pose.json").write_text(pose)
@@ -199,7 +199,7 @@ def test_a_camera_pose_that_is_not_numbers_names_the_file(tmp_path, pose):
 
 def test_a_depth_scale_or_timestamps_that_are_not_numbers_name_the_file(tmp_path):
     """depth_scale "abc" in intrinsics.json, an .npz depth_scale of 2 values or of text, .npz
-    timestamps of text: a RecordingError naming the file (was ValueError / TypeError: exit 3)."""
+    timestamps of text: a RecordingError naming the file (not ValueError / TypeError: exit 3)."""
     rec = _rec(np.random.default_rng(1))
     folder = save_recording(rec, tmp_path / "r")
     data = json.loads((folder / "intrinsics.json").read_text())
@@ -234,10 +234,9 @@ def _png_header_only(path, width, height):
 
 
 def test_truncated_or_huge_recordings_are_refused_before_decoding(tmp_path):
-    """A truncated .npz or a text file named .npz (was BadZipFile: exit 3, or numpy's 'pickled
-    data' message); an .npz declaring a 10¹³-value depth array (was MemoryError: exit 3); a
-    depth PNG declaring 100000×100000 px (was DecompressionBombError: exit 3). Each now a
-    RecordingError naming the file, raised before anything big is allocated."""
+    """A truncated .npz or a text file named .npz, an .npz declaring a 10¹³-value depth array,
+    a depth PNG declaring 100000×100000 px: each a RecordingError naming the file, raised
+    before anything big is allocated (no BadZipFile, MemoryError or DecompressionBombError)."""
     import io
     import zipfile
 

@@ -229,8 +229,8 @@ def test_mean_trajectory_baseline_by_hand(tmp_path):
 
 @pytest.mark.parametrize("noise", ["nan", "-1", "1e300"])
 def test_synth_noise_out_of_range_writes_nothing(tmp_path, noise):
-    # before: nan and -1 were internal errors (exit 3) after an empty data set folder was made;
-    # 1e300 wrote trajectories 1e300 m long as a success
+    # nan and -1 must not be internal errors (exit 3) after an empty data set folder is made,
+    # nor 1e300 write trajectories 1e300 m long as a success
     from irmt.cli import run
 
     out = tmp_path / "syn"

@@ -1,6 +1,6 @@
-"""Issue 13, portable outputs: a plan.json names its URDF portably (a built-in name or a
-``package://`` URI plus the URDF's SHA-256) and loads after being copied elsewhere; the robot
-is called by the URDF's own ``<robot name>``."""
+"""Portable robot references (robots.reference): a plan.json names its URDF portably (a built-in
+name or a ``package://`` URI plus the URDF's SHA-256) and loads after being copied elsewhere;
+the robot is called by the URDF's own ``<robot name>``."""
 
 from __future__ import annotations
 

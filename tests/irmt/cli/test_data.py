@@ -159,10 +159,9 @@ def test_imported_data_trains_and_evaluates(tmp_path: Path) -> None:
     ],
 )
 def test_import_bad_option_writes_nothing(tmp_path: Path, flag: str, value: str) -> None:
-    """Before: --sample-rate 0, --expand inf, --frames 1e8 and --seed -1 were internal errors
-    (exit 3) after OUT was created; --sample-rate -3 reported every clip as missing frames,
-    --expand nan / -5 were taken as 0 and --max-clips -1 dropped the last clip, all as a
-    success. Now exit 2 naming the option, and no OUT."""
+    """Out-of-range options (--sample-rate 0 / -3, --expand inf / nan / -5, --frames 1e8,
+    --seed -1, --max-clips -1): exit 2 naming the option, and no OUT (not an internal error
+    after OUT was made, nor a success with clips missing or values taken as 0)."""
     root = make_hotspots_layout(tmp_path / "epic")
     out = tmp_path / "data"
     res = runner.invoke(app, ["data", "import", str(root), "--out", str(out), flag, value])
@@ -172,8 +171,8 @@ def test_import_bad_option_writes_nothing(tmp_path: Path, flag: str, value: str)
 
 
 def test_import_failure_leaves_no_folder(tmp_path: Path) -> None:
-    """--strict stopping at an entry: before, OUT was left holding dataset.json and the
-    samples imported so far (and a rerun said 'already exists'); now OUT is not created."""
+    """--strict stopping at an entry: OUT is not created (no dataset.json with the samples
+    imported so far, which a rerun would find 'already exists')."""
     root = make_hotspots_layout(tmp_path / "epic")
     out = tmp_path / "data"
     res = runner.invoke(app, ["data", "import", str(root), "--out", str(out), "--strict"])

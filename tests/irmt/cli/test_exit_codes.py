@@ -1,7 +1,7 @@
-"""Issue 12, CLI part: exit codes 0/1/2/3 from ``irmt.cli.run``, hostile inputs to
-``irmt plan`` that must exit 2 with the irmt message (no traceback) and leave an older output set
-byte for byte, output sets swapped in whole, targets that are not regular files refused, and
-input text that must not style the terminal."""
+"""Exit codes 0/1/2/3 from ``irmt.cli.run``; hostile inputs to ``irmt plan`` exit 2 with the
+irmt message (no traceback) and leave an older output set byte for byte; output sets are swapped
+in whole; targets that are not regular files are refused; input text does not style the
+terminal."""
 
 from __future__ import annotations
 

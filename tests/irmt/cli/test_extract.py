@@ -192,9 +192,8 @@ def test_extracted_prediction_feeds_plan(extracted, tmp_path):
 
 
 def test_a_failing_plot_or_prediction_appends_nothing(recorded, extracted, tmp_path, monkeypatch):
-    """--plot FOLDER, or a --prediction whose write fails: before, the sample was appended
-    first and the command then failed (exit 2 with the data set changed); now nothing is
-    appended, the plot written is removed again and the message names the path."""
+    """--plot FOLDER, or a --prediction whose write fails: nothing is appended (the data set
+    is unchanged), the plot written is removed again and the message names the path."""
     from predictor.prediction import Prediction
 
     root, _ = recorded
@@ -218,8 +217,8 @@ def test_a_failing_plot_or_prediction_appends_nothing(recorded, extracted, tmp_p
 
 @pytest.mark.parametrize("value", ["nan", "-1"])
 def test_a_nan_or_negative_max_depth_change_is_refused(recorded, tmp_path, value):
-    """--max-depth-change nan / -1: before, taken silently as 0 (the step off) and a
-    trajectory appended; now exit 2 naming the flag, nothing written."""
+    """--max-depth-change nan / -1 is not taken as 0 (the step off): exit 2 naming the flag,
+    nothing written."""
     root, _ = recorded
     res = _extract(root, tmp_path / "ds", "--max-depth-change", value)
     assert res.exit_code == 2 and "--max-depth-change" in res.output
@@ -229,8 +228,7 @@ def test_a_nan_or_negative_max_depth_change_is_refused(recorded, tmp_path, value
 @pytest.mark.parametrize("flag", ["--intrinsics", "--camera-pose", None])
 def test_a_file_not_in_utf8_is_named(recorded, tmp_path, flag):
     """--intrinsics / --camera-pose / the recording's camera_pose.json in another encoding:
-    before, 'UnicodeDecodeError: ... check the input file's format' naming no file; now the
-    message names the flag and the file."""
+    the message names the flag and the file (not a bare UnicodeDecodeError)."""
     root, _ = recorded
     bad = tmp_path / "latin1.json"
     bad.write_bytes(b"\xff\xfe{")

@@ -1,5 +1,5 @@
-"""Issue 13: a failed plan's outputs never look like a success's; counts, margins and plot
-labels say what they measure."""
+"""``irmt plan``'s outputs of a failed plan never look like a success's: the partial CSV replaces
+the old one, both reached counts are shown and named, and the joint-margin warning."""
 
 from __future__ import annotations
 

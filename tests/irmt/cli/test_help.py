@@ -1,5 +1,5 @@
-"""Issue 13, help texts: every command and option of ``irmt`` says what it takes, in what unit,
-as a newcomer reads it (rendered by ``--help``, not as written in the source)."""
+"""Help texts: every command and option of ``irmt`` says what it takes and in what unit, as
+rendered by ``--help`` (not as written in the source)."""
 
 from __future__ import annotations
 

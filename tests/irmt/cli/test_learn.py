@@ -261,8 +261,8 @@ def test_damaged_checkpoints_are_named(trained: tuple[Path, Path], tmp_path: Pat
 
 
 def test_predict_crop_far_larger_than_the_image(trained: tuple[Path, Path], tmp_path: Path) -> None:
-    """--crop 0,0,1e300,1e300 on a 64×64 image: before, an internal error (ValueError:
-    Maximum allowed dimension exceeded) — and 0,0,1e5,1e5 a 30 GB padded crop."""
+    """--crop 0,0,1e300,1e300 on a 64×64 image is bad input, not an internal error (ValueError:
+    Maximum allowed dimension exceeded), and 0,0,1e5,1e5 is not a 30 GB padded crop."""
     _, out = trained
     image = tmp_path / "x.png"
     Image.fromarray(np.zeros((64, 64, 3), np.uint8)).save(image)
@@ -277,7 +277,7 @@ def test_predict_crop_far_larger_than_the_image(trained: tuple[Path, Path], tmp_
 
 
 def test_predict_image_past_the_pixel_limit(trained: tuple[Path, Path], tmp_path: Path) -> None:
-    """A PNG whose header says 30000×30000: before, an internal error (DecompressionBombError)."""
+    """A PNG whose header says 30000×30000 is bad input, not a DecompressionBombError."""
     import struct
     import zlib
 
@@ -301,7 +301,8 @@ def test_predict_image_past_the_pixel_limit(trained: tuple[Path, Path], tmp_path
 
 def test_predict_detect_options_out_of_range(tmp_path: Path) -> None:
     """--threshold nan (every score compared False: 'nothing detected', exit 1), --max-objects 0,
-    --detector-classes 1: before, accepted (or reported as missing detector weights)."""
+    --detector-classes 1: refused as out of range (not run, nor reported as missing detector
+    weights)."""
     image = tmp_path / "x.png"
     Image.fromarray(np.zeros((8, 8, 3), np.uint8)).save(image)
     args = ["predict", "--image", str(image), "--command", "pull open drawer", "--detect"]
@@ -318,8 +319,8 @@ def test_predict_detect_options_out_of_range(tmp_path: Path) -> None:
 
 
 def test_evaluate_threads_below_zero(trained: tuple[Path, Path]) -> None:
-    """--threads -1: before, an internal error (torch: set_num_threads expects a positive
-    integer)."""
+    """--threads -1 is bad input, not an internal error (torch: set_num_threads expects a
+    positive integer)."""
     data, out = trained
     args = ["evaluate", "--checkpoint", str(out / "checkpoint.pt"), "--data", str(data)]
     res = runner.invoke(app, [*args, "--threads", "-1"])
@@ -329,8 +330,8 @@ def test_evaluate_threads_below_zero(trained: tuple[Path, Path]) -> None:
 def test_evaluate_json_target_refused_before_scoring(
     trained: tuple[Path, Path], tmp_path: Path
 ) -> None:
-    """--json naming a folder: before, the whole evaluation ran and printed its tables, then
-    failed on the temporary file's rename; now refused first, naming --json."""
+    """--json naming a folder is refused before the evaluation runs, naming --json (not
+    after the tables, on the temporary file's rename)."""
     data, out = trained
     folder = tmp_path / "figures"
     folder.mkdir()

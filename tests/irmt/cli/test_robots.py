@@ -19,7 +19,7 @@ def test_robots_lists_every_builtin_with_dof():
     assert set(rows) == set(builtin_arms())
     assert rows["panda"]["dof"] == 7 and rows["ur5"]["dof"] == 6
     assert rows["panda"]["tool_frame"] == "panda_hand_tcp"
-    # issue 13: one reach definition, the planner's bound (855 mm published reach + hand < it)
+    # one reach definition, the planner's bound (855 mm published reach + hand < it)
     assert 0.95 < rows["panda"]["reach_bound"] < 1.2
     table = runner.invoke(app, ["robots"])
     assert table.exit_code == 0 and "panda_hand_tcp" in table.output

@@ -134,7 +134,7 @@ def _set_path(d, path, value):
     d[path[-1]] = value
 
 
-# Each was an internal error (exit 3) or a simulation of a plan it should not have run.
+# Each is bad input: not an internal error (exit 3), nor a simulation of a plan it cannot run.
 CORRUPT_PLANS = {
     "NaN joint value": (("trajectory", "q", 5, 2), float("nan"), "trajectory.q[5][2]"),
     "joint beyond its limits": (("trajectory", "q", 5, 2), 1e6, "'panda_joint3' beyond its"),

@@ -1,5 +1,5 @@
-"""Issue 13, start-up time: what ``irmt --help`` and ``irmt plan`` import, the lazy command
-table, and the pydantic-free option converter (timings are in benchmarks/startup.py)."""
+"""Start-up: what ``irmt --help`` and ``irmt plan`` import, the lazy command table, and the
+pydantic-free option converter (timings are in benchmarks/startup.py)."""
 
 from __future__ import annotations
 

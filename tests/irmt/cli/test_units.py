@@ -1,5 +1,5 @@
-"""Issue 13, misleading output: one bearing unit everywhere, the resolved command printed,
-named reach counts, failed plans that cannot pass for successful ones."""
+"""Angles on the command line: degrees unless told otherwise, the same bearing unit in
+``irmt plan`` and ``irmt reach``, and a bad bearing is bad input."""
 
 from __future__ import annotations
 

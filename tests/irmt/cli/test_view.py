@@ -97,7 +97,7 @@ def _png_header_only(path, width, height):
 
 @pytest.mark.slow
 def test_view_image_that_cannot_be_shown_is_named(tmp_path, plan_file):
-    # before: an empty or one-channel .npy and a PNG over PIL's pixel limit were internal
+    # an empty or one-channel .npy and a PNG over PIL's pixel limit: named, not internal
     # errors (exit 3: "cannot write empty image", "Cannot handle this data type")
     import numpy as np
 
@@ -118,8 +118,8 @@ def test_view_image_that_cannot_be_shown_is_named(tmp_path, plan_file):
 
 
 def test_view_non_finite_numbers_are_refused(tmp_path, plan_file):
-    # before: --mesh-resolution nan/inf wrote a page (every triangle kept); --serve-seconds nan
-    # started the live viewer, then was an internal error at time.sleep(nan)
+    # --mesh-resolution nan/inf must not write a page (every triangle kept); --serve-seconds
+    # nan must not start the live viewer (time.sleep(nan) would then fail)
     out = tmp_path / "x.html"
     for args, needle in (
         (["--mesh-resolution", "nan"], "--mesh-resolution nan: must be a finite number >= 0"),

@@ -1,7 +1,7 @@
 """results.csv: typed columns, flush per row, resume after a kill, error rows, summary shape.
 
 The run functions here are cheap deterministic stubs (no planning); the real planner is
-exercised in test_reach_run.py.
+exercised in test_run.py.
 """
 
 from __future__ import annotations

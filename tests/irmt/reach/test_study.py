@@ -1,7 +1,7 @@
-"""Issue 12 (reach part) and issue 13 (study outputs): absurd grids capped and counted, the study
-folder's lock, the resume fingerprint, a smaller grid on resume keeping earlier sections,
-results.csv columns that say what they mean, summary.md with point counts, each cell's reasons
-and robot names as headings (URDF paths in footnotes)."""
+"""A study's guards and outputs: absurd grids capped and counted, the study folder's lock, the
+resume fingerprint, a smaller grid on resume keeping earlier sections, results.csv columns that
+say what they mean, summary.md with point counts, each cell's reasons and robot names as
+headings (URDF paths in footnotes)."""
 
 from __future__ import annotations
 

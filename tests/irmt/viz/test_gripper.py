@@ -1,5 +1,5 @@
-"""Issue 11's last acceptance line: ``irmt demo``'s page plays the phased plan from home, its
-fingers close over the grasp dwell and open over the release, and a label names the phase.
+"""The gripper on the page: ``irmt demo``'s page plays the phased plan from home, its fingers
+close over the grasp dwell and open over the release, and a label names the phase.
 
 Without a browser: the finger rig against the full URDF's forward kinematics, the closure
 over the phases, the animation data of the finger nodes. In headless Chromium: the pixels

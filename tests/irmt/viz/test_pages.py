@@ -1,6 +1,6 @@
-"""Issue 13, the viewer a newcomer opens: in headless Chromium, the floor lies under the robot,
-side-by-side arms do not overlap and are labelled with their result, and the drawer is open in
-the last frame. Plus the page's pieces without a browser (fixture drawing and its animation)."""
+"""The viewer's page in headless Chromium: the floor lies under the robot, side-by-side arms do
+not overlap and are labelled with their result, and the drawer is open in the last frame. Plus
+the page's pieces without a browser (fixture drawing and its animation)."""
 
 from __future__ import annotations
 

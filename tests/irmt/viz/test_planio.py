@@ -1,6 +1,6 @@
-"""Issue 12, JSON inputs: plans given to ``irmt view`` (bad fields by path, q columns and joint
-names that do not fit the URDF, NaN waypoints, huge times refused before any allocation), and
-the library readers (Prediction, Scene, read_json) on hostile content."""
+"""Plans given to ``irmt view`` (irmt.viz.planio) on hostile content: bad fields named by path,
+q columns and joint names that do not fit the URDF, NaN waypoints, huge times refused before any
+allocation."""
 
 from __future__ import annotations
 

@@ -232,7 +232,7 @@ def test_camera_sees_the_whole_box():
     corners = np.array(
         [[x, y, z] for x in bounds[:, 0] for y in bounds[:, 1] for z in bounds[:, 2]]
     )
-    # issue 13: the box, not its bounding sphere, fills the view (meshcat's 75° vertical
+    # the box, not its bounding sphere, fills the view (meshcat's 75° vertical
     # field; a 4:3 page or wider): every corner within the frustum, one near its edge
     forward = (target - pos) / np.linalg.norm(target - pos)
     right = np.cross(forward, [0, 0, 1.0])

@@ -314,10 +314,9 @@ def test_demonstrations_from_json_and_csv(tmp_path: Path) -> None:
     ],
 )
 def test_broken_entry_fields_name_the_entry(tmp_path, where, field, value, match) -> None:
-    """Entries whose fields have the right keys but wrong values: before, ValueError /
-    IndexError / MemoryError (74.5 GiB heatmap, 10^11 clip frames) as exit 3 after OUT was
-    made, or paths read outside ROOT ('..' in v_id / image); now an AnnotationFormatError
-    naming the file, the entry and the field, and no OUT."""
+    """Entries whose fields have the right keys but wrong values (a 74.5 GiB heatmap, 10^11
+    clip frames, '..' in v_id / image reaching outside ROOT): an AnnotationFormatError naming
+    the file, the entry and the field, and no OUT (no ValueError / IndexError / MemoryError)."""
     root = make_hotspots_layout(tmp_path / "epic")
     ann = json.loads((root / "annotations.json").read_text())
     entry = {
@@ -334,8 +333,7 @@ def test_broken_entry_fields_name_the_entry(tmp_path, where, field, value, match
 
 
 def test_an_unreadable_clip_frame_is_reported_not_stored(tmp_path) -> None:
-    """A zero-byte clip frame: before, copied into the data set as a success (the import
-    counted the clip, verify_dataset then failed on it); now the clip is reported under
+    """A zero-byte clip frame is not copied into the data set: the clip is reported under
     'unreadable' naming the frame, and the data set verifies."""
     root = make_hotspots_layout(tmp_path / "epic")
     (root / "frames_rgb_flow/rgb/train/P01/P01_01/frame_0000000010.jpg").write_bytes(b"")

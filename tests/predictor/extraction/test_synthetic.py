@@ -1,4 +1,5 @@
-"""Acceptance (issue 7): synthetic recordings with a known hand trajectory, through the camera.
+"""Extraction on synthetic recordings with a known hand trajectory, through the camera: within
+1 cm RMS_p with the filters.
 
 Each recording: 90 frames at 640×480 (RealSense-like 615 px, camera 0.1 m behind and 0.7 m
 above the base looking at the handle), a 25 cm "pull open" with 10 still frames at each end,
@@ -40,7 +41,7 @@ def test_extracted_within_a_centimetre_and_clearly_worse_without_filters(demos):
         assert set(demo.dropout_frames.tolist()) <= set(ex.diagnostics.removed["blind_area"])
         assert np.linalg.norm(ex.start - demo.truth_start) < 0.005
     filtered, unfiltered = np.array(filtered), np.array(unfiltered)
-    assert filtered.max() < 0.01  # the acceptance: within 1 cm RMS_p
+    assert filtered.max() < 0.01  # the requirement: within 1 cm RMS_p
     assert filtered.max() < 0.004  # measured: 0.13, 0.20, 0.34 cm
     assert unfiltered.min() > 0.007  # measured: 1.28, 0.83, 1.89 cm
     assert unfiltered.mean() > 4 * filtered.mean()

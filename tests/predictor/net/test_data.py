@@ -1,5 +1,5 @@
 """The torch Dataset over an irmt.dataset/1 folder; ``make_tiny_dataset`` serves the other
-``test_net_*`` files."""
+tests of the network and of ``irmt train`` / ``evaluate`` / ``predict``."""
 
 from __future__ import annotations
 

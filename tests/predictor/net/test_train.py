@@ -159,8 +159,9 @@ def test_config_files_toml_and_json(tmp_path: Path) -> None:
     ],
 )
 def test_config_values_of_the_wrong_type_or_range(tmp_path: Path, text: str, needle: str) -> None:
-    """Before: TypeError/AttributeError of a comparison (internal errors), or the value went
-    through (seed 'abc' failed in the loop, cache 'no' was true, a negative loss weight)."""
+    """Each is a ConfigError naming the setting: no TypeError / AttributeError of a comparison,
+    and no value let through (seed 'abc' failing in the loop, cache 'no' read as true, a
+    negative loss weight)."""
     path = tmp_path / "c.toml"
     path.write_text(text)
     with pytest.raises(ConfigError) as err:

@@ -1,6 +1,6 @@
-"""Issue 11 speed work: the self-collision checker's reused GeometryData and naive broad phase,
-the IK's lazily named collision pairs, and ``solve_path(carry_on=False)`` (the retreat's runs)
-give the same answers as before."""
+"""The self-collision checker's reused GeometryData and naive broad phase, the IK's lazily named
+collision pairs, and ``solve_path(carry_on=False)`` (the retreat's runs) give the answers of
+the plain computations."""
 
 from __future__ import annotations
 

@@ -146,7 +146,7 @@ def test_quarter_arc_is_completed_without_a_jump(panda):
         panda, "revolute open", overrides={"revolute open": {"orientation": "fixed"}}, radius=0.4
     )
     # This arc needs the wrist within 3 % of its limit: no limit margin here (the default
-    # 3 % margin of issue 11 makes it infeasible for every start).
+    # 3 % margin makes it infeasible for every start).
     fine = IkOptions(max_step_position=0.02, max_step_rotation=0.1, limit_margin_fraction=0.0)
     local = solve_path(panda, path, dataclasses.replace(fine, max_starts=1, backward_starts=0))
     assert not local.success and local.first_failure == 28

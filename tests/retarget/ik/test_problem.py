@@ -61,7 +61,7 @@ def test_task_jacobian_matches_finite_differences(name, free, panda, kinova):
 
 
 def test_qp_matrices(panda):
-    # No limit margin here (tests/test_path_quality.py checks the margin bounds).
+    # No limit margin here (tests/retarget/path/test_tolerance.py checks the margin bounds).
     o = IkOptions(damping=1e-4, lm_damping=0.1, posture_weight=0.0, limit_margin_fraction=0.0)
     rng = np.random.default_rng(0)
     q = panda.random_configuration(rng)

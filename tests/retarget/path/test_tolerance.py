@@ -1,4 +1,4 @@
-"""The tool on its path (issue 11 item 5) and the joint-limit margins (item 6).
+"""The tool on its path (retarget.path.tolerance) and the joint-limit margins.
 
 The deviation is recomputed here independently (Pinocchio FK on the trajectory sampled at
 1 kHz, each sample against the straight segment of the waypoints it lies between), never read

@@ -1,5 +1,6 @@
-"""Issue 12, library API: wrong types raise the package's own error naming the argument (never a
-foreign TypeError / AttributeError), and a trajectory no arm could follow is refused at once."""
+"""The planner's API given wrong types: the package's own error naming the argument (never a
+foreign TypeError / AttributeError); a trajectory no arm could follow is refused at once, and a
+still motion is noted."""
 
 from __future__ import annotations
 
@@ -117,8 +118,8 @@ def test_save_and_load_plan_types(tmp_path, panda):
 
 @pytest.mark.parametrize("scale", [0.0, 1e-12])
 def test_a_still_motion_is_noted(panda, scale):
-    """A prediction whose motion collapsed to (almost) nothing planned as a plain success that
-    does nothing; the plan now says so (plan.json notes), and a real motion has no such note."""
+    """A prediction whose motion collapsed to (almost) nothing plans as a success that does
+    nothing, and the plan says so (plan.json notes); a real motion has no such note."""
     still = Prediction(trajectory=PRED.trajectory * scale, command=PRED.command)
     plan = plan_interaction(panda, still, Placement(0.6))
     notes = [n for n in plan.notes if "moves nothing" in n]

@@ -1,7 +1,7 @@
-"""Causes of Panda's short cells in the Table VII in physics, fixed at the planning side
-(issue 10 acceptance, round 2): the approach along the tool's settled approach axis when a
-preset leaves a rotation free, the collision world that flags a sideways sweep into the
-grasped body, and the per-arm grasp depth. Plans are the motion templates (Placement)."""
+"""The grasp at the planning side: the approach along the tool's settled approach axis when a
+preset leaves a rotation free, the collision world that flags a sideways sweep into the grasped
+body, the per-arm grasp depth and the fidelity reference. Plans are the motion templates
+(Placement)."""
 
 from __future__ import annotations
 
@@ -51,9 +51,9 @@ def test_take_cup_approach_runs_along_the_settled_tool_axis(panda, distance):
 
 
 def test_sideways_sweep_into_the_cup_is_a_collision(panda, monkeypatch):
-    """The old approach (along the nominal x while the hand is turned 60°) sweeps the open
-    fingers through the cup: the planner's world now flags it (it allowed contact with the
-    grasped body over 9 of the approach's 10 cm)."""
+    """An approach along the nominal x while the hand is turned 60° sweeps the open fingers
+    through the cup: the planner's world flags it (a world that allowed contact with the
+    grasped body would pass 9 of the approach's 10 cm)."""
     monkeypatch.setattr(plan_module, "_approach_along_tool", lambda r, p, jp, o, g, d=0: (p, jp))
     plan = plan_interaction(
         panda, template_prediction("take cup"), Placement(0.6), PlanOptions(points=8)

@@ -63,7 +63,7 @@ def test_table_vii_on_every_arm(name):
                     assert r_err < math.radians(1), (name, text, distance, n, r_err)
                     assert limit_violation(plan) <= 1e-6, (name, text, distance, n)
                 else:
-                    # A collision along the motion (issue 11) fails a fully reached path.
+                    # A collision along the motion fails a fully reached path.
                     collided = plan.failure is not None and plan.failure["reason"] == "collision"
                     assert plan.fraction < 1 or plan.trajectory is None or collided
                     assert plan.failure is not None

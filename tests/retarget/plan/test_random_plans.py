@@ -1,4 +1,4 @@
-"""Property test (issue 12): random Table I command × distance 0.2–1.2 m × height −0.2–0.6 m ×
+"""Property test: random Table I command × distance 0.2–1.2 m × height −0.2–0.6 m ×
 bearing −90–90° × point count × built-in arm. Every successful plan passes the independent check
 of ``tests/plan_check.py`` (fresh Pinocchio FK from the URDF named in plan.json, every waypoint
 met in order, position / velocity / acceleration limits at every sample and at 1 kHz, qd

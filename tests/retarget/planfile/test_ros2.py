@@ -1,4 +1,5 @@
-"""Issue 13: ``irmt export --format ros2 | rosbag`` round-trips a plan's trajectory exactly."""
+"""ROS 2 export (retarget.planfile.ros2, ``irmt export --format ros2 | rosbag``) round-trips a
+plan's trajectory exactly."""
 
 from __future__ import annotations
 

@@ -1,6 +1,5 @@
-"""--jerk-limit (issue 11 item 7): a jerk-bounded trajectory through the same waypoints and
-tolerance, within every limit at 1 kHz; without it, plan.json says the accelerations are
-piecewise constant."""
+"""``--jerk-limit``: a jerk-bounded trajectory through the same waypoints and tolerance, within
+every limit at 1 kHz; without it, plan.json says the accelerations are piecewise constant."""
 
 from __future__ import annotations
 

@@ -1,5 +1,5 @@
-"""Issue 12's timing items: low rates keep every waypoint, high rates are capped, and the
-output samples lie within the position limits exactly."""
+"""Output rates: low rates keep every waypoint, high rates are capped, and the output samples lie
+within the position limits exactly."""
 
 from __future__ import annotations
 

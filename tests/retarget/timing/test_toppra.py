@@ -74,7 +74,7 @@ def test_limits_hold_at_1khz(panda, motion):
     # Time-optimal enough: some limit is (nearly) reached, and little stretching was needed.
     assert max(rep.velocity, rep.acceleration) > 0.95
     assert 1.0 <= tr.stretch < 1.05  # TOPP-RA's own profile, barely slowed
-    # 100 Hz by default, plus the end and every waypoint's time (issue 12).
+    # 100 Hz by default, plus the end and every waypoint's time.
     grid = np.arange(0.0, tr.duration, 0.01)
     assert set(np.round(grid, 9)) <= set(np.round(tr.t, 9))
     extra = len(tr.t) - len(grid) - 1

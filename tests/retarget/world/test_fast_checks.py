@@ -1,4 +1,4 @@
-"""The fast paths of the collision checks agree with the plain ones (issue 11 speed work)."""
+"""The fast paths of the collision checks agree with the plain ones."""
 
 from __future__ import annotations
 

@@ -71,10 +71,10 @@ def test_shared_fk_path_agrees_with_the_generic_path(panda, drawer, which):
 
 
 def test_obstacle_through_the_base_is_a_collision_result(panda, drawer):
-    """A crate around Panda's base link (which no joint moves) used to go unreported: the
-    base's geometry was never paired with the world. Now every motion reports it at row 0,
-    the plan fails with reason "collision" naming both bodies, and the transit from home
-    returns at once instead of searching until its budget runs out."""
+    """A crate around Panda's base link (which no joint moves): the base's geometry is paired
+    with the world, so every motion reports it at row 0, the plan fails with reason
+    "collision" naming both bodies, and the transit from home returns at once instead of
+    searching until its budget runs out."""
     crate = obstacles_from_json(
         [{"name": "crate", "kind": "box", "size": [0.3, 0.3, 0.1], "position": [0, 0, 0.05]}]
     )

@@ -119,7 +119,7 @@ _BOX = {"name": "shelf", "kind": "box", "size": [0.4, 0.6, 0.02], "position": [0
         # a misspelt key was ignored: the shelf stood at the origin, around the robot's base
         ({**_BOX, "postion": [0.7, 0, 0.3]}, ["shelf", "unknown key", "postion"]),
         ({**_BOX, "radius": 0.1}, ["shelf", "radius"]),
-        # a mesh path that is not a string was an internal error (TypeError from pathlib)
+        # a mesh path that is not a string: named, not a TypeError from pathlib
         ({"name": "rack", "kind": "mesh", "mesh": 5}, ["rack", "mesh must be a file path"]),
         ({"name": "rack", "kind": "mesh", "mesh": ["a.stl"]}, ["rack", "got list"]),
         # a matrix whose last row is not [0, 0, 0, 1] was silently taken for a rigid pose

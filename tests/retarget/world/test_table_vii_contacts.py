@@ -1,5 +1,5 @@
-"""Acceptance (issue 11): successful plans over the Table VII grid touch nothing, re-checked by
-sampling their trajectories at 1 kHz against the same world, and pass the independent check of
+"""Successful plans over the Table VII grid touch nothing, re-checked by sampling their
+trajectories at 1 kHz against the same world, and pass the independent check of
 ``tests/plan_check.py`` on their plan.json (fresh FK from the URDF: waypoints in order, limits,
 the tool within its tolerance of the waypoints' polyline at 1 kHz, the default joint margin)."""
 

@@ -90,7 +90,7 @@ def test_start_postures_of_the_wrong_kind_are_refused_naming_the_file(panda, tmp
 
 def test_configuration_with_a_zero_cos_sin_pair_is_refused(tmp_path):
     """7 values for a 6-joint arm with a continuous joint read as a configuration; a (0, 0)
-    pair has no angle (it was an internal error: the IK's SVD did not converge)."""
+    pair has no angle (refused before the IK, whose SVD would not converge)."""
     from urdf_factory import write_urdf
 
     arm = load_robot(write_urdf(tmp_path / "arm.urdf"), geometry="none")
