@@ -27,7 +27,7 @@ from irmt.viz import write_plan_outputs
 from irmt.viz.static import write_html
 from robots import load_robot
 
-pytestmark = pytest.mark.browser
+pytestmark = [pytest.mark.browser, pytest.mark.slow]
 
 SIZE = (800, 600)
 DIFF = 40  # summed |RGB| difference [0, 765] that counts as a changed pixel

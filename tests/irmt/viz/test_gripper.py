@@ -269,6 +269,7 @@ def _label(browser) -> str:
     return got["result"]["value"]
 
 
+@pytest.mark.slow
 @pytest.mark.browser
 def test_page_fingers_close_and_the_label_follows_the_phase(browser, demo_plan, tmp_path):
     from tests.irmt.viz.test_browser import changed
@@ -314,6 +315,7 @@ def test_page_fingers_close_and_the_label_follows_the_phase(browser, demo_plan, 
     assert shown["result"]["value"] != "none"
 
 
+@pytest.mark.slow
 @pytest.mark.browser
 def test_label_names_the_last_phase_once_the_clip_has_finished(browser, demo_plan, tmp_path):
     """A finished clip shows its last pose, while three.js resets its actions' times to 0:

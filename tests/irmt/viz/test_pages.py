@@ -96,6 +96,7 @@ def browser():
     b.close()
 
 
+@pytest.mark.slow
 @pytest.mark.browser
 def test_plan_page_floor_under_robot_and_drawer_open_at_the_end(browser, panda_plan, tmp_path):
     page = write_html(tmp_path / "plan.html", panda_plan)
@@ -127,6 +128,7 @@ def test_plan_page_floor_under_robot_and_drawer_open_at_the_end(browser, panda_p
     assert abs(c1 - base_col) < abs(c0 - base_col) - 10  # [px] nearer the robot
 
 
+@pytest.mark.slow
 @pytest.mark.browser
 def test_side_by_side_arms_do_not_overlap(browser, panda_plan, tmp_path):
     plans = [panda_plan, _planned("ur5")]

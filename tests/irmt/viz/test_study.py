@@ -210,6 +210,7 @@ def browser():
     b.close()
 
 
+@pytest.mark.slow
 @pytest.mark.browser
 def test_page_renders_green_and_red_placements(browser, page, tmp_path):
     from tests.irmt.viz.test_browser import changed
