@@ -28,7 +28,7 @@ def _torch_imports() -> None:
     from predictor.net.train import RunConfig, TrainConfig, _Dist, _step
 
 
-pytestmark = pytest.mark.torch
+pytestmark = [pytest.mark.torch, pytest.mark.slow]
 
 
 def _batch(cfg: NetConfig, b: int, seed: int = 0) -> dict[str, torch.Tensor]:
