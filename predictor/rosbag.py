@@ -78,7 +78,8 @@ def load_rosbag(
     color_topic: str | None = None,
     info_topic: str | None = None,
 ) -> Recording:
-    """Read a rosbag2 bag as a :class:`~predictor.recording.Recording` (see the module docs)."""
+    """Read a rosbag2 bag as a :class:`~predictor.recording_frames.Recording` (see the module
+    docs)."""
     # deferred: rosbags costs 80 ms of start-up, and only bags need it
     from rosbags.highlevel import AnyReader
     from rosbags.typesys import Stores, get_typestore

@@ -1,5 +1,5 @@
 """One run of a study: plan a :class:`RunSpec` and turn the
-:class:`~retarget.plan.pipeline.Plan` into a result row (:mod:`irmt.reach.results` lists the
+:class:`~retarget.plan.Plan` into a result row (:mod:`irmt.reach.results` lists the
 columns).
 
 :class:`Runner` is the study's run function. It is a small picklable object (its options);
@@ -56,7 +56,7 @@ def reference_points(plan: Any) -> np.ndarray:
     points = np.asarray(plan.start, dtype=float) + local @ rot.T
     labels = tuple(getattr(plan.path, "labels", ()))
     if "grasp" in labels:
-        # The tool point may sit a grasp depth past the start (retarget.plan.pipeline.grasp_depth);
+        # The tool point may sit a grasp depth past the start (retarget.path.tool.grasp_depth);
         # that offset turns with the tool (a door's hinge turn) from where it is at the grasp.
         depth = plan.path.positions()[labels.index("grasp")] - points[0]
         if np.linalg.norm(depth) > 0.0:
@@ -159,12 +159,12 @@ class Runner:
         threshold: fidelity threshold for every motion (default: per motion,
             :func:`~irmt.reach.fidelity.fidelity_threshold`).
         scene: "placement" (default): the object stands at the run's distance, height and
-            bearing (:class:`retarget.plan.pipeline.Placement`, the same placement as ``irmt plan
+            bearing (:class:`retarget.place.start.Placement`, the same placement as ``irmt plan
             --distance``: the object's front at the distance, so a push or a revolute close
             starts nearer by the motion's depth); "camera": the object's front face stands in
             :meth:`retarget.place.scene.Scene.standard` and the start point is the prediction's
             region centre deprojected through its camera.
-        speed, rate_hz: :class:`retarget.plan.pipeline.PlanOptions` fields.
+        speed, rate_hz: :class:`retarget.plan.PlanOptions` fields.
         geometry: how robots are loaded (:func:`robots.load_robot`): "collision" (default, the
             IK checks self-collision) or "none".
         physics: also execute every planned run in MuJoCo (:mod:`irmt.sim`, the ``sim``
@@ -300,7 +300,7 @@ class Runner:
     # -------------------------------------------------------------------------------- run
 
     def plan(self, spec: RunSpec) -> Any:
-        """The :class:`~retarget.plan.pipeline.Plan` of ``spec``."""
+        """The :class:`~retarget.plan.Plan` of ``spec``."""
         return plan_interaction(
             self.robot(spec.robot),
             self.prediction(spec),

@@ -243,7 +243,7 @@ def extract_trajectory(
 
     Args:
         recording: the depth (and colour) frames, :func:`predictor.recording.load_recording`.
-        hand_boxes: :class:`~predictor.recording.HandBoxes`, or ``(T, 4)`` boxes per frame
+        hand_boxes: :class:`~predictor.hand_boxes.HandBoxes`, or ``(T, 4)`` boxes per frame
             (NaN rows: no box), ``(x1, y1, x2, y2)`` [px, edge coordinates].
         intrinsics: the depth camera's; ``None`` = the recording's.
         camera_pose: the camera frame in the robot base frame (``pinocchio.SE3`` or 4×4);

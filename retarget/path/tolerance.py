@@ -130,7 +130,7 @@ class PathDeviation:
 
 
 def path_deviation(robot, path, trajectory, rate_hz: float = 1000.0) -> PathDeviation:
-    """The worst deviation of ``trajectory`` (a :class:`retarget.timing.toppra.Trajectory` with its
+    """The worst deviation of ``trajectory`` (a :class:`retarget.timing.Trajectory` with its
     ``waypoint_times``) from the reference of ``path`` (the
     :class:`retarget.path.waypoints.CartesianPath` it was planned on) between the waypoints it
     passes, measured by FK at ``rate_hz`` [Hz] (see the module doc)."""

@@ -50,7 +50,7 @@ _CHECKS = np.arange(1, 8) / 8.0  # where each spline interval is checked
 
 def curve_deviation(robot, path, joint_path, geo) -> tuple[np.ndarray, np.ndarray]:
     """Per dense interval of ``joint_path`` (its reached rows), the worst position [m] and
-    angle [rad] deviation of the spline ``geo`` (:func:`retarget.timing.toppra.geometric_path`
+    angle [rad] deviation of the spline ``geo`` (:func:`retarget.timing.geometric_path`
     of the same rows) from its segment, at 7 interior points of each interval."""
     Q = joint_path.reached_dense()
     n = len(Q) - 1

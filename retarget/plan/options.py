@@ -45,7 +45,7 @@ def check_plan_options(o: Any) -> None:
         )
     if o.timing is not None and not isinstance(o.timing, TimingOptions):
         raise ApiArgumentError(
-            f"PlanOptions(timing=...): expected a retarget.timing.toppra.TimingOptions or None, got"
+            f"PlanOptions(timing=...): expected a retarget.timing.TimingOptions or None, got"
             f" {type(o.timing).__name__}"
         )
 

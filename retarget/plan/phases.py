@@ -8,7 +8,7 @@ opens. The transit's straight joint-space segments are timed one by one, rest to
 that the timed motion stays on the segments its collision check covered; each is timed in
 closed form (:mod:`retarget.timing.straight`: the time-optimal bang–coast–bang profile TOPP-RA
 converges to on a straight line), except with a jerk limit. The pieces are
-joined end to start into one :class:`~retarget.timing.toppra.Trajectory` (the boundary sample
+joined end to start into one :class:`~retarget.timing.Trajectory` (the boundary sample
 shared), which resamples exactly (each piece's own TOPP-RA profile).
 
 Gripper command per phase: "open" (transit, approach, release, retreat) or "close" (grasp,
@@ -423,7 +423,7 @@ def build_phases(
     unreachable or in collision). Returns it and the notes. The transit's straight segments
     are each timed rest to rest (in closed form, :mod:`retarget.timing.straight`), the approach and
     the interaction as one piece each (``timed``: as :func:`time_pieces` timed them already,
-    e.g. :func:`retarget.path.tolerance.keep_on_path`); the joined trajectory carries the
+    e.g. :func:`retarget.plan.on_path.keep_on_path`); the joined trajectory carries the
     Cartesian waypoints' times (``waypoint_times``)."""
     Q = np.asarray(joint_path.q_dense, float)
     wi = np.asarray(joint_path.waypoint_index)
