@@ -27,7 +27,8 @@ radius at which the radial polynomial stops increasing, then damped Newton itera
 Jacobian) add the tangential terms until the residual, measured in pixels, is below
 ``UNDISTORT_TOLERANCE_PX`` (1e-12 px). OpenCV's ``undistortPoints`` runs 5 fixed-point
 iterations by default and does not check convergence; with ``criteria=(COUNT + EPS, 1000,
-1e-13)`` it agrees with this module to better than 1e-9 px (tests/test_camera_opencv.py). A pixel
+1e-13)`` it agrees with this module to better than 1e-9 px
+(tests/predictor/test_camera_opencv.py). A pixel
 that no ray maps to (beyond the fold of a strong barrel distortion, or more than 90° off the axis
 for Kannala–Brandt) raises :class:`~predictor.errors.UndistortionError`.
 """

@@ -5,7 +5,7 @@ options; their bodies are in :mod:`irmt.cli.actions`, imported when a command ru
 (:func:`irmt.cli._lazy.runs`). Topics load lazily too: :data:`COMMANDS` names every
 top-level command, its topic module and its one-line help, so ``irmt --help`` imports no topic,
 ``irmt plan --help`` only ``irmt.cli.plan``, and ``irmt plan`` that and
-``irmt.cli.actions.plan`` (``tests/test_cli_startup.py`` keeps the
+``irmt.cli.actions.plan`` (``tests/irmt/cli/test_startup.py`` keeps the
 table equal to the commands the topics register).
 
 Exit codes, the same for every command (:data:`EXIT_CODES`), set here once for all of them:
@@ -305,7 +305,7 @@ app = typer.Typer(
     add_completion=False,
     pretty_exceptions_enable=False,
     # Plain click help: units such as [m] and [deg] print as written (rich markup would eat
-    # them) and paragraphs are re-wrapped; tests/test_newcomer_help.py checks every option.
+    # them) and paragraphs are re-wrapped; tests/irmt/cli/test_help.py checks every option.
     rich_markup_mode=None,
     cls=IrmtGroup,
 )

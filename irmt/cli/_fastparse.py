@@ -11,7 +11,7 @@ messages stay Typer's. Options of other kinds keep Typer's converter.
 The hook uses Typer's private ``_TyperParameter._runtime_param`` slot and
 ``typer._coercion.RuntimeParam``: if a Typer release renames them, the hook installs nothing
 and every option goes through Typer as before (slower, not wrong).
-``tests/test_cli_startup.py`` checks that both converters agree on every option of every
+``tests/irmt/cli/test_startup.py`` checks that both converters agree on every option of every
 command.
 """
 

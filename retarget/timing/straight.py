@@ -12,8 +12,8 @@ is reached at s = 1/2). This is exactly the profile TOPP-RA converges to on this
 grid is refined (TOPP-RA's maximal-velocity curve is the constant V, its controllable set is
 bounded by the ±A parabolas), so the transit's straight segments are timed here rather than
 by a TOPP-RA solve each (3–5 ms apiece, toppra's Python loop): the same curve, without the
-discretisation, and every limit met with equality at worst. ``tests/test_straight_timing.py``
-compares the two.
+discretisation, and every limit met with equality at worst.
+``tests/retarget/timing/test_straight.py`` compares the two.
 
 Not covered: jerk limits (:func:`time_straight` returns None; the caller times the segment
 with TOPP-RA and :mod:`retarget.timing.jerk`).
