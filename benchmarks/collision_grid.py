@@ -1,4 +1,4 @@
-"""Collision-free plans over the Table VII grid, re-checked at 1 kHz (issue 11 acceptance).
+"""Collision-free plans over the Table VII grid, re-checked at 1 kHz.
 
 For every built-in arm (or those named), every Table VII command, distances 0.6 and 0.8 m and
 32/16/8/4 points: plan (collision checks on, no arm point moving more than 5 mm between

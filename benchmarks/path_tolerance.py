@@ -171,7 +171,7 @@ def main() -> None:
     ap.add_argument(
         "--collisions",
         action="store_true",
-        help="also check against the fixture's collision world (issue 11 item 1; off: the"
+        help="also check against the fixture's collision world (off: the"
         " arm alone, as in round 1, so that the figures isolate path tolerance and margins)",
     )
     args = ap.parse_args()

@@ -1,6 +1,6 @@
 """Runs per second of a reachability study: one process, the local pool, Ray local.
 
-The acceptance study of issue 5: the seven Table VII motions × distances 0.3–1.0 m by 0.05 ×
+The study: seven Table VII motions × distances 0.3–1.0 m by 0.05 ×
 32 / 16 / 8 / 4 points × Panda and UR5 = 840 runs, objects placed as `irmt plan --distance` places them. Each backend
 runs the whole study from cold (its workers load the robots and render the scenes they need);
 Ray's start-up (``ray.init``) is timed apart, and Ray runs the study twice: with cold workers

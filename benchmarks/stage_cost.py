@@ -1,4 +1,4 @@
-"""Cost of the timing and path-measure stages of one plan (issue 11: the whole plan <= 30 ms).
+"""Cost of the timing and path-measure stages of one plan (target: the whole plan <= 30 ms).
 
 Case: Panda, "pull open drawer" at 0.6 m, phased from home, the shelf + box scene of
 ``benchmarks/transit_speed.py``. The plan is made once (after two warm-up plans) and the

@@ -3,7 +3,7 @@
 Each case is a whole process (``python -m irmt.cli ...`` through the venv's interpreter,
 the same work the ``irmt`` console script does), timed with a wall clock from ``fork`` to
 exit, ``--repeat`` times, interleaved across cases. The table prints the median and the best;
-the issue-13 targets are ``irmt --help`` <= 0.2 s and ``irmt plan`` on a built-in arm <= 0.6 s
+the targets are ``irmt --help`` <= 0.2 s and ``irmt plan`` on a built-in arm <= 0.6 s
 (median of 10). ``--imports`` adds ``python -X importtime`` for the plan case: the ten
 slowest packages (the self times of each top-level package's modules, summed), so a regression
 names its cause, and which of the packages plan should not need (scipy, matplotlib, ...) it
@@ -82,7 +82,7 @@ def _run(args: list[str], tree: Path = ROOT) -> tuple[float, float]:
     return dt, _cpu() - c0
 
 
-#: Packages ``irmt plan`` on a built-in arm should not import (issue 13): listed if it does.
+#: Packages ``irmt plan`` on a built-in arm should not import: listed if it does.
 WATCHED = ("scipy", "matplotlib", "yourdfpy", "trimesh", "torch", "mujoco", "pydantic")
 
 

@@ -1,6 +1,6 @@
 """Train a small IRMT-Net on a seeded synthetic data set on the CPU and score it (Tables II/III/V).
 
-The acceptance run of issue 6: a small configuration (ResNet-18 cut after stage 3, 96 px, T = 4)
+A small configuration (ResNet-18 cut after stage 3, 96 px, T = 4)
 trained for at most ``--minutes`` (15) on this 2-core CPU, scored on the held-out split against
 the center-bias baseline (Table II, KLD / SIM / AUC-J) and the per-motion mean trajectory
 (Table III / V, RMS_p). Both scoring protocols are printed: ``mit`` (the saliency benchmark's

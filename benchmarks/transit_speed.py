@@ -1,4 +1,4 @@
-"""Transit and whole-plan speed on Panda (issue 11 acceptance).
+"""Transit and whole-plan speed on Panda.
 
 Scene: Panda, "pull open drawer" 60 cm ahead (its fixture and support), and the scene of the
 issue: a shelf above the drawer and a box beside the arm. Rows:
