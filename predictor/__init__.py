@@ -10,7 +10,7 @@ lives in :mod:`predictor.net` and is imported explicitly.
 
 from __future__ import annotations
 
-from predictor.camera import Intrinsics, depth_to_metres, robust_depth
+from predictor.camera.intrinsics import Intrinsics, depth_to_metres, robust_depth
 from predictor.command import Command
 from predictor.errors import (
     AmbiguousCommandError,

@@ -62,7 +62,7 @@ class MetricInputError(PredictionError):
     """A metric received maps or trajectories of the wrong shape, or values it cannot score."""
 
 
-# --- camera, region, extraction (predictor.camera, .region, .extraction, .recording) --------
+# --- camera, region, extraction (predictor.camera, .region, .extraction, .recordings) ------------
 
 
 class InvalidIntrinsicsError(PredictionError):

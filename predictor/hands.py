@@ -3,7 +3,7 @@
 A detector is any object with a ``name`` and ``detect(rgb) -> list[(x1, y1, x2, y2, score)]``
 (pixel edge coordinates, one tuple per hand found in the ``(H, W, 3)`` uint8 RGB frame).
 :func:`detect_hands` runs one over a recording's colour frames and returns
-:class:`~predictor.hand_boxes.HandBoxes` for :func:`predictor.extraction.extract_trajectory`.
+:class:`~predictor.recordings.HandBoxes` for :func:`predictor.extraction.extract_trajectory`.
 
 Register one with :func:`register_detector` (a name and a zero-argument factory) and get it by
 name with :func:`get_detector`.
@@ -14,7 +14,7 @@ run time, which this project does not do) and pulls ``opencv-contrib-python`` be
 ``opencv-python-headless``. So :func:`get_detector` raises
 :class:`~predictor.errors.HandDetectorUnavailableError` saying how to proceed: run any hand
 detector you have (100DOH / hand_object_detector, MediaPipe with its model file, a labelling
-tool) and give its boxes as a CSV or JSON file (:func:`predictor.hand_boxes.load_hand_boxes`), or
+tool) and give its boxes as a CSV or JSON file (:func:`predictor.recordings.load_hand_boxes`), or
 register a wrapper around it.
 """
 
@@ -27,7 +27,7 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 
 from predictor.errors import HandDetectorUnavailableError, RecordingError
-from predictor.recording import HandBoxes, Recording
+from predictor.recordings import HandBoxes, Recording
 
 __all__ = [
     "HandDetector",

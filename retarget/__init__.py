@@ -13,7 +13,7 @@ from typing import Any
 from retarget.errors import PlanningError
 
 _EXPORTS = {
-    "Intrinsics": "predictor.camera",
+    "Intrinsics": "predictor.camera.intrinsics",
     "Scene": "retarget.place.scene",
     "locate_start": "retarget.place.start",
     "start_point": "retarget.place.start",

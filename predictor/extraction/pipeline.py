@@ -11,8 +11,8 @@ from typing import Any
 
 import numpy as np
 
-from predictor.camera import DEFAULT_DEPTH_RANGE, DEFAULT_DEPTH_WINDOW, Intrinsics
-from predictor.camera_pose import as_pose_matrix
+from predictor.camera.intrinsics import DEFAULT_DEPTH_RANGE, DEFAULT_DEPTH_WINDOW, Intrinsics
+from predictor.camera.pose import as_pose_matrix
 from predictor.errors import ExtractionError, IntrinsicsMismatchError, NoValidCentresError
 from predictor.extraction.steps import (
     box_centres,
@@ -26,8 +26,8 @@ from predictor.extraction.steps import (
     to_interaction_frame,
     to_robot_frame,
 )
-from predictor.hand_boxes import HandBoxes
-from predictor.recording_frames import Recording
+from predictor.recordings.frames import Recording
+from predictor.recordings.hand_boxes import HandBoxes
 
 __all__ = [
     "Extraction",
@@ -242,8 +242,8 @@ def extract_trajectory(
     """The motion trajectory of a demonstration (Section IV.B), step by step.
 
     Args:
-        recording: the depth (and colour) frames, :func:`predictor.recording.load_recording`.
-        hand_boxes: :class:`~predictor.hand_boxes.HandBoxes`, or ``(T, 4)`` boxes per frame
+        recording: the depth (and colour) frames, :func:`predictor.recordings.load_recording`.
+        hand_boxes: :class:`~predictor.recordings.HandBoxes`, or ``(T, 4)`` boxes per frame
             (NaN rows: no box), ``(x1, y1, x2, y2)`` [px, edge coordinates].
         intrinsics: the depth camera's; ``None`` = the recording's.
         camera_pose: the camera frame in the robot base frame (``pinocchio.SE3`` or 4×4);

@@ -9,8 +9,8 @@ from pathlib import Path
 import numpy as np
 
 from predictor.atomic import atomic_write_bytes
-from predictor.camera import Intrinsics
-from predictor.camera_pose import as_pose_matrix
+from predictor.camera.intrinsics import Intrinsics
+from predictor.camera.pose import as_pose_matrix
 from predictor.extraction.pipeline import Extraction
 
 __all__ = ["plot_extraction"]

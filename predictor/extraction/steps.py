@@ -4,7 +4,7 @@ In order, as :func:`predictor.extraction.extract_trajectory` chains them:
 
 1. :func:`box_centres` — the centre pixel of each frame's hand box.
 2. :func:`centre_depths` — the depth at each centre: the median of the valid values in a window
-   (:func:`predictor.depth.depth_in_window`).
+   (:func:`predictor.camera.depth.depth_in_window`).
 3. :func:`remove_blind_area` — drop centres in the camera's blind area: no valid depth in the
    window (zero, NaN, or outside the depth range).
 4. :func:`remove_depth_jumps` — drop a centre whose depth changed by more than 10 % from the
@@ -29,8 +29,13 @@ from typing import Any
 
 import numpy as np
 
-from predictor.camera import DEFAULT_DEPTH_RANGE, DEFAULT_DEPTH_WINDOW, Intrinsics, depth_in_window
-from predictor.camera_pose import as_pose_matrix
+from predictor.camera.intrinsics import (
+    DEFAULT_DEPTH_RANGE,
+    DEFAULT_DEPTH_WINDOW,
+    Intrinsics,
+    depth_in_window,
+)
+from predictor.camera.pose import as_pose_matrix
 from predictor.errors import ExtractionError, NoValidCentresError
 
 __all__ = [
@@ -70,7 +75,7 @@ def centre_depths(
     Args:
         depth: ``(T, H, W)`` raw depth frames, or a function ``frame -> (H, W)``.
         centres: ``(T, 2)`` pixels (NaN rows = no centre).
-        window, depth_scale, depth_range: see :func:`predictor.depth.depth_in_window`.
+        window, depth_scale, depth_range: see :func:`predictor.camera.depth.depth_in_window`.
     """
     c = np.asarray(centres, dtype=float)
     if callable(depth):

@@ -15,10 +15,10 @@ from typing import Any
 
 import numpy as np
 
-from predictor.camera import Intrinsics
+from predictor.camera.intrinsics import Intrinsics
 from predictor.extraction.steps import resample, subtract_first, to_interaction_frame
-from predictor.hand_boxes import HandBoxes
-from predictor.recording_frames import Recording
+from predictor.recordings.frames import Recording
+from predictor.recordings.hand_boxes import HandBoxes
 
 __all__ = [
     "SyntheticDemonstration",

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from predictor.camera import Intrinsics
+from predictor.camera.intrinsics import Intrinsics
 
 __all__ = ["render_front_face"]
 

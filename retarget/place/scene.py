@@ -38,7 +38,7 @@ import numpy as np
 import pinocchio as pin
 
 from predictor import jsonfile
-from predictor.camera import DEFAULT_DEPTH_RANGE, DEFAULT_DEPTH_WINDOW, Intrinsics
+from predictor.camera.intrinsics import DEFAULT_DEPTH_RANGE, DEFAULT_DEPTH_WINDOW, Intrinsics
 from predictor.errors import PredictionError
 from predictor.prediction import MAX_TRAJECTORY_EXTENT
 from retarget.errors import MissingWristPoseError, SceneError, SceneFileError
@@ -88,7 +88,7 @@ class Scene:
             ``wrist_frame`` (``mount="wrist"``); see the module docstring.
         depth: ``(H, W)`` float depth [m] (z in the camera frame; 0 = no value), or ``None``.
             Stored as a read-only copy; convert raw ``uint16`` with
-            :func:`predictor.depth.depth_to_metres`.
+            :func:`predictor.camera.depth.depth_to_metres`.
         image: ``(H, W, 3)`` uint8 colour image (RGB), or ``None``.
         mount: ``"fixed"`` or ``"wrist"``.
         wrist_frame: the link the camera is mounted on (``mount="wrist"`` only).
@@ -140,7 +140,7 @@ class Scene:
             if not np.issubdtype(d.dtype, np.floating):
                 raise SceneError(
                     f"Scene depth has dtype {d.dtype}; give metres as floats (convert raw sensor "
-                    "units with predictor.depth.depth_to_metres(depth, depth_scale))."
+                    "units with predictor.camera.depth.depth_to_metres(depth, depth_scale))."
                 )
             if d.shape != shape:
                 raise SceneError(

@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from predictor.camera import depth_in_window
+from predictor.camera.intrinsics import depth_in_window
 from predictor.prediction import MAX_TRAJECTORY_EXTENT, Prediction
 from predictor.region import DEFAULT_REGION_THRESHOLD, CropBox, region_centre, square_crop
 from retarget.errors import ApiArgumentError, NoDepthAtStartError, PlanningError, check_number

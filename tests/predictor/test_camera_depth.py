@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from predictor.camera import depth_in_window, depth_to_metres, robust_depth
+from predictor.camera.intrinsics import depth_in_window, depth_to_metres, robust_depth
 from predictor.errors import InvalidPixelError, NoValidDepthError
 
 

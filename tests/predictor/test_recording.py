@@ -7,7 +7,7 @@ import json
 import numpy as np
 import pytest
 
-from predictor.camera import Intrinsics
+from predictor.camera.intrinsics import Intrinsics
 from predictor.errors import (
     HandBoxesError,
     HandDetectorUnavailableError,
@@ -21,7 +21,7 @@ from predictor.hands import (
     get_detector,
     register_detector,
 )
-from predictor.recording import (
+from predictor.recordings import (
     HandBoxes,
     Recording,
     load_hand_boxes,

@@ -12,13 +12,13 @@ from rosbags.typesys import Stores, get_typestore
 from typer.testing import CliRunner
 
 from irmt.cli import app
-from predictor.camera import Intrinsics
+from predictor.camera.intrinsics import Intrinsics
 from predictor.dataset import load_samples, load_trajectory
 from predictor.errors import IntrinsicsMismatchError, RecordingError
 from predictor.extraction import extract_trajectory
 from predictor.extraction.synthetic import pull_path, synthetic_demonstration
 from predictor.metrics import rms_p
-from predictor.recording import load_recording, save_hand_boxes, save_recording
+from predictor.recordings import load_recording, save_hand_boxes, save_recording
 
 TS = get_typestore(Stores.ROS2_HUMBLE)
 IMAGE, INFO = "sensor_msgs/msg/Image", "sensor_msgs/msg/CameraInfo"

@@ -12,7 +12,7 @@ import numpy as np
 from rich.table import Table
 
 from irmt.cli._common import console, fail
-from predictor.camera import Intrinsics
+from predictor.camera.intrinsics import Intrinsics
 from predictor.command import Command
 from predictor.dataset import (
     DATASET_FILE,
@@ -26,7 +26,7 @@ from predictor.errors import PredictionError
 from predictor.extraction import ExtractionOptions, extract_trajectory, plot_extraction
 from predictor.extraction.plot import write_bytes_atomic
 from predictor.prediction import Prediction
-from predictor.recording import as_pose_matrix, load_hand_boxes, load_recording
+from predictor.recordings import as_pose_matrix, load_hand_boxes, load_recording
 from predictor.vocabulary import closest, default_vocabulary
 
 

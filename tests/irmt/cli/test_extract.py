@@ -11,11 +11,11 @@ import pytest
 from typer.testing import CliRunner
 
 from irmt.cli import app
-from predictor.camera import Intrinsics
+from predictor.camera.intrinsics import Intrinsics
 from predictor.dataset import load_samples, load_trajectory
 from predictor.extraction.synthetic import pull_path, synthetic_demonstration
 from predictor.metrics import rms_p
-from predictor.recording import HandBoxes, save_hand_boxes, save_recording
+from predictor.recordings import HandBoxes, save_hand_boxes, save_recording
 
 runner = CliRunner()
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from predictor.camera import Intrinsics
+from predictor.camera.intrinsics import Intrinsics
 from predictor.errors import (
     ExtractionError,
     HandBoxesError,
@@ -13,7 +13,7 @@ from predictor.errors import (
     NoValidCentresError,
 )
 from predictor.extraction import ExtractionOptions, extract_trajectory
-from predictor.recording import HandBoxes, Recording
+from predictor.recordings import HandBoxes, Recording
 
 CAM = Intrinsics(20.0, 20.0, 7.5, 7.5, 16, 16)
 # Camera at (0, 0, 0.3) looking along base +x: camera z = base x, camera x = base −y.

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from predictor.camera import Intrinsics
+from predictor.camera.intrinsics import Intrinsics
 from predictor.errors import ExtractionError, NoValidCentresError
 from predictor.extraction import (
     box_centres,

@@ -67,7 +67,7 @@ def test_each_filter_helps(demos):
 def test_distorted_camera_and_an_object_off_axis():
     """Plumb-bob distortion and a handle at 35° bearing: the same accuracy (measured 0.14 cm
     filtered, 1.25 cm unfiltered), the pull comes out along −x of the interaction frame."""
-    from predictor.camera import Intrinsics
+    from predictor.camera.intrinsics import Intrinsics
     from predictor.extraction.synthetic import pull_path
 
     cam = Intrinsics(600, 602, 322, 236, 640, 480, "brown_conrady", (0.12, -0.25, 1e-3, -5e-4, 0.1))

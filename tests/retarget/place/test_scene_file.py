@@ -8,7 +8,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from predictor.camera import Intrinsics
+from predictor.camera.intrinsics import Intrinsics
 from retarget.errors import InvalidCameraPoseError, PlanningError, SceneError, SceneFileError
 from retarget.place.scene import Scene
 

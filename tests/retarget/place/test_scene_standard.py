@@ -6,7 +6,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from predictor.camera import Intrinsics
+from predictor.camera.intrinsics import Intrinsics
 from predictor.errors import EmptyHeatmapError
 from predictor.region import square_crop
 from retarget.errors import NoDepthAtStartError, SceneError

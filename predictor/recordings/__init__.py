@@ -23,18 +23,19 @@ read by :func:`load_recording`:
 (T, H, W, 3) uint8, ``intrinsics`` (the JSON text), optional ``depth_scale``, ``camera_pose``
 (4×4) and ``timestamps`` (T,).
 
-**A rosbag2 bag** (sqlite3 or MCAP storage; see :mod:`predictor.rosbag`): a bag folder (with
-``metadata.yaml``) or a single ``.mcap`` file, holding a depth topic (``sensor_msgs/msg/Image``,
-``16UC1`` / ``mono16`` millimetres or ``32FC1`` metres; picked automatically when it is the
-only one), optionally a colour topic (``rgb8`` / ``bgr8``) and a ``sensor_msgs/msg/CameraInfo``
-topic (the intrinsics). Frame ``i`` is the ``i``-th depth message in recording order;
-timestamps are the header stamps; a ``camera_pose.json`` in the bag folder is read too.
+**A rosbag2 bag** (sqlite3 or MCAP storage; see :mod:`predictor.recordings.rosbag`): a bag folder
+(with ``metadata.yaml``) or a single ``.mcap`` file, holding a depth topic
+(``sensor_msgs/msg/Image``, ``16UC1`` / ``mono16`` millimetres or ``32FC1`` metres; picked
+automatically when it is the only one), optionally a colour topic (``rgb8`` / ``bgr8``) and a
+``sensor_msgs/msg/CameraInfo`` topic (the intrinsics). Frame ``i`` is the ``i``-th depth message
+in recording order; timestamps are the header stamps; a ``camera_pose.json`` in the bag folder is
+read too.
 
-Each form has its reader (:mod:`predictor.recording_folder`, :mod:`predictor.recording_npz`,
-:mod:`predictor.rosbag`); they share the limits and the intrinsics JSON of
-:mod:`predictor.recording_files`. This module picks the reader and re-exports the
-:class:`Recording` (:mod:`predictor.recording_frames`), the camera pose
-(:mod:`predictor.camera_pose`) and the hand boxes (:mod:`predictor.hand_boxes`).
+Each form has its reader (:mod:`predictor.recordings.folder`, :mod:`predictor.recordings.npz`,
+:mod:`predictor.recordings.rosbag`); they share the limits and the intrinsics JSON of
+:mod:`predictor.recordings.files`. This module picks the reader and re-exports the
+:class:`Recording` (:mod:`predictor.recordings.frames`), the camera pose
+(:mod:`predictor.camera.pose`) and the hand boxes (:mod:`predictor.recordings.hand_boxes`).
 
 Hand boxes (:func:`load_hand_boxes`) are ``(frame, x1, y1, x2, y2, score)`` rows in pixel edge
 coordinates (a detector's convention: the top-left corner of pixel (0, 0) is (0, 0)), from a
@@ -48,15 +49,15 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from predictor.camera import Intrinsics
-from predictor.camera_pose import as_pose_matrix
+from predictor.camera.intrinsics import Intrinsics
+from predictor.camera.pose import as_pose_matrix
 from predictor.errors import RecordingError
-from predictor.hand_boxes import HandBoxes, load_hand_boxes, save_hand_boxes
-from predictor.recording_files import DEFAULT_DEPTH_SCALE
-from predictor.recording_folder import load_folder, save_folder
-from predictor.recording_frames import Recording
-from predictor.recording_npz import load_npz, save_npz
-from predictor.rosbag import is_rosbag, load_rosbag
+from predictor.recordings.files import DEFAULT_DEPTH_SCALE
+from predictor.recordings.folder import load_folder, save_folder
+from predictor.recordings.frames import Recording
+from predictor.recordings.hand_boxes import HandBoxes, load_hand_boxes, save_hand_boxes
+from predictor.recordings.npz import load_npz, save_npz
+from predictor.recordings.rosbag import is_rosbag, load_rosbag
 
 __all__ = [
     "DEFAULT_DEPTH_SCALE",
@@ -82,7 +83,7 @@ def load_recording(
 
     ``intrinsics`` overrides the recording's own (then ``intrinsics.json`` may be absent, or a
     bag need not hold a CameraInfo topic). ``depth_topic``, ``color_topic`` and ``info_topic``
-    choose a bag's topics (:mod:`predictor.rosbag`); they apply to bags only.
+    choose a bag's topics (:mod:`predictor.recordings.rosbag`); they apply to bags only.
     """
     p = Path(path)
     topics = {"depth_topic": depth_topic, "color_topic": color_topic, "info_topic": info_topic}

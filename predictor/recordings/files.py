@@ -1,8 +1,8 @@
 """What the recording readers share: the size limits, the intrinsics JSON, PNG frames.
 
-Every format (:mod:`predictor.recording_folder`, :mod:`predictor.recording_npz`,
-:mod:`predictor.rosbag`) checks its frames against :data:`MAX_IMAGE_SIDE` and its total size
-against :data:`MAX_RECORDING_BYTES` before decoding anything.
+Every format (:mod:`predictor.recordings.folder`, :mod:`predictor.recordings.npz`,
+:mod:`predictor.recordings.rosbag`) checks its frames against :data:`MAX_IMAGE_SIDE` and its total
+size against :data:`MAX_RECORDING_BYTES` before decoding anything.
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 from PIL import Image
 
-from predictor.camera import Intrinsics
+from predictor.camera.intrinsics import Intrinsics
 from predictor.errors import PredictionError, RecordingError
 
 __all__ = [

@@ -1,6 +1,6 @@
 """RGB-D recordings from rosbag2 bags (sqlite3 ``.db3`` or ``.mcap``), read with ``rosbags``.
 
-:func:`predictor.recording.load_recording` hands a bag here: a bag folder (holding
+:func:`predictor.recordings.load_recording` hands a bag here: a bag folder (holding
 ``metadata.yaml``) or a single ``.mcap`` file. What is read:
 
 * the **depth topic**, ``sensor_msgs/msg/Image`` with encoding ``16UC1`` or ``mono16``
@@ -30,16 +30,16 @@ from typing import Any
 
 import numpy as np
 
-from predictor.camera import Intrinsics
-from predictor.camera_pose import as_pose_matrix
+from predictor.camera.intrinsics import Intrinsics
+from predictor.camera.pose import as_pose_matrix
 from predictor.errors import (
     ExtractionError,
     IntrinsicsMismatchError,
     PredictionError,
     RecordingError,
 )
-from predictor.recording_files import MAX_IMAGE_SIDE, check_budget, read_json
-from predictor.recording_frames import Recording
+from predictor.recordings.files import MAX_IMAGE_SIDE, check_budget, read_json
+from predictor.recordings.frames import Recording
 
 __all__ = ["COLOR_ENCODINGS", "DEPTH_ENCODINGS", "is_rosbag", "load_rosbag"]
 
@@ -78,7 +78,7 @@ def load_rosbag(
     color_topic: str | None = None,
     info_topic: str | None = None,
 ) -> Recording:
-    """Read a rosbag2 bag as a :class:`~predictor.recording_frames.Recording` (see the module
+    """Read a rosbag2 bag as a :class:`~predictor.recordings.frames.Recording` (see the module
     docs)."""
     # deferred: rosbags costs 80 ms of start-up, and only bags need it
     from rosbags.highlevel import AnyReader

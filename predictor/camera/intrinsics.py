@@ -10,8 +10,8 @@ Conventions (OpenCV's):
 - **Normalised coordinates** ``(x, y) = (X / Z, Y / Z)``; a pixel is ``(fx x_d + cx, fy y_d + cy)``
   where ``(x_d, y_d)`` are the distorted normalised coordinates.
 
-The distortion models and their inversion are in :mod:`predictor.distortion`; robust depth
-reading in :mod:`predictor.depth` (both re-exported here).
+The distortion models and their inversion are in :mod:`predictor.camera.distortion`; robust depth
+reading in :mod:`predictor.camera.depth` (both re-exported here).
 """
 
 from __future__ import annotations
@@ -25,14 +25,14 @@ from typing import Any
 
 import numpy as np
 
-from predictor.depth import (
+from predictor.camera.depth import (
     DEFAULT_DEPTH_RANGE,
     DEFAULT_DEPTH_WINDOW,
     depth_in_window,
     depth_to_metres,
     robust_depth,
 )
-from predictor.distortion import (
+from predictor.camera.distortion import (
     DISTORTION_LENGTHS,
     DISTORTION_MODELS,
     UNDISTORT_TOLERANCE_PX,

@@ -1,5 +1,5 @@
 """Recordings as one ``.npz``: ``depth`` (T, H, W), optional ``color``, ``intrinsics`` (the JSON
-text), ``depth_scale``, ``camera_pose`` and ``timestamps`` (see :mod:`predictor.recording`)."""
+text), ``depth_scale``, ``camera_pose`` and ``timestamps`` (see :mod:`predictor.recordings`)."""
 
 from __future__ import annotations
 
@@ -12,10 +12,10 @@ from typing import Any
 import numpy as np
 
 from predictor.atomic import atomic_write
-from predictor.camera import Intrinsics
+from predictor.camera.intrinsics import Intrinsics
 from predictor.errors import RecordingError
-from predictor.recording_files import DEFAULT_DEPTH_SCALE, check_budget, intrinsics_from, scalar
-from predictor.recording_frames import Recording
+from predictor.recordings.files import DEFAULT_DEPTH_SCALE, check_budget, intrinsics_from, scalar
+from predictor.recordings.frames import Recording
 
 __all__ = ["load_npz", "npz_sizes", "save_npz"]
 

@@ -1,5 +1,5 @@
 """Recording folders: ``depth/*.png`` (16-bit), optional ``color/*.png``, ``intrinsics.json``,
-``camera_pose.json`` and ``timestamps.txt`` (the layout :mod:`predictor.recording` describes)."""
+``camera_pose.json`` and ``timestamps.txt`` (the layout :mod:`predictor.recordings` describes)."""
 
 from __future__ import annotations
 
@@ -10,10 +10,10 @@ import numpy as np
 from PIL import Image
 
 from predictor.atomic import atomic_write
-from predictor.camera import Intrinsics
-from predictor.camera_pose import as_pose_matrix
+from predictor.camera.intrinsics import Intrinsics
+from predictor.camera.pose import as_pose_matrix
 from predictor.errors import RecordingError
-from predictor.recording_files import (
+from predictor.recordings.files import (
     DEFAULT_DEPTH_SCALE,
     check_budget,
     image_pixels,
@@ -21,7 +21,7 @@ from predictor.recording_files import (
     read_json,
     read_png,
 )
-from predictor.recording_frames import Recording
+from predictor.recordings.frames import Recording
 
 __all__ = ["load_folder", "save_folder"]
 

@@ -7,8 +7,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from predictor.camera import Intrinsics
-from predictor.camera_pose import as_pose_matrix
+from predictor.camera.intrinsics import Intrinsics
+from predictor.camera.pose import as_pose_matrix
 from predictor.errors import IntrinsicsMismatchError, RecordingError
 
 __all__ = ["Recording"]
