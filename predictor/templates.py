@@ -4,7 +4,7 @@ A template is what the pipeline uses when no trained model is given. Each is bui
 motion's Table I description, with parameters a user can change (:func:`template_defaults`
 lists them per motion; pass them as keyword arguments or a :class:`TemplateParams`).
 
-Frame and conventions (the interaction frame of ``docs/helpers.md``): origin at the start
+Frame and conventions (the interaction frame of ``docs/contributing.md``): origin at the start
 point, x horizontal from the robot base towards the object, z up, y = z x x, so +y is the
 robot's left. "far to near" is -x, "near to far" +x; "left to right as seen from the robot"
 is +y to -y. "Clockwise seen from above" is a negative rotation about +z. For a tool that turns

@@ -15,7 +15,7 @@ In order, as :func:`predictor.extraction.extract_trajectory` chains them:
 8. :func:`resample` — to 31 points, uniform in time between the first and last kept frame.
 9. :func:`subtract_first` — relative to the first point; then :func:`to_interaction_frame`
    turns it about the vertical by the start point's bearing from the base (the interaction
-   frame of ``docs/helpers.md``: x horizontal from the base towards the object, z up).
+   frame of ``docs/contributing.md``: x horizontal from the base towards the object, z up).
 
 A *keep mask* is a ``(T,)`` bool array over the recording's frames; each removal step takes one
 and returns a new one (it never widens it).
