@@ -14,6 +14,7 @@ import pinocchio as pin
 from retarget.collision.exact import exact_check
 from retarget.collision.pairs import non_adjacent_pairs
 from retarget.collision.screen import HullScreen, make_screen
+from robots import Robot
 
 __all__ = ["SelfCollisionChecker"]
 
@@ -26,7 +27,7 @@ class SelfCollisionChecker:
     checker per thread.
     """
 
-    def __init__(self, robot):
+    def __init__(self, robot: Robot):
         self.model: pin.Model = robot.model
         geometry = source = getattr(robot, "collision_model", None)
         self.available = geometry is not None and len(geometry.collisionPairs) > 0

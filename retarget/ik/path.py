@@ -41,6 +41,7 @@ from retarget.errors import IkInputError
 from retarget.ik.options import IkOptions
 from retarget.ik.result import FailureReason, JointPath
 from retarget.ik.solver import DifferentialIk
+from robots import Robot
 
 __all__ = ["PathSolver", "dense_targets", "solve_path", "solver_for"]
 
@@ -193,7 +194,7 @@ class _Tracker:
     #: Dense points between two checks of the joint travel against the bound of a run.
     PRUNE_EVERY = 8
 
-    def __init__(self, robot, ik: DifferentialIk, poses, options: IkOptions, stacked=None):
+    def __init__(self, robot: Robot, ik: DifferentialIk, poses, options: IkOptions, stacked=None):
         self.robot, self.ik, self.o = robot, ik, options
         self.poses = poses
         self.seq, steps = _dense(
@@ -312,7 +313,7 @@ class _Tracker:
         )
 
 
-def _starts(robot, options: IkOptions, q_start, rng):
+def _starts(robot: Robot, options: IkOptions, q_start, rng):
     """The starts for the first pose, in order, drawn lazily: (name, q)."""
     if q_start is not None:
         yield "given", q_start
@@ -330,7 +331,7 @@ class PathSolver:
     thread.
     """
 
-    def __init__(self, robot, options: IkOptions | None = None):
+    def __init__(self, robot: Robot, options: IkOptions | None = None):
         o = options if options is not None else IkOptions()
         if not isinstance(o, IkOptions):
             raise IkInputError(f"options must be an IkOptions, got {type(o).__name__}")
@@ -497,7 +498,7 @@ def _reversed(run: _Run, forward: _Tracker) -> _Run:
 _cache = threading.local()
 
 
-def solver_for(robot, options: IkOptions) -> PathSolver:
+def solver_for(robot: Robot, options: IkOptions) -> PathSolver:
     """This thread's :class:`PathSolver` for ``robot`` and ``options`` (kept while the robot
     lives)."""
     per_robot = getattr(_cache, "solvers", None)
@@ -514,7 +515,7 @@ def solver_for(robot, options: IkOptions) -> PathSolver:
 
 
 def solve_path(
-    robot,
+    robot: Robot,
     path,
     options: IkOptions | None = None,
     *,
@@ -567,7 +568,7 @@ def _check_collisions(run: _Run, checker: SelfCollisionChecker, start_waypoint: 
 
 
 def _joint_path(
-    robot, ik: DifferentialIk, tracker: _Tracker, run: _Run, starts: int, iterations0: int
+    robot: Robot, ik: DifferentialIk, tracker: _Tracker, run: _Run, starts: int, iterations0: int
 ) -> JointPath:
     P = ik.problem
     W = run.W

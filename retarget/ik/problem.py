@@ -52,6 +52,7 @@ import pinocchio as pin
 from retarget import lie as _lie
 from retarget.errors import IkInputError
 from retarget.ik.options import IkOptions
+from robots import Robot
 
 __all__ = ["IkProblem", "build_ik_problem", "constrained_rows", "task_error"]
 
@@ -94,7 +95,7 @@ class IkProblem:
     weighted task Jacobian ``W½ Je``; read them, do not keep references across iterations.
     """
 
-    def __init__(self, robot, options: IkOptions | None = None, free_axes=None):
+    def __init__(self, robot: Robot, options: IkOptions | None = None, free_axes=None):
         self.options = options if options is not None else IkOptions()
         self.model: pin.Model = robot.model
         self.data: pin.Data = robot.model.createData()
@@ -280,7 +281,7 @@ class IkProblem:
 
 
 def build_ik_problem(
-    robot,
+    robot: Robot,
     q: np.ndarray,
     target: pin.SE3,
     options: IkOptions | None = None,

@@ -36,6 +36,7 @@ from retarget.errors import IkInputError, QpSolverError
 from retarget.ik.options import IkOptions
 from retarget.ik.problem import IkProblem
 from retarget.ik.result import FailureReason
+from robots import Robot
 from robots.reach import reach_bound
 
 __all__ = ["DifferentialIk", "PoseSolution", "solve_pose"]
@@ -177,7 +178,7 @@ class DifferentialIk:
     forward-kinematics pass (warm start).
     """
 
-    def __init__(self, robot, options: IkOptions | None = None, free_axes=None):
+    def __init__(self, robot: Robot, options: IkOptions | None = None, free_axes=None):
         self.robot = robot
         self.options = options if options is not None else IkOptions()
         self.problem = IkProblem(robot, self.options, free_axes)
@@ -366,7 +367,7 @@ class DifferentialIk:
 
 
 def solve_pose(
-    robot,
+    robot: Robot,
     target: pin.SE3,
     q0: np.ndarray | None = None,
     options: IkOptions | None = None,

@@ -11,12 +11,13 @@ import pinocchio as pin
 
 from retarget.ik import IkOptions
 from retarget.ik.path import solver_for
+from robots import Robot
 
 __all__ = ["retreat_path"]
 
 
 def retreat_path(
-    robot,
+    robot: Robot,
     q_end: np.ndarray,
     distance: float,
     ik_options=None,

@@ -15,6 +15,7 @@ import numpy as np
 import pinocchio as pin
 
 from retarget.identity_cache import IdentityCache
+from robots import Robot
 
 __all__ = ["segment_deviation", "tool_poses", "waypoint_arrays"]
 
@@ -143,7 +144,7 @@ def segment_deviation(
     return dpos, best
 
 
-def tool_poses(robot, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def tool_poses(robot: Robot, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Tool positions (K, 3) and rotations (K, 3, 3) at configurations Q (K, nq)."""
     model, fid = robot.model, robot.tool_frame_id
     data = _fk_data(model)

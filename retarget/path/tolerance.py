@@ -22,6 +22,7 @@ import numpy as np
 
 from retarget.errors import PlanningError
 from retarget.path.segment import segment_deviation, tool_poses, waypoint_arrays
+from robots import Robot
 
 __all__ = [
     "PathDeviation",
@@ -129,7 +130,7 @@ class PathDeviation:
         }
 
 
-def path_deviation(robot, path, trajectory, rate_hz: float = 1000.0) -> PathDeviation:
+def path_deviation(robot: Robot, path, trajectory, rate_hz: float = 1000.0) -> PathDeviation:
     """The worst deviation of ``trajectory`` (a :class:`retarget.timing.Trajectory` with its
     ``waypoint_times``) from the reference of ``path`` (the
     :class:`retarget.path.waypoints.CartesianPath` it was planned on) between the waypoints it
@@ -137,7 +138,7 @@ def path_deviation(robot, path, trajectory, rate_hz: float = 1000.0) -> PathDevi
     return measure_path(robot, path, trajectory, rate_hz)[0]
 
 
-def measure_path(robot, path, trajectory, rate_hz: float):
+def measure_path(robot: Robot, path, trajectory, rate_hz: float):
     """(PathDeviation, the trajectory sampled at ``rate_hz``)."""
     wt = getattr(trajectory, "waypoint_times", None)
     if wt is None:
@@ -172,7 +173,7 @@ def measure_path(robot, path, trajectory, rate_hz: float):
     return dev, s
 
 
-def joint_margins(robot, sampled) -> tuple[float, float, str]:
+def joint_margins(robot: Robot, sampled) -> tuple[float, float, str]:
     """The smallest distance of a limited joint to its nearer position limit over the
     samples of ``sampled`` (a Trajectory): ([rad or m], as a fraction of that joint's range,
     joint name); (inf, inf, "") when no joint has finite limits."""
@@ -284,7 +285,14 @@ class PathQuality:
 
 
 def path_quality(
-    robot, path, trajectory, tolerance, timing_options, ik_options, rows_added=0, jerk_note=""
+    robot: Robot,
+    path,
+    trajectory,
+    tolerance,
+    timing_options,
+    ik_options,
+    rows_added=0,
+    jerk_note="",
 ) -> PathQuality:
     """The :class:`PathQuality` of ``trajectory`` (with its ``waypoint_times``) on ``path``:
     the tool's deviation between the waypoints and the smallest joint margin over the whole

@@ -39,6 +39,7 @@ from retarget.timing.coordinates import coordinate_map, joint_layout
 from retarget.timing.geometric import cubic_piece_range, geometric_path
 from retarget.timing.options import TimingOptions
 from retarget.timing.toppra import time_parameterize
+from robots import Robot
 
 __all__ = ["OnPath", "curve_deviation", "densify", "keep_on_path"]
 
@@ -48,7 +49,7 @@ log = logging.getLogger(__name__)
 _CHECKS = np.arange(1, 8) / 8.0  # where each spline interval is checked
 
 
-def curve_deviation(robot, path, joint_path, geo) -> tuple[np.ndarray, np.ndarray]:
+def curve_deviation(robot: Robot, path, joint_path, geo) -> tuple[np.ndarray, np.ndarray]:
     """Per dense interval of ``joint_path`` (its reached rows), the worst position [m] and
     angle [rad] deviation of the spline ``geo`` (:func:`retarget.timing.geometric_path`
     of the same rows) from its segment, at 7 interior points of each interval."""
@@ -70,14 +71,14 @@ def curve_deviation(robot, path, joint_path, geo) -> tuple[np.ndarray, np.ndarra
     return dpos.reshape(n, -1).max(axis=1), dang.reshape(n, -1).max(axis=1)
 
 
-def _configurations(robot, X: np.ndarray) -> np.ndarray:
+def _configurations(robot: Robot, X: np.ndarray) -> np.ndarray:
     """(K, nv) joint coordinates to (K, nq) configurations."""
     if robot.model.nq == robot.model.nv:
         return np.asarray(X, float)
     return coordinate_map(joint_layout(robot.model)).configurations(np.asarray(X, float))
 
 
-def _margin_dips(robot, geo, ik_options, n_intervals: int) -> np.ndarray:
+def _margin_dips(robot: Robot, geo, ik_options, n_intervals: int) -> np.ndarray:
     """(n_intervals,) bool: the dense intervals where the cubic spline ``geo`` dips into the
     stated limit margin (``limit_margin_fraction`` of a joint's range; the IK's points keep
     a little more, ``retarget.ik.problem.SPLINE_SLACK``), exactly, per cubic piece."""
@@ -113,7 +114,9 @@ def _reference_targets(path, joint_path, ik_options) -> list[pin.SE3] | None:
     return [T for T, _ in seq[:n]]
 
 
-def densify(robot, joint_path, targets, intervals, geo, ik_options, free_axes=None, counts=None):
+def densify(
+    robot: Robot, joint_path, targets, intervals, geo, ik_options, free_axes=None, counts=None
+):
     """``joint_path`` (a successful one) with sub-waypoints solved by IK inside every dense
     interval in ``intervals`` (reached dense rows i, i + 1): ``counts[j]`` (default 1) of
     them, evenly spaced between the two rows' targets (``targets``, one per row: straight line
@@ -219,7 +222,7 @@ class OnPath:
 
 
 def keep_on_path(
-    robot,
+    robot: Robot,
     path,
     joint_path,
     timing_options=None,
@@ -287,7 +290,7 @@ def keep_on_path(
     return OnPath(jp, trajectory, quality, added, rounds, pieces, jerk_note, join)
 
 
-def _densified(robot, path, jp, to, tol, io, split_at):
+def _densified(robot: Robot, path, jp, to, tol, io, split_at):
     """Rounds of :func:`densify` on the successful joint path ``jp`` until its curve keeps
     ``tol`` (at most ``tol.max_rounds``, a bounded number of rows): (the joint path, the rows
     added, the rounds spent, (the joint path last checked, its curves by piece) or None)."""
@@ -369,7 +372,7 @@ class _SplitCurve:
         return out
 
 
-def _curve_ratio(robot, path, jp, to, tol, io, split_at):
+def _curve_ratio(robot: Robot, path, jp, to, tol, io, split_at):
     """Per dense interval, the spline's deviation over ``refine`` × the tolerance (1.5 at
     least where it dips into the joint-limit margin); the curve densification seeds from
     (the whole path's spline, or with ``split_at`` the two pieces' own); and the curves by

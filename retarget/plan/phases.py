@@ -33,6 +33,7 @@ from retarget.timing.sampling import sample_times, sorted_unique
 from retarget.timing.straight import time_straight
 from retarget.timing.toppra import time_parameterize
 from retarget.timing.trajectory import Trajectory
+from robots import Robot
 
 __all__ = [
     "GRIPPER_COMMANDS",
@@ -151,7 +152,7 @@ class PhasedTrajectory:
 
 
 def assemble_phases(
-    robot, pieces: Sequence[PhasePiece], timing: TimingOptions | None = None
+    robot: Robot, pieces: Sequence[PhasePiece], timing: TimingOptions | None = None
 ) -> PhasedTrajectory:
     """Time each piece (moving ones by TOPP-RA, dwells as rest) and join them end to start.
 
@@ -187,7 +188,7 @@ def assemble_phases(
     return _join(robot, parts, o, [pc.waypoint_times for pc in pieces])
 
 
-def _rest(robot, q: np.ndarray, duration: float, o: TimingOptions) -> Trajectory:
+def _rest(robot: Robot, q: np.ndarray, duration: float, o: TimingOptions) -> Trajectory:
     """The arm still at ``q`` for ``duration`` [s] (sampled at ``o.rate_hz``)."""
     coords = coordinate_map(joint_layout(robot.model))
     x = coords.angles(np.asarray(q, float)[None, :])
@@ -211,7 +212,7 @@ def _rest(robot, q: np.ndarray, duration: float, o: TimingOptions) -> Trajectory
 
 
 def _join(
-    robot, parts: list[tuple[str, Trajectory]], o: TimingOptions, waypoint_times=None
+    robot: Robot, parts: list[tuple[str, Trajectory]], o: TimingOptions, waypoint_times=None
 ) -> PhasedTrajectory:
     coords = coordinate_map(joint_layout(robot.model))
     ts, Xs, Xds, Xdds, phases, offsets, shifts = _end_to_end(parts, coords.cont_v)
@@ -369,7 +370,7 @@ class TimedPiece:
     waypoint_times: np.ndarray
 
 
-def time_pieces(robot, joint_path, grasp: int, timer) -> tuple[TimedPiece, ...]:
+def time_pieces(robot: Robot, joint_path, grasp: int, timer) -> tuple[TimedPiece, ...]:
     """The approach (pregrasp → grasp rows; none when the grasp is the first row) and the
     interaction (grasp → last reached row) of ``joint_path``, split at the waypoint of index
     ``grasp`` and each timed by ``timer(Q, name)`` (a function of an (N, nq) array and the
@@ -406,7 +407,7 @@ def _row_times(trajectory: Trajectory, n: int) -> np.ndarray:
 
 
 def build_phases(
-    robot,
+    robot: Robot,
     world,
     joint_path,
     labels: Sequence[str],

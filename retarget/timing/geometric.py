@@ -14,6 +14,7 @@ from retarget.errors import InvalidTimingOptionError
 from retarget.timing.coordinates import coordinate_map, joint_layout
 from retarget.timing.options import TimingOptions
 from retarget.timing.spline import CubicSplinePath
+from robots import Robot
 
 __all__ = ["GeometricPath", "PchipPath", "cubic_piece_range", "geometric_path"]
 
@@ -41,7 +42,7 @@ class GeometricPath:
         return self.spline(s, order)
 
 
-def geometric_path(robot, path, options: TimingOptions | None = None) -> GeometricPath:
+def geometric_path(robot: Robot, path, options: TimingOptions | None = None) -> GeometricPath:
     """The curve :func:`retarget.timing.toppra.time_parameterize` would time for ``path``
     (JointPath or (N, nq) array): merged points, chord-length parameter and the spline
     through them. A path of a single distinct point has ``s == [0]`` and no spline
@@ -69,7 +70,7 @@ def geometric_path(robot, path, options: TimingOptions | None = None) -> Geometr
     return GeometricPath(s, X, s[of], kind, spline)
 
 
-def _path_input(robot, path) -> np.ndarray:
+def _path_input(robot: Robot, path) -> np.ndarray:
     """The (N, nq) configurations of ``path`` (a JointPath's reached prefix), checked."""
     Q = path.reached_dense() if hasattr(path, "reached_dense") else path
     try:

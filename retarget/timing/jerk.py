@@ -34,6 +34,7 @@ from retarget.errors import TrajectoryLimitError
 from retarget.timing.limits import check_limits, clipper
 from retarget.timing.sampling import sample_times
 from retarget.timing.trajectory import Trajectory
+from robots import Robot
 
 __all__ = ["JERK_WINDOWS", "jerk_limited", "sampled_jerk"]
 
@@ -121,7 +122,7 @@ def sampled_jerk(trajectory, rate_hz: float = 1000.0) -> np.ndarray:
     return np.diff(s.qdd, axis=0) / np.diff(s.t)[:, None]
 
 
-def jerk_limited(robot, profile, stretch, coords, names, o, v, a, waypoint_s, limits):
+def jerk_limited(robot: Robot, profile, stretch, coords, names, o, v, a, waypoint_s, limits):
     """The jerk-bounded :class:`retarget.timing.trajectory.Trajectory` of TOPP-RA's
     ``profile`` (time stretched by ``stretch`` to meet ``v`` / ``a``, (nv,)), on the same
     path; see the module doc. ``waypoint_s`` (W,) are the waypoints' path parameters,

@@ -9,6 +9,7 @@ import numpy as np
 
 from retarget.errors import TimingInfeasibleError
 from retarget.timing.trajectory import Trajectory
+from robots import Robot
 
 __all__ = ["LimitReport", "check_limits", "clipper", "require_limits"]
 
@@ -37,7 +38,7 @@ class LimitReport:
 
 
 def check_limits(
-    robot,
+    robot: Robot,
     trajectory: Trajectory,
     *,
     rate_hz: float = 1000.0,

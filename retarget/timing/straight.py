@@ -31,6 +31,7 @@ from retarget.timing.limits import clipper, require_limits
 from retarget.timing.options import TimingOptions
 from retarget.timing.sampling import sample_times
 from retarget.timing.trajectory import Trajectory, at_rest
+from robots import Robot
 
 __all__ = ["StraightProfile", "straight_profile", "time_straight"]
 
@@ -90,7 +91,7 @@ def straight_profile(delta: np.ndarray, v: np.ndarray, a: np.ndarray, names) -> 
 
 
 def time_straight(
-    robot, q0: np.ndarray, q1: np.ndarray, options: TimingOptions | None = None
+    robot: Robot, q0: np.ndarray, q1: np.ndarray, options: TimingOptions | None = None
 ) -> Trajectory | None:
     """The time-optimal rest-to-rest trajectory along the straight joint-space segment
     ``q0`` → ``q1`` (nq,) for ``robot``'s velocity and acceleration limits (times the

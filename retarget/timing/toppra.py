@@ -43,6 +43,7 @@ from retarget.timing.sampling import sample_times
 from retarget.timing.spline import CubicSplinePath
 from retarget.timing.toppra_loader import toppra
 from retarget.timing.trajectory import Trajectory, at_rest
+from robots import Robot
 
 __all__ = ["MAX_DURATION", "time_parameterize"]
 
@@ -220,7 +221,11 @@ def _waypoint_rows(path, n_rows: int) -> np.ndarray:
 
 
 def time_parameterize(
-    robot, path, options: TimingOptions | None = None, *, geometric: GeometricPath | None = None
+    robot: Robot,
+    path,
+    options: TimingOptions | None = None,
+    *,
+    geometric: GeometricPath | None = None,
 ) -> Trajectory:
     """Time ``path`` (a :class:`retarget.ik.JointPath`, whose reached prefix is used, or an
     (N, nq) array of configurations) for ``robot`` with TOPP-RA; see the module doc.
@@ -299,7 +304,16 @@ def _solve_refined(geometric, s: np.ndarray, names, v, a, o: TimingOptions):
 
 
 def _checked_trajectory(
-    robot, profile: _Profile, stretch: float, coords, names, o: TimingOptions, v, a, wp_t0, limits
+    robot: Robot,
+    profile: _Profile,
+    stretch: float,
+    coords,
+    names,
+    o: TimingOptions,
+    v,
+    a,
+    wp_t0,
+    limits,
 ) -> Trajectory:
     """The profile's trajectory (waypoints at the unstretched times ``wp_t0`` [s]), time
     stretched by ``stretch`` and further until it holds every limit at ``o.check_rate_hz``;

@@ -32,6 +32,7 @@ from retarget.collision.screen_model import ScreenModel
 from retarget.identity_cache import IdentityCache
 from retarget.world.grasp import grasp_allows
 from retarget.world.obstacles import Obstacle
+from robots import Robot
 
 __all__ = ["ARM_HULLS", "Entry", "Layout", "layout", "shape_geometry"]
 
@@ -86,7 +87,7 @@ class Layout:
 _LAYOUTS = IdentityCache(8)
 
 
-def layout(robot, fixture, obstacles: tuple[Obstacle, ...], support: bool) -> Layout:
+def layout(robot: Robot, fixture, obstacles: tuple[Obstacle, ...], support: bool) -> Layout:
     """This scene's :class:`Layout`, built once per process (cached by the robot's models'
     identity and a digest of the fixture's shapes, poses and grasp, the obstacles and the
     switches that shape the screen). A scene with a mesh obstacle whose file cannot be read
@@ -132,7 +133,7 @@ def _scene_key(fixture, obstacles: tuple[Obstacle, ...], support: bool) -> bytes
     return h.digest()
 
 
-def _build_layout(robot, fixture, obstacles: tuple[Obstacle, ...], support: bool) -> Layout:
+def _build_layout(robot: Robot, fixture, obstacles: tuple[Obstacle, ...], support: bool) -> Layout:
     model = robot.model
     arm = robot.collision_model
     g = arm.copy() if arm is not None else pin.GeometryModel()

@@ -37,6 +37,7 @@ from retarget.ik.options import IkOptions
 from retarget.world.checks import CollisionHit
 from retarget.world.state import WorldState
 from retarget.world.world import CollisionWorld
+from robots import Robot
 
 __all__ = [
     "StartPostureError",
@@ -141,7 +142,7 @@ class Transit:
 # --- the start posture ---------------------------------------------------------------------
 
 
-def parse_start_q(robot, value: Any) -> np.ndarray:
+def parse_start_q(robot: Robot, value: Any) -> np.ndarray:
     """The start configuration (nq,) from "home", a JSON file path, a mapping or a sequence
     of joint values (one per arm joint, in ``robot.joint_names`` order, [rad or m])."""
     if isinstance(value, str) and value.strip().lower() == "home":
@@ -167,7 +168,7 @@ def parse_start_q(robot, value: Any) -> np.ndarray:
     return _start_values(robot, value)
 
 
-def _start_values(robot, value: Any) -> np.ndarray:
+def _start_values(robot: Robot, value: Any) -> np.ndarray:
     """:func:`parse_start_q` of a value read (a mapping or a sequence)."""
     names = list(robot.joint_names)
     if isinstance(value, Mapping):
@@ -224,7 +225,9 @@ def _start_values(robot, value: Any) -> np.ndarray:
     return robot.configuration(angles)
 
 
-def check_start(robot, world: CollisionWorld | None, q: np.ndarray, tol: float = 1e-9) -> None:
+def check_start(
+    robot: Robot, world: CollisionWorld | None, q: np.ndarray, tol: float = 1e-9
+) -> None:
     """Raise :class:`StartPostureError` when ``q`` is out of the joint limits (naming the
     joint, its value and its range) or puts two bodies in contact (naming them)."""
     names = list(robot.joint_names)
@@ -423,7 +426,7 @@ def _ompl_search(
 
 
 def _search_bounds(
-    robot, q_start: np.ndarray, q_goal: np.ndarray, o: TransitOptions
+    robot: Robot, q_start: np.ndarray, q_goal: np.ndarray, o: TransitOptions
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """(start angles, goal angles, lower and upper bounds) of the search's joint-angle space
     [rad or m]: the limits less the margin (never cutting off the start or the goal); a

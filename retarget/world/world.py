@@ -35,6 +35,7 @@ from retarget.world.layout import Layout, layout
 from retarget.world.motion import MotionBound
 from retarget.world.obstacles import Obstacle
 from retarget.world.state import StateMixin, WorldState
+from robots import Robot
 
 __all__ = ["MAX_STEP", "CollisionWorld"]
 
@@ -57,7 +58,7 @@ class CollisionWorld(StateMixin, ChecksMixin, GraspMixin):
 
     def __init__(
         self,
-        robot,
+        robot: Robot,
         fixture: Any = None,
         obstacles: Sequence[Obstacle] = (),
         *,
