@@ -27,9 +27,10 @@ from rich.progress import (
 )
 
 from irmt.cli._common import console, fail
+from predictor import detect
 from predictor.atomic import atomic_write_text
 from predictor.command import Command
-from predictor.detect import load_detector, save_detections
+from predictor.detect import save_detections
 from predictor.errors import PredictionError
 from predictor.region import square_crop
 from retarget.planfile.writer import check_output_file
@@ -302,7 +303,7 @@ def _predict_detected(
     """``irmt predict --detect``: one prediction per detected object, and detections.json."""
     from predictor.net.infer import Predictor, save_overlay
 
-    detector = load_detector(
+    detector = detect.load_detector(  # through the module: tests stand a detector in
         weights, num_classes=classes, score_threshold=threshold, max_detections=max_objects
     )
     found = detector.detect(rgb)
