@@ -9,7 +9,11 @@ not write (a ``plan.html`` of an earlier ``--view`` run) are removed, so a folde
 new ``plan.json`` beside an old page or csv. Targets that exist and are not regular files
 (folders, devices, named pipes, symlinks) are refused before anything is written, as are output
 folders that are files, lie under a file, are not writable, or sit on ``/proc``, ``/sys`` or
-``/dev``.
+``/dev``. A member that is itself a folder (``irmt export``'s rosbag2 folder) replaces only a
+folder of regular files that holds its marker file (:func:`check_output_tree`).
+
+Every command that writes files (``irmt plan``, ``view --html``, ``export``, ``simulate``)
+checks its targets with :func:`check_output_file` or :func:`check_output_tree` before it writes.
 """
 
 from __future__ import annotations
@@ -39,6 +43,7 @@ __all__ = [
     "atomic_write_text",
     "check_output_file",
     "check_output_folder",
+    "check_output_tree",
     "load_plan",
     "save_plan",
     "trajectory_csv",
@@ -171,21 +176,86 @@ def check_output_file(path: str | os.PathLike[str], *, what: str = "output file"
     return target
 
 
+def check_output_tree(
+    path: str | os.PathLike[str], *, marker: str, what: str = "output folder"
+) -> Path:
+    """``path`` as a ``Path`` if a folder of outputs (a rosbag2 folder) may be written there:
+    it does not exist, or is an earlier one, a folder (not a symlink) that holds the file
+    ``marker`` (``metadata.yaml``) and nothing but regular files; its parent is checked with
+    :func:`check_output_folder`. Raises :class:`OutputPathError`: anything else there (a
+    symlink, a file, a pipe, a folder of other things) is not irmt's to replace."""
+    if not isinstance(path, (str, os.PathLike)) or not str(path):
+        raise OutputPathError(f"{what} must be a path, got {path!r}")
+    target = Path(path)
+    check_output_folder(target.parent, what=f"the folder of {what} {str(target)!r}")
+    fix = (
+        "irmt replaces only regular files and the folders it wrote: remove it or choose"
+        " another path"
+    )
+    try:
+        st = os.lstat(target)
+    except FileNotFoundError:
+        return target
+    except OSError as exc:
+        raise OutputPathError(f"{what} {str(target)!r}: {exc}") from exc
+    if not stat.S_ISDIR(st.st_mode):
+        raise OutputPathError(f"{what} {str(target)!r} exists and is {_kind(st.st_mode)}; {fix}")
+    try:
+        with os.scandir(target) as it:
+            odd = sorted(e.name for e in it if not e.is_file(follow_symlinks=False))
+    except OSError as exc:
+        raise OutputPathError(f"{what} {str(target)!r}: cannot list it ({exc}); {fix}") from exc
+    has_marker = stat.S_ISREG(_lstat_mode(target / marker))
+    if odd or not has_marker:
+        why = f"it holds {odd[0]!r}, not a regular file" if odd else f"it has no {marker}"
+        raise OutputPathError(
+            f"{what} {str(target)!r} exists and is a folder irmt did not write ({why}); {fix}"
+        )
+    return target
+
+
+def _lstat_mode(path: Path) -> int:
+    try:
+        return os.lstat(path).st_mode
+    except OSError:
+        return 0
+
+
 class OutputSet:
     """Files written together into ``folder``: staged, then swapped in whole (see the module).
 
     Use as a context manager: write each member into :meth:`path` (or :meth:`write_text`), then
     :meth:`commit`; leaving the block without a commit (an error) discards the staged files and
     leaves ``folder`` as it was. ``members`` are the names of the set; an existing member the
-    new set does not write is removed at commit.
+    new set does not write is removed at commit. ``folders`` names the members that are
+    folders (written at :meth:`path` by the caller), each with the marker file an earlier one
+    holds (:func:`check_output_tree`); they are members too.
+
+    Constructing the set checks the output folder and every member's target, writing nothing:
+    a command builds it before its long work, so a bad target is refused at once.
     """
 
-    def __init__(self, folder: str | os.PathLike[str], members: Iterable[str] = ()) -> None:
+    def __init__(
+        self,
+        folder: str | os.PathLike[str],
+        members: Iterable[str] = (),
+        *,
+        folders: Mapping[str, str] | None = None,
+    ) -> None:
         self.folder = check_output_folder(folder)
-        self.members = tuple(members)
+        self.folders = dict(folders or {})
+        self.members = tuple(dict.fromkeys([*members, *self.folders]))
         for name in self.members:
-            check_output_file(self.folder / name)
+            self.check(name)
         self._stage: Path | None = None
+
+    def check(self, name: str) -> Path:
+        """The final path of member ``name`` if it may be written there (raises
+        :class:`OutputPathError`: :func:`check_output_file`, or :func:`check_output_tree` for
+        a folder member)."""
+        if name in self.folders:
+            return check_output_tree(self.folder / name, marker=self.folders[name])
+        return check_output_file(self.folder / name)
 
     def __enter__(self) -> OutputSet:
         self.folder.mkdir(parents=True, exist_ok=True)
@@ -214,7 +284,7 @@ class OutputSet:
         """Where to write member ``name`` (in the staging folder)."""
         if Path(name).name != name or name in ("", ".", ".."):
             raise OutputPathError(f"output set member {name!r} must be a plain file name")
-        check_output_file(self.folder / name)
+        self.check(name)
         return self.stage / name
 
     def write_text(self, name: str, text: str) -> Path:
@@ -230,7 +300,9 @@ class OutputSet:
         names = sorted(p.name for p in stage.iterdir() if not p.name.startswith(".old-"))
         stale = [n for n in self.members if n not in names and (self.folder / n).exists()]
         for name in [*names, *stale]:
-            check_output_file(self.folder / name)
+            self.check(name)
+            if (stage / name).is_dir() and name not in self.folders:
+                raise OutputPathError(f"output set member {name!r} was written as a folder")
         mode = file_mode()
         moved: list[tuple[str, bool]] = []  # (name, had an old file)
         try:
@@ -241,7 +313,8 @@ class OutputSet:
                     os.replace(target, stage / f".old-{name}")
                 moved.append((name, old))
                 if name in names:
-                    os.chmod(stage / name, mode)
+                    if name not in self.folders:  # a folder keeps its own modes
+                        os.chmod(stage / name, mode)
                     os.replace(stage / name, target)
         except BaseException:
             for name, old in reversed(moved):
