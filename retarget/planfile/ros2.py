@@ -44,9 +44,12 @@ __all__ = [
     "DEFAULT_TOPIC",
     "MAX_STAMP",
     "PHASE_TOPIC",
+    "ROSBAG_MARKER",
+    "STORAGES",
     "ExportError",
     "RosTrajectory",
     "check_stamp",
+    "check_storage",
     "check_topic",
     "joint_trajectory_yaml",
     "read_rosbag",
@@ -58,6 +61,10 @@ DEFAULT_TOPIC = "/joint_trajectory_controller/joint_trajectory"
 PHASE_TOPIC = "/irmt/phase"
 JOINT_TRAJECTORY = "trajectory_msgs/msg/JointTrajectory"
 STRING = "std_msgs/msg/String"
+STORAGES = ("mcap", "sqlite3")
+"""The bag storages :func:`write_rosbag` writes."""
+ROSBAG_MARKER = "metadata.yaml"
+"""The file every rosbag2 folder holds (what marks an earlier bag that may be replaced)."""
 
 
 class ExportError(PlanningError):
@@ -121,6 +128,12 @@ def check_stamp(seconds: Any) -> None:
             f"--stamp {seconds:g}: more than {MAX_STAMP} s, the int32 seconds of"
             " builtin_interfaces/Time (2038-01-19); give seconds since the epoch, not ns"
         )
+
+
+def check_storage(storage: Any) -> None:
+    """Raise :class:`ExportError` unless ``storage`` is one of :data:`STORAGES`."""
+    if storage not in STORAGES:
+        raise ExportError(f"--storage {storage!r}: choose mcap or sqlite3")
 
 
 def check_topic(topic: Any) -> None:
@@ -357,8 +370,7 @@ def write_rosbag(
     :data:`PHASE_TOPIC` logged at that time plus the phase's start. ``storage``: "mcap" or
     "sqlite3". The folder appears whole: written beside it, then renamed."""
     plugins = {"mcap": StoragePlugin.MCAP, "sqlite3": StoragePlugin.SQLITE3}
-    if storage not in plugins:
-        raise ExportError(f"--storage {storage!r}: choose mcap or sqlite3")
+    check_storage(storage)
     check_topic(topic)
     out = Path(path)
     if out.exists():

@@ -6,16 +6,17 @@ from pathlib import Path
 from typing import Any
 
 from irmt.cli._common import console, fail
-from predictor.atomic import atomic_write_text as write_text_atomic
 from retarget.errors import PlanningError
 from retarget.planfile.ros2 import (
+    ROSBAG_MARKER,
     check_stamp,
+    check_storage,
     check_topic,
     joint_trajectory_yaml,
     ros_trajectory,
     write_rosbag,
 )
-from retarget.planfile.writer import check_output_folder
+from retarget.planfile.writer import OutputSet
 
 FORMATS = ("ros2", "rosbag")
 
@@ -25,12 +26,17 @@ def _name(stem: str, partial: bool, suffix: str) -> str:
 
 
 def _write_messages(tr: Any, folder: Path, topic: str) -> None:
-    """``--format ros2``: the JointTrajectory and FollowJointTrajectory goal YAML files, and
-    the commands that send them."""
-    msg = folder / _name("joint_trajectory", tr.partial, ".yaml")
-    goal = folder / _name("follow_joint_trajectory_goal", tr.partial, ".yaml")
-    write_text_atomic(msg, joint_trajectory_yaml(tr))
-    write_text_atomic(goal, joint_trajectory_yaml(tr, goal=True))
+    """``--format ros2``: the JointTrajectory and FollowJointTrajectory goal YAML files (one
+    set: both replace an earlier pair, or neither does), and the commands that send them."""
+    names = [
+        _name(stem, tr.partial, ".yaml")
+        for stem in ("joint_trajectory", "follow_joint_trajectory_goal")
+    ]
+    with OutputSet(folder, names) as out:  # checks both targets before writing either
+        out.write_text(names[0], joint_trajectory_yaml(tr))
+        out.write_text(names[1], joint_trajectory_yaml(tr, goal=True))
+        out.commit()
+    msg, goal = (out.folder / n for n in names)
     console.print(f"wrote {msg}", highlight=False, markup=False)
     console.print(f"wrote {goal}", highlight=False, markup=False)
     console.print(
@@ -49,9 +55,13 @@ def _write_messages(tr: Any, folder: Path, topic: str) -> None:
 
 
 def _write_bag(tr: Any, folder: Path, topic: str, storage: str) -> None:
-    """``--format rosbag``: the rosbag2 folder, and the command that plays it."""
-    bag = folder / _name("trajectory_bag", tr.partial, "")
-    write_rosbag(tr, bag, topic=topic, storage=storage)
+    """``--format rosbag``: the rosbag2 folder (replacing an earlier bag whole), and the
+    command that plays it."""
+    name = _name("trajectory_bag", tr.partial, "")
+    with OutputSet(folder, folders={name: ROSBAG_MARKER}) as out:
+        write_rosbag(tr, out.path(name), topic=topic, storage=storage)
+        out.commit()
+    bag = out.folder / name
     console.print(f"wrote {bag} ({storage})", highlight=False, markup=False)
     console.print(f"play: ros2 bag play {bag}", highlight=False, markup=False)
 
@@ -73,8 +83,10 @@ def export(
     try:
         check_stamp(stamp)  # before round(stamp * 1e9), which raises on NaN
         check_topic(topic)
+        if format_ == "rosbag":
+            check_storage(storage)
         tr = ros_trajectory(plan, partial=partial, stamp_ns=round(stamp * 1e9), frame_id=frame_id)
-        folder = check_output_folder(out if out is not None else plan.parent)
+        folder = out if out is not None else plan.parent
         if format_ == "ros2":
             _write_messages(tr, folder, topic)
         else:
