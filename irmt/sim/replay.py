@@ -25,9 +25,24 @@ from irmt.viz.gripper import finger_rig
 from irmt.viz.planio import load_plan_robot
 from predictor.atomic import atomic_write_text
 
-__all__ = ["perturbed_fixture", "replay_html", "write_replay"]
+__all__ = [
+    "REPLAY_HTML",
+    "REPLAY_PLOTS",
+    "perturbed_fixture",
+    "replay_html",
+    "replay_names",
+    "write_replay",
+]
 
 FPS = 30.0
+REPLAY_HTML = "sim.html"
+REPLAY_PLOTS = ("sim_object.png", "sim_tracking.png")
+"""The plots' file names: the object's task joint, the tracking errors."""
+
+
+def replay_names(*, html: bool = True, plots: bool = True) -> tuple[str, ...]:
+    """The names of the files :func:`write_replay` writes with these options."""
+    return ((REPLAY_HTML,) if html else ()) + (REPLAY_PLOTS if plots else ())
 
 
 def _quat_to_matrix(x: float, y: float, z: float, w: float) -> np.ndarray:
@@ -196,7 +211,7 @@ def _plots(result: SimResult, fixture: Any, out: Path) -> list[Path]:
     ax.set_xlabel("time [s]")
     ax.set_title(f"object in physics: {result.summary['task_detail']}", fontsize=8)
     ax.legend(fontsize=7)
-    p = out / "sim_object.png"
+    p = out / REPLAY_PLOTS[0]
     fig.savefig(p, dpi=110)
     plt.close(fig)
     files.append(p)
@@ -210,7 +225,7 @@ def _plots(result: SimResult, fixture: Any, out: Path) -> list[Path]:
     ax[1].set_xlabel("time [s]")
     for a in ax:
         _shade(a, t, phase)
-    p = out / "sim_tracking.png"
+    p = out / REPLAY_PLOTS[1]
     fig.savefig(p, dpi=110)
     plt.close(fig)
     files.append(p)
@@ -236,7 +251,7 @@ def write_replay(
     out.mkdir(parents=True, exist_ok=True)
     files = []
     if html:
-        files.append(atomic_write_text(out / "sim.html", replay_html(result, fixture)))
+        files.append(atomic_write_text(out / REPLAY_HTML, replay_html(result, fixture)))
     if plots:
         files += _plots(result, fixture, out)
     return files

@@ -23,9 +23,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-__all__ = ["SIM_SCHEMA", "SimResult", "save_sim"]
+__all__ = ["SIM_JSON", "SIM_SCHEMA", "SimResult", "save_sim"]
 
 SIM_SCHEMA = "irmt.sim/1"
+SIM_JSON = "sim.json"
 
 
 @dataclass(frozen=True)
@@ -53,7 +54,7 @@ def save_sim(result: SimResult, out: str | Path) -> Path:
     """Write ``out/sim.json`` whole or not at all; returns its path."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    path = out / "sim.json"
+    path = out / SIM_JSON
     fd, tmp = tempfile.mkstemp(dir=out, prefix=".sim.", suffix=".json")
     try:
         with os.fdopen(fd, "w") as f:

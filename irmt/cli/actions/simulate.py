@@ -3,18 +3,37 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import typer
 from rich.table import Table
 
 from irmt.cli._common import console, fail
-from irmt.sim import SimOptions, load_fixture, save_sim
+from irmt.sim import SimOptions, SimResult, load_fixture, save_sim
 from irmt.sim import simulate as run_simulation
-from irmt.sim.replay import write_replay
+from irmt.sim.replay import replay_names, write_replay
+from irmt.sim.result import SIM_JSON
 from irmt.viz.errors import PlanInputError
 from predictor import jsonfile
 from retarget.errors import PlanningError
+from retarget.planfile.writer import OutputSet
 from robots import RobotError
+
+
+def _write(
+    outputs: OutputSet, result: SimResult, fixture: Any, *, html: bool, plots: bool
+) -> list[Path]:
+    """sim.json and the replay's files as one set, staged and swapped in (an earlier run's
+    files replaced); their final paths, sim.json first."""
+    try:
+        with outputs:
+            staged = [save_sim(result, outputs.stage)]
+            if html or plots:
+                staged += write_replay(result, fixture, outputs.stage, html=html, plots=plots)
+            outputs.commit()
+    except PlanningError as exc:  # a target changed while the physics ran
+        fail(str(exc))
+    return [outputs.folder / p.name for p in staged]
 
 
 def simulate(*, plan: Path, out: Path, grasp: str, html: bool, plots: bool) -> None:
@@ -24,15 +43,17 @@ def simulate(*, plan: Path, out: Path, grasp: str, html: bool, plots: bool) -> N
         data = jsonfile.read_json(plan, what="plan file", error=PlanInputError)
     except PlanInputError as exc:
         fail(f"{exc}; give the file `irmt plan` wrote")
+    try:  # every target checked before the physics runs: a symlink or pipe there is refused
+        outputs = OutputSet(out, [SIM_JSON, *replay_names(html=html, plots=plots)])
+    except PlanningError as exc:
+        fail(str(exc))
     try:
         opts = SimOptions(grasp=grasp)
         fixture = load_fixture(data) if isinstance(data, dict) and data.get("success") else None
         result = run_simulation(data, opts, fixture=fixture)
     except (PlanningError, RobotError) as exc:
         fail(f"{plan}: {exc}")
-    files = [save_sim(result, out)]
-    if html or plots:
-        files += write_replay(result, fixture, out, html=html, plots=plots)
+    files = _write(outputs, result, fixture, html=html, plots=plots)
     s = result.summary
     table = Table(
         title=f"{data.get('robot')}: {s['command']['motion']} {s['command']['object']}"
