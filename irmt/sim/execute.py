@@ -17,7 +17,6 @@ the failure's reason.
 from __future__ import annotations
 
 import logging
-import math
 import time
 from collections.abc import Mapping
 from typing import Any
@@ -78,18 +77,14 @@ def load_fixture(plan: Mapping[str, Any]) -> Any:
 def _check_fields(plan: Mapping[str, Any]) -> None:
     """The fields the simulator reads, by path, before any model is built: the plan file's
     checks (schema, types, finite numbers, times that do not decrease, q rows as wide as the
-    joint names), then the command, the waypoints and the phases."""
+    joint names, the success flag and the claims that go with it, the phases), then the
+    command and the waypoints."""
     if not isinstance(plan, Mapping) or "joint_names" not in plan:
         raise SimInputError("not a plan.json (no joint_names); give the file `irmt plan` wrote")
     try:
         PlanFile.from_json(plan, origin="plan")
     except PlanFileError as exc:
         raise SimInputError(str(exc).removeprefix("plan: ")) from None
-    if not isinstance(plan.get("success"), bool):
-        raise SimInputError(
-            f"success: expected true or false, got {plan.get('success')!r}; write the plan with"
-            " `irmt plan`"
-        )
     cmd = plan.get("command")
     if cmd is not None and (
         not isinstance(cmd, Mapping)
@@ -102,20 +97,6 @@ def _check_fields(plan: Mapping[str, Any]) -> None:
         )
     if not plan["waypoints"]:
         raise SimInputError("waypoints: the plan has none; write the plan with `irmt plan`")
-    phases = plan.get("phases")
-    if phases is not None and not isinstance(phases, list):
-        raise SimInputError(
-            f"phases: expected a list of phase objects, got {type(phases).__name__}"
-        )
-    for i, ph in enumerate(phases or ()):
-        if not isinstance(ph, Mapping):
-            raise SimInputError(f"phases[{i}]: expected an object, got {type(ph).__name__}")
-        for key in ("t0", "t1", "t_start", "t_end", "start", "end"):
-            v = ph.get(key)
-            if v is not None and (
-                isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v)
-            ):
-                raise SimInputError(f"phases[{i}].{key}: expected a finite time [s], got {v!r}")
 
 
 def _check_limits(plan: Mapping[str, Any], sm: SimModel) -> None:
@@ -146,8 +127,6 @@ def _check_plan(plan: Mapping[str, Any]) -> None:
             "the simulator executes successful plans only: re-plan (another distance or point"
             " count)"
         )
-    if not (plan.get("trajectory") or {}).get("t"):
-        raise SimInputError("the plan has no trajectory; re-plan until it succeeds")
 
 
 def _rotation_error(r_target: np.ndarray, r: np.ndarray) -> np.ndarray:

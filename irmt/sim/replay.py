@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from irmt.sim.phases import PHASES
 from irmt.sim.result import SimResult
 from irmt.viz.gripper import finger_rig
 from irmt.viz.planio import load_plan_robot
@@ -131,6 +132,7 @@ def replay_html(result: SimResult, fixture: Any, *, fps: float = FPS) -> str:
         fixture_q=fixture_q or None,
         view_robot=view_robot,
         gripper=gripper,
+        phase_names=PHASES,
     )
     if free and scene.motion is not None and scene.fixture_frames:
         for k, tk in enumerate(scene.motion.t):  # the held body as physics moved it

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import logging
 import os
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -35,21 +35,26 @@ __all__ = [
 log = logging.getLogger(__name__)
 
 
-def read_plan(plan: Any, *, origin: str | None = None) -> dict[str, Any]:
+def read_plan(
+    plan: Any, *, origin: str | None = None, phase_names: Sequence[str] | None = None
+) -> dict[str, Any]:
     """The plan as an ``irmt.plan/1`` dict (not copied deeply; never modified here).
 
     ``plan`` is a dict, an object with ``to_json()`` (a ``retarget.Plan``), or a path to a JSON
     file; it is checked by :class:`retarget.planfile.reader.PlanFile`. Raises
     :class:`PlanInputError` naming the file when it cannot be read, is not JSON, or lacks the
-    schema or the keys a viewer needs.
+    schema or the keys a viewer needs. ``phase_names``: the names a dict's ``phases`` may
+    carry (default the plan's; a physics replay's include its settle).
     """
     try:
         if isinstance(plan, (str, os.PathLike)):
             checked = PlanFile.read(plan, origin=origin)
         elif hasattr(plan, "to_json") and not isinstance(plan, Mapping):
-            checked = PlanFile.from_json(plan.to_json(), origin=origin or "plan")
+            checked = PlanFile.from_json(
+                plan.to_json(), origin=origin or "plan", phase_names=phase_names
+            )
         else:
-            checked = PlanFile.from_json(plan, origin=origin or "plan")
+            checked = PlanFile.from_json(plan, origin=origin or "plan", phase_names=phase_names)
     except PlanFileError as exc:
         raise PlanInputError(str(exc)) from None
     out = dict(checked.data)

@@ -242,6 +242,7 @@ def add_plan(
     label_every: int | None = None,
     fixture_q: Any = None,
     gripper: Any = None,
+    phase_names: Sequence[str] | None = None,
 ) -> PlanScene:
     """Draw one plan into ``vis`` under ``/meshcat/<root>`` (see the module doc).
 
@@ -257,8 +258,10 @@ def add_plan(
     ``gripper``: the gripper's closure (0 open, 1 closed) as ``(times [s], closure)`` when
     known (a physics replay), resampled onto the frames; default: from the plan's phases
     (:func:`irmt.viz.gripper.gripper_closure`; a plan without phases keeps the hand open).
+    ``phase_names``: the names ``plan``'s phases may carry (default the plan's; a physics
+    replay passes the simulator's, its settle included).
     """
-    plan = read_plan(plan)
+    plan = read_plan(plan, phase_names=phase_names)
     vr = view_robot if view_robot is not None else load_plan_robot(plan)
     robot = vr.robot
     warn = list(vr.warnings)

@@ -3,9 +3,13 @@
 :func:`load_plan` reads a ``plan.json`` (a file, or a folder holding one) and checks its schema.
 :class:`PlanFile` is a plan checked for the fields every reader of it uses (the viewer, the ROS 2
 export, the simulator, the reachability study): types, finite numbers by path
-(``trajectory.q[3][1]``), times that do not decrease, rows as wide as the joint names. Every
-failure raises :class:`PlanFileError` whose message names the file and the fix; each application
-turns it into its own error class with the same message.
+(``trajectory.q[3][1]``), times that do not decrease, rows as wide as the joint names; the
+claims ``Plan.to_json`` always writes together with ``success`` true (no failure, every
+waypoint reached, a trajectory, no contact in its collision check, a transit found); phases of
+known names (:data:`retarget.plan.phases.PHASE_NAMES`) that lie in order on the trajectory's
+samples and times. Every failure raises :class:`PlanFileError` whose message names the file,
+the field and the fix; each application turns it into its own error class with the same
+message.
 
 Positions are in the robot's URDF root frame [m], times [s], joint coordinates one per
 ``joint_names`` entry [rad or m].
@@ -13,8 +17,10 @@ Positions are in the robot's URDF root frame [m], times [s], joint coordinates o
 
 from __future__ import annotations
 
+import math
+import numbers
 import os
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -100,8 +106,12 @@ class PlanFile:
         return cls.from_json(data, origin=origin)
 
     @classmethod
-    def from_json(cls, data: Any, *, origin: str = "plan") -> PlanFile:
-        """``data`` (parsed JSON) checked as an ``irmt.plan/1`` plan."""
+    def from_json(
+        cls, data: Any, *, origin: str = "plan", phase_names: Sequence[str] | None = None
+    ) -> PlanFile:
+        """``data`` (parsed JSON) checked as an ``irmt.plan/1`` plan. ``phase_names``: the
+        names its ``phases`` may carry (default the plan's,
+        :data:`retarget.plan.phases.PHASE_NAMES`; a physics replay adds its settle)."""
         if not isinstance(data, Mapping):
             raise PlanFileError(f"{origin}: a plan is a JSON object, got {type(data).__name__}")
         schema = data.get("schema")
@@ -113,7 +123,7 @@ class PlanFile:
         missing = [k for k in REQUIRED_KEYS if k not in data]
         if missing:
             raise PlanFileError(f"{origin}: missing key(s) {missing} of an irmt.plan/1 plan")
-        _check_fields(data, origin)
+        _check_fields(data, origin, phase_names)
         return cls(data=data, origin=origin)
 
     @property
@@ -151,16 +161,19 @@ def _field_errors(origin: str) -> tuple[Any, type[PlanFileError]]:
     return err, _E
 
 
-def _check_fields(data: Mapping[str, Any], origin: str) -> None:
+def _check_fields(
+    data: Mapping[str, Any], origin: str, phase_names: Sequence[str] | None = None
+) -> None:
     """Check the fields a reader of the plan uses, by path, before any array is built or any
     motion resampled; raises :class:`PlanFileError`."""
     err, value_error = _field_errors(origin)
     nj = _check_names(data, err)
     _check_waypoints(data, err, value_error, nj)
+    _check_claims(data, err)
     traj = data.get("trajectory")
-    if traj is None:
-        return
-    _check_trajectory(data, traj, err, value_error, nj)
+    if traj is not None:
+        _check_trajectory(data, traj, err, value_error, nj)
+    _check_phases(data, err, phase_names)
 
 
 def _check_names(data: Mapping[str, Any], err: Any) -> int | None:
@@ -252,3 +265,140 @@ def _check_trajectory(
         width = len(traj["q"][0])
         if qw and len(qw[0]) != width:
             raise err(f"q_waypoints rows hold {len(qw[0])} joints, trajectory.q rows {width}")
+
+
+REWRITE = "write the plan again with `irmt plan` (a plan.json is not edited by hand)"
+
+
+def _check_claims(data: Mapping[str, Any], err: Any) -> None:
+    """A plan that claims success claims what ``Plan.success`` requires and ``Plan.to_json``
+    writes with it: no failure, every waypoint reached (fraction 1), a trajectory, no contact
+    in its collision check and a transit found (when it has one)."""
+    success = data.get("success", False)
+    if not isinstance(success, bool):
+        raise err(f"success: expected true or false, got {success!r}; {REWRITE}")
+    fraction = data.get("fraction")
+    if fraction is not None and (
+        isinstance(fraction, bool)
+        or not isinstance(fraction, numbers.Real)
+        or not 0.0 <= fraction <= 1.0
+    ):
+        raise err(f"fraction: expected a share of the waypoints in [0, 1], got {fraction!r}")
+    if not success:
+        return
+    claim = "success is true but"
+    failure = data.get("failure")
+    if failure is not None:
+        reason = failure.get("reason") if isinstance(failure, Mapping) else failure
+        raise err(f"{claim} failure is not null (reason {reason!r}); {REWRITE}")
+    if fraction is not None and fraction < 1.0:
+        raise err(f"{claim} fraction is {fraction:g} (a waypoint was not reached); {REWRITE}")
+    if data.get("trajectory") is None:
+        raise err(f"{claim} trajectory is null (nothing was timed); {REWRITE}")
+    check = data.get("collision_check")
+    hit = check.get("collision") if isinstance(check, Mapping) else None
+    if hit is not None:
+        bodies = hit.get("bodies") if isinstance(hit, Mapping) else None
+        what = " / ".join(map(str, bodies)) if isinstance(bodies, list) else repr(hit)
+        raise err(f"{claim} collision_check.collision names a contact ({what}); {REWRITE}")
+    transit = data.get("transit")
+    if isinstance(transit, Mapping) and transit.get("success") is False:
+        raise err(f"{claim} transit.success is false (no transit was found); {REWRITE}")
+
+
+#: The keys a phase's times are read from (the plan writes ``t_start`` / ``t_end``).
+PHASE_TIME_KEYS = ("t_start", "t_end", "t0", "t1", "start", "end")
+
+
+def _check_phases(data: Mapping[str, Any], err: Any, names: Sequence[str] | None) -> None:
+    """``phases``: null, or a list of objects with a known name (``retarget.plan.phases``), in
+    order along the trajectory: sample indices within it and each phase's start at or after
+    the previous one's end, times finite and within the trajectory's."""
+    phases = data.get("phases")
+    if phases is None:
+        return
+    if not isinstance(phases, list):
+        raise err(f"phases: expected a list of phase objects or null, got {type(phases).__name__}")
+    if not phases:
+        return
+    if names is None:
+        # Deferred: retarget.plan imports this module (for PLAN_SCHEMA) and brings pinocchio
+        # and TOPP-RA, which a reader of a plan without phases need not load.
+        from retarget.plan.phases import PHASE_NAMES
+
+        names = PHASE_NAMES
+
+    traj = data.get("trajectory")
+    t = np.asarray(traj["t"], float) if traj is not None else None
+    prev_end = prev_t = None
+    for i, ph in enumerate(phases):
+        where = f"phases[{i}]"
+        if not isinstance(ph, Mapping):
+            raise err(f"{where}: expected an object, got {type(ph).__name__}")
+        name = ph.get("name", ph.get("phase"))
+        if name not in names:
+            raise err(
+                f"{where}.name is {name!r}, not a phase; the phases are"
+                f" {', '.join(names)}; {REWRITE}"
+            )
+        t_start, t_end = _phase_times(ph, where, t, err)
+        start, end = (_phase_index(ph, k, where, t, err) for k in ("start_index", "end_index"))
+        if start is not None and end is not None and start > end:
+            raise err(f"{where}: start_index {start} is after end_index {end}; {REWRITE}")
+        if start is not None and prev_end is not None and start < prev_end:
+            raise err(
+                f"{where}.start_index {start} comes before the end of phases[{i - 1}]"
+                f" ({prev_end}): phases are listed in their order along the trajectory; {REWRITE}"
+            )
+        if t_start is not None and prev_t is not None and t_start < prev_t - 1e-9:
+            raise err(
+                f"{where} starts at {t_start:g} s, before phases[{i - 1}] ends ({prev_t:g} s):"
+                f" phases are listed in their order along the trajectory; {REWRITE}"
+            )
+        prev_end = end if end is not None else prev_end
+        prev_t = t_end if t_end is not None else prev_t
+
+
+def _phase_index(
+    ph: Mapping[str, Any], key: str, where: str, t: np.ndarray | None, err: Any
+) -> int | None:
+    """A phase's sample index ``key`` (None: not given), within the trajectory's samples."""
+    v = ph.get(key)
+    if v is None:
+        return None
+    if isinstance(v, bool) or not isinstance(v, numbers.Real) or not float(v).is_integer():
+        raise err(f"{where}.{key}: expected a trajectory sample index (an integer), got {v!r}")
+    k = int(v)
+    if k < 0:
+        raise err(f"{where}.{key} is {k}; a sample index is >= 0; {REWRITE}")
+    if t is not None and k >= len(t):
+        raise err(
+            f"{where}.{key} is {k}, past the trajectory's {len(t)} samples (indices 0 to"
+            f" {len(t) - 1}); {REWRITE}"
+        )
+    return k
+
+
+def _phase_times(
+    ph: Mapping[str, Any], where: str, t: np.ndarray | None, err: Any
+) -> tuple[float | None, float | None]:
+    """A phase's start and end [s] (None: not given), each finite and within the trajectory's
+    times, the start not after the end."""
+    for key in PHASE_TIME_KEYS:
+        v = ph.get(key)
+        if v is None:
+            continue
+        if isinstance(v, bool) or not isinstance(v, numbers.Real) or not math.isfinite(v):
+            raise err(f"{where}.{key}: expected a finite time [s], got {v!r}")
+        if t is not None and not t[0] - 1e-6 <= v <= t[-1] + 1e-6:
+            raise err(
+                f"{where}.{key} is {v:g} s, outside the trajectory ({t[0]:g} to {t[-1]:g} s);"
+                f" {REWRITE}"
+            )
+    start, end = (
+        next((float(ph[k]) for k in keys if ph.get(k) is not None), None)
+        for keys in (PHASE_TIME_KEYS[0::2], PHASE_TIME_KEYS[1::2])
+    )
+    if start is not None and end is not None and start > end:
+        raise err(f"{where}: starts at {start:g} s, after it ends ({end:g} s); {REWRITE}")
+    return start, end

@@ -145,27 +145,13 @@ def _stamp(ns: int) -> dict[str, int]:
 
 
 def _check_fields(data: Any, origin: str) -> PlanFile:
-    """The fields an export reads, by path (the plan file's checks: finite numbers, times that do
-    not decrease, q rows as wide as the joint names), the success flag and the phases."""
+    """The fields an export reads, by path: the plan file's checks (finite numbers, times that
+    do not decrease, q rows as wide as the joint names, the success flag and the claims that
+    go with it, the phases)."""
     try:
-        plan = PlanFile.from_json(data, origin=origin)
+        return PlanFile.from_json(data, origin=origin)
     except PlanFileError as exc:
         raise ExportError(str(exc)) from None
-    if not isinstance(data.get("success", False), bool):
-        raise ExportError(f"{origin}: success: expected true or false, got {data['success']!r}")
-    phases = data.get("phases")
-    if phases is not None and not isinstance(phases, list):
-        raise ExportError(f"{origin}: phases: expected a list, got {type(phases).__name__}")
-    for i, ph in enumerate(phases or ()):
-        if not isinstance(ph, Mapping):
-            raise ExportError(f"{origin}: phases[{i}]: expected an object, got {ph!r}")
-        for key in ("t_start", "start"):
-            v = ph.get(key)
-            if v is not None and (
-                isinstance(v, bool) or not isinstance(v, numbers.Real) or not math.isfinite(v)
-            ):
-                raise ExportError(f"{origin}: phases[{i}].{key}: expected a time [s], got {v!r}")
-    return plan
 
 
 def _phases(plan: Mapping[str, Any], t: np.ndarray) -> tuple[tuple[str, float], ...]:
