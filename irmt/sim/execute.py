@@ -51,11 +51,18 @@ CONTACT_EVERY = 2  # steps between contact checks (500 Hz; the controller runs e
 
 
 def load_fixture(plan: Mapping[str, Any]) -> Any:
-    """The plan's fixture: its ``fixture`` entry, else one built from its command and start."""
+    """The plan's fixture: its ``fixture`` entry, else (a plan of before fixtures, with its
+    ``object``) one built from its command and start. A plan with neither is refused: what the
+    command names alone would be simulated as a default object, not the one planned around."""
     _check_fields(plan)
     try:
         if plan.get("fixture"):
             return Fixture.from_json(plan["fixture"])
+        if not plan.get("object"):
+            raise SimInputError(
+                "the plan has no object to simulate (neither a fixture nor an object field);"
+                " write the plan with `irmt plan`"
+            )
         cmd = plan.get("command") or {}
         obj, motion = cmd.get("object"), cmd.get("motion")
         if not obj or not motion:

@@ -1,5 +1,6 @@
 """``irmt export`` and ``irmt simulate`` refuse a plan.json whose claims contradict each other
-(exit 2, the message names the file and the field, nothing written)."""
+(exit 2, the message names the file and the field, nothing written); ``irmt simulate`` refuses a
+plan without an object."""
 
 from __future__ import annotations
 
@@ -63,4 +64,19 @@ def test_simulate_refuses_a_success_that_names_a_contact(pull_plan, tmp_path, mo
     msg = _single_line(res.output)
     assert bad in msg and "collision_check.collision" in msg and "irmt plan" in msg
     assert "Traceback" not in res.output
+    assert not out.exists()
+
+
+def test_simulate_refuses_a_plan_without_an_object(pull_plan, tmp_path, monkeypatch):
+    pytest.importorskip("mujoco")
+    monkeypatch.setenv("MUJOCO_GL", "egl")
+    d = json.loads(pull_plan.read_text())
+    del d["fixture"], d["object"]
+    bad = tmp_path / "plan.json"
+    bad.write_text(json.dumps(d))
+    out = tmp_path / "o"
+    res = runner.invoke(app, ["simulate", str(bad), "--out", str(out)])
+    assert res.exit_code == 2, res.output
+    msg = _single_line(res.output)
+    assert str(bad) in msg and "no object to simulate" in msg
     assert not out.exists()
