@@ -92,6 +92,8 @@ def _check_fields(plan: Mapping[str, Any]) -> None:
         PlanFile.from_json(plan, origin="plan")
     except PlanFileError as exc:
         raise SimInputError(str(exc).removeprefix("plan: ")) from None
+    if "success" not in plan:  # the reader takes a missing flag as failed; here it is missing
+        raise SimInputError("success: missing (true or false); write the plan with `irmt plan`")
     cmd = plan.get("command")
     if cmd is not None and (
         not isinstance(cmd, Mapping)
