@@ -27,6 +27,7 @@ from retarget.errors import PlanningError
 from retarget.path.retreat import retreat_path
 from retarget.path.waypoints import grasp_waypoint
 from retarget.plan.collisions import CollisionReport, check_path_collisions, resampled_collisions
+from retarget.planfile.schema import PHASE_NAMES
 from retarget.timing.coordinates import coordinate_map, joint_layout
 from retarget.timing.options import TimingOptions
 from retarget.timing.sampling import sample_times, sorted_unique
@@ -53,7 +54,6 @@ __all__ = [
     "time_pieces",
 ]
 
-PHASE_NAMES = ("transit", "approach", "grasp", "interaction", "release", "retreat")
 #: The gripper command held through each phase.
 GRIPPER_COMMANDS = {
     "transit": "open",

@@ -29,7 +29,7 @@ from retarget.plan.collisions import CollisionReport
 from retarget.plan.options import PlanOptions
 from retarget.plan.phases import Phase
 from retarget.plan.world_stage import WorldOutcome
-from retarget.planfile.reader import PLAN_SCHEMA
+from retarget.planfile.schema import PLAN_SCHEMA
 from retarget.timing.trajectory import Trajectory
 from retarget.world.transit import Transit
 from robots import Robot

@@ -6,7 +6,7 @@ export, the simulator, the reachability study): types, finite numbers by path
 (``trajectory.q[3][1]``), times that do not decrease, rows as wide as the joint names; the
 claims ``Plan.to_json`` always writes together with ``success`` true (no failure, every
 waypoint reached, a trajectory, no contact in its collision check, a transit found); phases of
-known names (:data:`retarget.plan.phases.PHASE_NAMES`) that lie in order on the trajectory's
+known names (:data:`retarget.planfile.schema.PHASE_NAMES`) that lie in order on the trajectory's
 samples and times. Every failure raises :class:`PlanFileError` whose message names the file,
 the field and the fix; each application turns it into its own error class with the same
 message.
@@ -29,6 +29,7 @@ import numpy as np
 
 from predictor import jsonfile
 from retarget.errors import PlanningError
+from retarget.planfile.schema import PHASE_NAMES, PLAN_SCHEMA
 
 __all__ = [
     "MAX_DURATION",
@@ -39,7 +40,6 @@ __all__ = [
     "load_plan",
 ]
 
-PLAN_SCHEMA = "irmt.plan/1"
 """The schema name every plan file carries (``Plan.to_json()["schema"]``)."""
 
 REQUIRED_KEYS = ("robot", "waypoints")
@@ -111,7 +111,7 @@ class PlanFile:
     ) -> PlanFile:
         """``data`` (parsed JSON) checked as an ``irmt.plan/1`` plan. ``phase_names``: the
         names its ``phases`` may carry (default the plan's,
-        :data:`retarget.plan.phases.PHASE_NAMES`; a physics replay adds its settle)."""
+        :data:`retarget.planfile.schema.PHASE_NAMES`; a physics replay adds its settle)."""
         if not isinstance(data, Mapping):
             raise PlanFileError(f"{origin}: a plan is a JSON object, got {type(data).__name__}")
         schema = data.get("schema")
@@ -322,10 +322,6 @@ def _check_phases(data: Mapping[str, Any], err: Any, names: Sequence[str] | None
     if not phases:
         return
     if names is None:
-        # Deferred: retarget.plan imports this module (for PLAN_SCHEMA) and brings pinocchio
-        # and TOPP-RA, which a reader of a plan without phases need not load.
-        from retarget.plan.phases import PHASE_NAMES
-
         names = PHASE_NAMES
 
     traj = data.get("trajectory")
