@@ -124,7 +124,8 @@ class UnknownFrameError(RobotError, KeyError):
         self.suggestions = closest(name, frames)
         super().__init__(
             f"{what} {name!r} does not exist in the URDF. Closest frames:"
-            f" {', '.join(self.suggestions)}. `irmt robots inspect` lists them all."
+            f" {', '.join(self.suggestions)}. `irmt robots inspect` lists them all (NAME|URDF,"
+            " with the same --arm-joints: its tool frame candidates and frames)."
         )
 
     def __str__(self) -> str:

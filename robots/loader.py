@@ -33,6 +33,7 @@ from robots.urdf import (
     ensure_collision_meshes,
     path_to_link,
     read_urdf,
+    tool_link_below,
 )
 
 __all__ = ["DEFAULT_ACCELERATION", "DEFAULT_VELOCITY", "load_robot"]
@@ -185,6 +186,45 @@ def _collision_pairs(model: pin.Model, geom: pin.GeometryModel, q_ref: np.ndarra
     return []
 
 
+def _child_link(info: UrdfInfo, joint: str) -> str:
+    return next(j.child for j in info.urdf.robot.joints if j.name == joint)
+
+
+def _check_serial(info: UrdfInfo, chain: list[str], tool_frame: str | None) -> None:
+    """``chain`` must name joints of one path from the root towards the tool, in that order
+    (joints between them are locked), and ``tool_frame``, when a link, must lie below the last
+    one: else the arm would not move its tool. Raises :class:`RobotArgumentError` naming the
+    joint, with the joints that do continue the chain."""
+    links = {lk.name for lk in info.urdf.robot.links}
+    joints = {j.name: j for j in info.urdf.robot.joints}
+    target = tool_frame if tool_frame in links else None
+    if target is None and tool_frame in joints:
+        target = joints[tool_frame].child
+    for k, name in enumerate(chain):
+        above = [j.name for j in path_to_link(info.urdf, joints[name].parent)]
+        if k and chain[k - 1] not in above:
+            below = [j.name for j in joints.values() if chain[k - 1] in _above(info, j)]
+            movable = [n for n in below if joints[n].type in MOVABLE][:8]
+            raise RobotArgumentError(
+                "arm_joints",
+                f"names {name!r} after {chain[k - 1]!r}, but {name!r} does not follow it: the"
+                " joints are not one serial chain from the base to the tool",
+                "list joints of one chain, base first (movable joints after"
+                f" {chain[k - 1]!r}: {', '.join(movable) or 'none'})",
+            )
+    if target is not None and chain[-1] not in [j.name for j in path_to_link(info.urdf, target)]:
+        raise RobotArgumentError(
+            "tool_frame",
+            f"{tool_frame!r} is not moved by the arm joints (it is not below {chain[-1]!r})",
+            "name a link below the last arm joint (`irmt robots inspect` lists the candidates)",
+        )
+
+
+def _above(info: UrdfInfo, joint) -> list[str]:
+    """The joint names from the root down to ``joint`` (included)."""
+    return [j.name for j in path_to_link(info.urdf, joint.child)]
+
+
 def _arm_chain(
     info: UrdfInfo,
     path: Path,
@@ -207,6 +247,10 @@ def _arm_chain(
                     f"name movable joints only (movable: {', '.join(movable)})",
                 )
         chain = list(arm_joints)
+        if tool_frame is None and arm is None:
+            tool_frame = tool_link_below(info, _child_link(info, chain[-1]))
+            notes.append(f"tool frame guessed: {tool_frame} (below {chain[-1]})")
+        _check_serial(info, chain, tool_frame)
     elif arm is not None and tool_frame is None:
         chain = list(arm.arm_joints)
     elif tool_frame is not None:

@@ -3,15 +3,25 @@
 from __future__ import annotations
 
 import numpy as np
+import pinocchio as pin
 
 from robots.reach import reach_bound
 from robots.robot import Robot
 
-__all__ = ["describe"]
+__all__ = ["describe", "tool_frame_candidates"]
 
 
 def _num(x: float) -> float | None:
     return float(x) if np.isfinite(x) else None
+
+
+def tool_frame_candidates(robot: Robot) -> list[str]:
+    """The links that move with the arm's last joint (the tool frame's joint): the frames a
+    ``tool_frame`` can name without changing the arm."""
+    last = robot.model.frames[robot.tool_frame_id].parentJoint
+    return [
+        f.name for f in robot.model.frames if f.type == pin.FrameType.BODY and f.parentJoint == last
+    ]
 
 
 def describe(robot: Robot, reach_samples: int = 1000) -> dict:
@@ -52,6 +62,8 @@ def describe(robot: Robot, reach_samples: int = 1000) -> dict:
             len(robot.collision_model.collisionPairs) if robot.collision_model is not None else 0
         ),
         "has_visuals": robot.visual_model is not None,
+        "tool_frame_candidates": tool_frame_candidates(robot),
+        "frames": [f.name for f in robot.model.frames if f.type == pin.FrameType.BODY],
         "notes": list(robot.notes),
         "warnings": list(robot.warnings),
     }

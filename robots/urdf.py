@@ -18,7 +18,15 @@ from robots.builtin import erd_share
 from robots.errors import MeshNotFoundError, MeshOutsideError, NoMovableJointError, NotUrdfError
 from robots.urdf_checks import check_mesh_file, parse_urdf_file
 
-__all__ = ["ChainGuess", "UrdfInfo", "discover_chain", "read_urdf", "resolve_mesh"]
+__all__ = [
+    "ChainGuess",
+    "UrdfInfo",
+    "discover_chain",
+    "fixed_links_below",
+    "read_urdf",
+    "resolve_mesh",
+    "tool_link_below",
+]
 
 if TYPE_CHECKING:
     import yourdfpy
@@ -341,6 +349,25 @@ def _pick_tool_link(link: str, children) -> str:
             if word in c.lower():
                 return c
     return link
+
+
+def tool_link_below(info: UrdfInfo, link: str) -> str:
+    """The tool frame proposed for an arm ending at ``link``: among it and the links fixed to
+    it, the one named most like a tool (``tcp``, ``tool``, ``flange``...), else ``link``."""
+    children, _, _ = _tree(info.urdf)
+    return _pick_tool_link(link, children)
+
+
+def fixed_links_below(info: UrdfInfo, link: str) -> list[str]:
+    """``link`` and every link attached to it through fixed joints only (the frames that move
+    with it: candidate tool frames for an arm ending there), depth first."""
+    children, _, _ = _tree(info.urdf)
+    out, stack = [], [link]
+    while stack:
+        cur = stack.pop()
+        out.append(cur)
+        stack.extend(j.child for j in reversed(children.get(cur, [])) if j.type == "fixed")
+    return out
 
 
 def discover_chain(info: UrdfInfo, tool_link: str | None = None) -> ChainGuess:
