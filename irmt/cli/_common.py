@@ -11,7 +11,7 @@ import typer
 from rich.console import Console
 from rich.markup import escape
 
-__all__ = ["console", "err_console", "fail", "print_error", "safe"]
+__all__ = ["console", "err_console", "fail", "name_list", "print_error", "safe"]
 
 console = Console()
 err_console = Console(stderr=True, soft_wrap=True)  # messages hold paths: never broken
@@ -45,6 +45,17 @@ def package_dirs(dirs: list[Path] | None, option: str = "--package-dir") -> tupl
                 " (the parent of the package folder)"
             )
     return out
+
+
+def name_list(text: str | None, option: str) -> list[str] | None:
+    """``"a,b,c"`` as ``["a", "b", "c"]`` (spaces around names dropped), None when not given;
+    else :func:`fail` naming ``option``."""
+    if text is None:
+        return None
+    names = [n.strip() for n in text.split(",")]
+    if not all(names):
+        fail(f"{option} {text!r}: give names separated by commas, e.g. {option} j1,j2,j3")
+    return names
 
 
 def fail(message: str, code: int = 2) -> NoReturn:

@@ -109,6 +109,13 @@ def plan_cmd(
     package_dir: Annotated[
         list[Path] | None, typer.Option(help="Folder with package:// meshes (repeat).")
     ] = None,
+    arm_joints: Annotated[
+        str | None,
+        typer.Option(
+            help="The joints to plan with, base first, comma-separated (default: the built-in"
+            " description, or the discovered chain); every other joint is locked."
+        ),
+    ] = None,
     grasp: Annotated[
         Path | None, typer.Option(help="A TOML of grasp-preset overrides by motion.")
     ] = None,

@@ -44,6 +44,13 @@ def robots_inspect(
     package_dir: Annotated[
         list[Path] | None, typer.Option(help="Folder holding package:// meshes (repeat).")
     ] = None,
+    arm_joints: Annotated[
+        str | None,
+        typer.Option(
+            help="The joints to plan with, base first, comma-separated (default: the built-in"
+            " description, or the discovered chain); every other joint is locked."
+        ),
+    ] = None,
     json_out: Annotated[bool, typer.Option("--json", help="Print JSON.")] = False,
     geometry: Annotated[
         str,
@@ -53,4 +60,5 @@ def robots_inspect(
         ),
     ] = "full",
 ) -> None:
-    """Print the chain, each joint with type and limits, the tool frame, axes, warnings."""
+    """Print the chain, each joint with type and limits, the tool frame, axes, warnings, and the
+    frames (links): the candidate tool frames below the last arm joint, then all."""

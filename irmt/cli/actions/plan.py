@@ -10,7 +10,7 @@ import typer
 from rich.table import Table
 
 import retarget.plan.pipeline as pipeline  # called through the module: replaceable in tests
-from irmt.cli._common import console, fail, package_dirs, safe
+from irmt.cli._common import console, fail, name_list, package_dirs, safe
 from irmt.cli._units import parse_angle
 from predictor.command import Command
 from predictor.detect import is_detections_file, load_detected_prediction
@@ -224,6 +224,7 @@ def plan(
     rate: float,
     tool_frame: str | None,
     package_dir: list[Path] | None,
+    arm_joints: str | None,
     grasp: Path | None,
     approach: bool,
     geometry: str,
@@ -249,6 +250,7 @@ def plan(
             robot,
             tool_frame=tool_frame,
             package_dirs=package_dirs(package_dir),
+            arm_joints=name_list(arm_joints, "--arm-joints"),
             geometry=geometry,
         )
         opts = PlanOptions(

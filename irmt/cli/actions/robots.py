@@ -8,7 +8,7 @@ from pathlib import Path
 import typer
 from rich.table import Table
 
-from irmt.cli._common import console, fail, package_dirs, safe
+from irmt.cli._common import console, fail, name_list, package_dirs, safe
 from robots import RobotError, builtin_arms, load_robot
 from robots.reach import REACH_DEFINITION, reach_bound
 from robots.report import describe
@@ -61,6 +61,7 @@ def inspect(
     robot: str,
     tool_frame: str | None,
     package_dir: list[Path] | None,
+    arm_joints: str | None,
     json_out: bool,
     geometry: str,
 ) -> None:
@@ -70,6 +71,7 @@ def inspect(
             robot,
             tool_frame=tool_frame,
             package_dirs=package_dirs(package_dir),
+            arm_joints=name_list(arm_joints, "--arm-joints"),
             geometry=geometry,
         )
     except RobotError as exc:
@@ -113,6 +115,11 @@ def inspect(
         locked = ", ".join(f"{k}={v:g}" for k, v in info["locked"].items())
         console.print("locked: " + safe(locked))
     console.print(f"collision pairs checked: {info['collision_pairs']}")
+    console.print(
+        "tool frame candidates (links moving with the last arm joint; --tool-frame): "
+        + safe(", ".join(info["tool_frame_candidates"]))
+    )
+    console.print("frames (links): " + safe(", ".join(info["frames"])))
     for n in info["notes"]:
         console.print(f"[cyan]note:[/cyan] {safe(n)}")
     for w in info["warnings"]:
