@@ -78,35 +78,31 @@ def test_wrong_tool_frame_lists_close_frames(tiago):
 
 
 @pytest.mark.slow
-def test_plan_with_arm_joints_reloads(tiago, tmp_path):
+@pytest.mark.parametrize(
+    ("where", "code"),
+    [
+        ([], 1),  # the default drawer (10 cm above the floor-level base) is out of reach
+        (["--height", "0.7", "--distance", "0.7", "--geometry", "none"], 0),
+    ],
+)
+def test_plan_with_arm_joints_reloads(tiago, tmp_path, where, code):
     from plan_check import check_plan
 
     out = tmp_path / "D"
-    res = runner.invoke(
-        app,
-        [
-            "plan",
-            "--robot",
-            tiago,
-            "--arm-joints",
-            ",".join(ARM),
-            "--command",
-            "pull open drawer",
-            "--out",
-            str(out),
-        ],
-    )
-    assert res.exit_code in (0, 1), res.output
+    args = ["plan", "--robot", tiago, "--arm-joints", ",".join(ARM)]
+    args += ["--command", "pull open drawer", "--out", str(out), *where]
+    res = runner.invoke(app, args)
+    assert res.exit_code == code, res.output
     plan = json.loads((out / "plan.json").read_text())
     assert plan["joint_names"] == ARM
     assert plan["tool_frame"] == "arm_tool_link"
     plan["_origin"] = str(out / "plan.json")
     reloaded = load_plan_robot(plan).robot
     assert list(reloaded.joint_names) == ARM and reloaded.tool_frame == "arm_tool_link"
-    if res.exit_code == 0:
+    if code == 0:
         assert check_plan(plan) == []
     else:
-        assert plan["failure"], "a failed plan states why"
+        assert plan["failure"]["reason"] == "out_of_reach" and plan["failure"]["waypoint"] == 0
 
 
 def test_plan_unknown_arm_joint_exits_2(tiago, tmp_path):
