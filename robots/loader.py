@@ -582,8 +582,11 @@ def load_robot(
 
     ``tool_frame`` picks the tool (a link or joint name); ``arm_joints`` the joints to plan
     with (default: the built-in description, or the discovered chain from the root to the tip
-    with the most movable joints); every other movable joint is locked at ``locked[name]``, or
-    at 0 clipped into its limits. ``approach_axis`` / ``closing_axis`` are tool-frame unit
+    with the most movable joints): joints of one serial chain, base first, joints between them
+    locked; given without ``tool_frame`` on an undescribed URDF, the tool frame is the
+    tool-like link fixed below the last one (``tcp``, ``tool``...: ``arm_tool_link`` on
+    TIAGo). Every other movable joint is locked at ``locked[name]``, or at 0 clipped into its
+    limits. ``approach_axis`` / ``closing_axis`` are tool-frame unit
     vectors (default z / y for undescribed URDFs). ``home`` gives one value per arm joint
     [rad or m] (angles for continuous joints). ``acceleration`` [rad/s²] overrides the limits.
     ``geometry``: "full" (collision and visual models), "collision", or "none" (kinematics only).
