@@ -22,7 +22,6 @@ __all__ = [
     "ChainGuess",
     "UrdfInfo",
     "discover_chain",
-    "fixed_links_below",
     "read_urdf",
     "resolve_mesh",
     "tool_link_below",
@@ -356,18 +355,6 @@ def tool_link_below(info: UrdfInfo, link: str) -> str:
     it, the one named most like a tool (``tcp``, ``tool``, ``flange``...), else ``link``."""
     children, _, _ = _tree(info.urdf)
     return _pick_tool_link(link, children)
-
-
-def fixed_links_below(info: UrdfInfo, link: str) -> list[str]:
-    """``link`` and every link attached to it through fixed joints only (the frames that move
-    with it: candidate tool frames for an arm ending there), depth first."""
-    children, _, _ = _tree(info.urdf)
-    out, stack = [], [link]
-    while stack:
-        cur = stack.pop()
-        out.append(cur)
-        stack.extend(j.child for j in reversed(children.get(cur, [])) if j.type == "fixed")
-    return out
 
 
 def discover_chain(info: UrdfInfo, tool_link: str | None = None) -> ChainGuess:
