@@ -275,12 +275,9 @@ def add_plan(
     positions = _draw_waypoints(node, plan, triads, label_every)
     if len(positions):
         pts.append(positions)
-    executed = executed_path(robot, motion)
+    executed = _draw_executed(node, robot, motion)
     frames = _fixture_frames(plan, robot, motion, fixture, fixture_q)
     if len(executed) > 1:
-        path = tube(executed, 0.004)
-        if path is not None:
-            node["executed"].set_object(path, mg.MeshPhongMaterial(color=COLORS["executed"]))
         pts.append(executed)
     failure = plan.get("failure")
     if failure:
@@ -310,6 +307,17 @@ def add_plan(
         for name, pose in scene.finger_poses(q0, float(closure[0])).items():
             viz.viewer[name].set_transform(pose)
     return scene
+
+
+def _draw_executed(node, robot, motion) -> np.ndarray:
+    """The tool's executed path (K, 3) [m], drawn under ``node`` as a tube when it has two
+    points or more."""
+    executed = executed_path(robot, motion)
+    if len(executed) > 1:
+        path = tube(executed, 0.004)
+        if path is not None:
+            node["executed"].set_object(path, mg.MeshPhongMaterial(color=COLORS["executed"]))
+    return executed
 
 
 def _draw_robot(node, plan: Mapping[str, Any], vr: ViewRobot, resolution: float, fps: float):
