@@ -2,10 +2,11 @@
 
 This package's top level is torch-free: the Table I vocabulary and command parser
 (:mod:`predictor.vocabulary`, :mod:`predictor.command`), the :class:`Prediction` contract
-(:mod:`predictor.prediction`), the motion templates (:mod:`predictor.templates`), the camera
-model (:mod:`predictor.camera`), interaction regions (:mod:`predictor.region`), metrics, data
-sets and demonstration extraction. The network
-lives in :mod:`predictor.net` and is imported explicitly.
+(:mod:`predictor.prediction`), the motion templates (:mod:`predictor.templates`) and the check
+of a prediction's direction against them (:mod:`predictor.sanity`), the camera model
+(:mod:`predictor.camera`), interaction regions (:mod:`predictor.region`), metrics, data sets
+and demonstration extraction. The network lives in :mod:`predictor.net` and is imported
+explicitly.
 """
 
 from __future__ import annotations
@@ -25,7 +26,16 @@ from predictor.errors import (
 )
 from predictor.prediction import PREDICTION_SCHEMA, Prediction
 from predictor.region import CropBox, crop_image, region_box, region_centre, square_crop
+from predictor.sanity import (
+    REVERSAL_THRESHOLD,
+    ExpectedDirection,
+    Reversal,
+    direction_reversals,
+    expected_directions,
+    prediction_reversals,
+)
 from predictor.templates import (
+    TEMPLATE_CHOICES,
     TEMPLATE_DEFAULTS,
     MotionTemplate,
     TemplateParams,
@@ -58,12 +68,15 @@ __all__ = [
     "MOTIONS",
     "OBJECTS",
     "PREDICTION_SCHEMA",
+    "REVERSAL_THRESHOLD",
     "TABLE_I",
+    "TEMPLATE_CHOICES",
     "TEMPLATE_DEFAULTS",
     "AmbiguousCommandError",
     "Command",
     "CropBox",
     "EmptyHeatmapError",
+    "ExpectedDirection",
     "Intrinsics",
     "InvalidPredictionError",
     "MotionFileError",
@@ -72,6 +85,7 @@ __all__ = [
     "Prediction",
     "PredictionError",
     "PredictionFileError",
+    "Reversal",
     "TemplateParameterError",
     "TemplateParams",
     "UnknownWordError",
@@ -80,9 +94,12 @@ __all__ = [
     "crop_image",
     "default_vocabulary",
     "depth_to_metres",
+    "direction_reversals",
+    "expected_directions",
     "load_user_motions",
     "motion_for",
     "motion_template",
+    "prediction_reversals",
     "region_box",
     "region_centre",
     "robust_depth",

@@ -70,6 +70,7 @@ from predictor.prediction import Prediction
 from predictor.vocabulary import MotionSpec, Vocabulary, closest, default_vocabulary
 
 __all__ = [
+    "TEMPLATE_CHOICES",
     "TEMPLATE_DEFAULTS",
     "MotionTemplate",
     "TemplateParams",
@@ -320,6 +321,8 @@ _BUILDERS: dict[str, Callable[[Mapping[str, Any]], Built]] = {
 }
 
 _CHOICES = {"hinge": ("left", "right"), "profile": ("linear", "smooth")}
+TEMPLATE_CHOICES: Mapping[str, tuple[str, ...]] = MappingProxyType(_CHOICES)
+"""The parameters that take one of a few words, and those words."""
 _POSITIVE = {"radius", "cycles", "scale"}  # > 0; other numbers >= 0
 
 
