@@ -18,6 +18,7 @@ import pinocchio as pin
 
 from predictor.command import Command
 from predictor.prediction import Prediction
+from predictor.sanity import prediction_reversals
 from retarget.ik import JointPath
 from retarget.objects.solid import ObjectSolid, solid_from_fixture
 from retarget.path.grasp import GraspPreset
@@ -312,10 +313,12 @@ STILL_MOTION = 1e-3
 
 def motion_notes(prediction: Prediction) -> tuple[str, ...]:
     """A note when the predicted motion barely leaves its start (a network's output that
-    collapsed to zero plans as a success that does nothing)."""
+    collapsed to zero plans as a success that does nothing), else one per axis along which it
+    ends against its motion's direction (:func:`predictor.sanity.prediction_reversals`: a pull
+    that goes into the drawer plans as asked, the object pushed instead of pulled)."""
     extent = float(np.linalg.norm(np.asarray(prediction.trajectory, float), axis=1).max())
     if extent >= STILL_MOTION:
-        return ()
+        return tuple(r.message() for r in prediction_reversals(prediction))
     return (
         f"the predicted motion stays within {1e3 * extent:.3g} mm of its start: the"
         " interaction moves nothing; check the prediction (irmt predict) or plan the motion"
