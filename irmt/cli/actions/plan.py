@@ -10,12 +10,13 @@ import typer
 from rich.table import Table
 
 import retarget.plan.pipeline as pipeline  # called through the module: replaceable in tests
-from irmt.cli._common import console, fail, package_dirs, safe
+from irmt.cli._common import console, err_console, fail, package_dirs, safe
 from irmt.cli._units import parse_angle
 from predictor.command import Command
 from predictor.detect import is_detections_file, load_detected_prediction
 from predictor.errors import PredictionError
 from predictor.prediction import Prediction
+from predictor.sanity import prediction_reversals
 from predictor.templates import template_prediction
 from retarget.errors import PlanningError
 from retarget.ik.options import IkOptions
@@ -132,6 +133,15 @@ def low_margin(plan) -> tuple[str, float, float] | None:
     if margin[j] >= default - 1e-3:  # at the planner's own margin (it keeps 3 %) is not under
         return None
     return r.joint_names[j], float(max(margin[j], 0.0)), default
+
+
+def warn_reversals(plan) -> None:
+    """A warning on stderr for each note of a trajectory that runs against its motion (a plan
+    that succeeds pushes where it was asked to pull)."""
+    found = {r.message() for r in prediction_reversals(plan.prediction)}
+    for note in getattr(plan, "notes", ()):
+        if note in found:
+            err_console.print(f"[bold yellow]warning:[/bold yellow] {safe(note)}", highlight=False)
 
 
 def _say_resolved(text: str, cmd) -> None:
@@ -270,6 +280,7 @@ def plan(
     image = getattr(where, "image", None)
     files = write(result, out, view, plots, image=image)
     summary(result, files)
+    warn_reversals(result)
     if not result.success:
         raise typer.Exit(1)
 
