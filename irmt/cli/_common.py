@@ -10,8 +10,10 @@ from typing import NoReturn
 import typer
 from rich.console import Console
 from rich.markup import escape
+from typer._click.core import ParameterSource
+from typer._click.globals import get_current_context
 
-__all__ = ["console", "err_console", "fail", "print_error", "safe"]
+__all__ = ["console", "err_console", "fail", "given", "print_error", "safe"]
 
 console = Console()
 err_console = Console(stderr=True, soft_wrap=True)  # messages hold paths: never broken
@@ -51,3 +53,13 @@ def fail(message: str, code: int = 2) -> NoReturn:
     """Print an error (what was wrong and what to do) to stderr and exit with ``code``."""
     print_error(message)
     raise typer.Exit(code)
+
+
+def given(name: str, value: object, default: object) -> bool:
+    """Whether the option parameter ``name`` was set by the user (on the command line or from
+    the environment), even to its default value; called outside a command (no click context),
+    whether ``value`` differs from ``default``."""
+    ctx = get_current_context(silent=True)
+    if ctx is None or name not in ctx.params:
+        return value != default
+    return ctx.get_parameter_source(name) not in (None, ParameterSource.DEFAULT)

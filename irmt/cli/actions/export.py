@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from irmt.cli._common import console, fail
+from irmt.cli._common import console, fail, given
 from retarget.errors import PlanningError
 from retarget.planfile.ros2 import (
     ROSBAG_MARKER,
@@ -80,12 +80,24 @@ def export(
     """``irmt export``: write the files of ``format_``, then summarise the trajectory."""
     if format_ not in FORMATS:
         fail(f"--format {format_!r}: choose {' or '.join(FORMATS)}")
+    if format_ != "rosbag" and given("storage", storage, "mcap"):
+        fail(
+            f"--storage needs --format rosbag (it is the bag's storage; --format {format_}"
+            " writes YAML files): add --format rosbag or drop --storage"
+        )
     try:
         check_stamp(stamp)  # before round(stamp * 1e9), which raises on NaN
         check_topic(topic)
         if format_ == "rosbag":
             check_storage(storage)
         tr = ros_trajectory(plan, partial=partial, stamp_ns=round(stamp * 1e9), frame_id=frame_id)
+        if partial and not tr.partial:
+            console.print(
+                "note: --partial has nothing to do: the plan succeeded, so its whole"
+                " trajectory is exported (files not named .partial)",
+                highlight=False,
+                markup=False,
+            )
         folder = out if out is not None else plan.parent
         if format_ == "ros2":
             _write_messages(tr, folder, topic)

@@ -10,7 +10,7 @@ import typer
 from rich.table import Table
 
 import retarget.plan.pipeline as pipeline  # called through the module: replaceable in tests
-from irmt.cli._common import console, fail, package_dirs, safe
+from irmt.cli._common import console, fail, given, package_dirs, safe
 from irmt.cli._units import parse_angle
 from predictor.command import Command
 from predictor.detect import is_detections_file, load_detected_prediction
@@ -239,6 +239,11 @@ def plan(
     """``irmt plan``: plan, write the plan set, print the summary; exit 1 when not reached."""
     if geometry not in ("full", "collision", "none"):
         fail(f"--geometry {geometry!r}: choose full, collision or none")
+    if start_q is None and given("transit_budget", transit_budget, 1.0):
+        fail(
+            "--transit-budget needs --start-q (the transit runs from a start posture):"
+            " add --start-q home or drop --transit-budget"
+        )
     try:
         _check_outputs(out)
         cmd = Command.parse(command)

@@ -18,7 +18,7 @@ from rich.progress import (
 )
 from rich.text import Text
 
-from irmt.cli._common import console, fail
+from irmt.cli._common import console, fail, given
 from irmt.cli._units import parse_angles
 from irmt.reach import ReachSpecError, Runner, StudyGrid, parse_range, study
 from irmt.reach.run import SCENE_MODES
@@ -117,6 +117,15 @@ def reach(
         )
     if scene not in SCENE_MODES:
         fail(f"--scene {scene!r}: choose one of {', '.join(SCENE_MODES)}")
+    if not physics and given("trials", trials, 3):
+        fail(
+            "--trials needs --physics (the trials are physics runs): add --physics or drop --trials"
+        )
+    if address is not None and backend != "ray":
+        fail(
+            f"--address needs --backend ray (it names a Ray cluster; the backend is"
+            f" {backend!r}): add --backend ray or drop --address"
+        )
     try:
         grid = _grid(robot, command, distances, heights, bearings, points, prediction, max_runs)
         run_fn = Runner(threshold=threshold, scene=scene, physics=physics, trials=trials)

@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 from PIL import Image, UnidentifiedImageError
 
-from irmt.cli._common import console, err_console, fail, safe
+from irmt.cli._common import console, err_console, fail, given, safe
 from irmt.reach.view import (
     StudyInputError,
     add_views,
@@ -155,6 +155,21 @@ def _serve(
             fail("the meshcat server stopped unexpectedly", code=1)
 
 
+def _refuse_live_options(port: int | None, host: str, serve_seconds: float | None) -> None:
+    """With ``--html`` no viewer is served: its options would be ignored."""
+    for name, value, default in (
+        ("port", port, None),
+        ("host", host, "127.0.0.1"),
+        ("serve_seconds", serve_seconds, None),
+    ):
+        if given(name, value, default):
+            option = "--" + name.replace("_", "-")
+            fail(
+                f"{option} applies to the live viewer, which --html does not start (it writes"
+                f" one page): drop {option}, or drop --html to serve the live viewer"
+            )
+
+
 def view(
     *,
     plans: list[Path],
@@ -173,6 +188,8 @@ def view(
         )
     if serve_seconds is not None and not serve_seconds >= 0:  # NaN: time.sleep would raise
         fail(f"--serve-seconds {serve_seconds}: must be a number of seconds >= 0")
+    if html is not None:
+        _refuse_live_options(port, host, serve_seconds)
     if html is not None:  # a device, pipe, symlink or folder there is refused, not replaced
         check_output_file(html, what="--html")
     dicts, robots, studies = _read_items(plans)
