@@ -107,7 +107,22 @@ def _checked_list(value: Any, path: str, ndim: int, shape: Any, max_size: int | 
     raise InvalidPredictionError(f"{path}: not an array of numbers of shape {shape}")
 
 
+def _refuse_complex(value: Any, what: str) -> None:
+    """Raise on complex numbers: cast to float they would lose their imaginary part with only
+    a numpy warning."""
+    try:
+        is_complex = np.iscomplexobj(value)
+    except (TypeError, ValueError):  # ragged or odd: the float conversion names the problem
+        return
+    if is_complex:
+        raise InvalidPredictionError(
+            f"{what} holds complex numbers; give real numbers (take .real if every"
+            " imaginary part is 0)"
+        )
+
+
 def _array(value: Any, what: str) -> np.ndarray:
+    _refuse_complex(value, what)
     try:
         arr = np.array(value, dtype=float)
     except (TypeError, ValueError) as exc:
@@ -152,6 +167,7 @@ class Prediction:
         if self.crop_box is not None:
             if self.heatmap is None:
                 raise InvalidPredictionError("crop_box given without a heatmap; drop one or both")
+            _refuse_complex(self.crop_box, "crop_box")
             box = tuple(float(v) for v in np.asarray(self.crop_box, dtype=float).reshape(-1))
             if (
                 len(box) != 4

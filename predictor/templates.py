@@ -357,6 +357,10 @@ def _resolve(motion: str, defaults: Mapping[str, Any], given: Mapping[str, Any])
                 raise TemplateParameterError(
                     f"{motion!r}: {key} must be one of {_CHOICES[key]}, got {value!r}"
                 )
+        elif isinstance(value, (complex, np.complexfloating)):
+            raise TemplateParameterError(
+                f"{motion!r}: {key} must be a real number, got complex {value!r}"
+            )
         else:
             try:
                 number = float(value)
