@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass, fields
 
 from retarget.errors import InvalidIkOptionError
@@ -153,7 +154,15 @@ class IkOptions:
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < low:
                 raise InvalidIkOptionError(name, v, f"an integer >= {low}")
-        if not (self.solver in QP_SOLVERS or self.solver.startswith("qpsolvers:")):
+        if isinstance(self.seed, bool) or not isinstance(self.seed, numbers.Integral):
+            raise InvalidIkOptionError("seed", self.seed, "an integer")
+        for name in ("extrapolate", "check_self_collision"):
+            v = getattr(self, name)
+            if not isinstance(v, bool):
+                raise InvalidIkOptionError(name, v, "True or False")
+        if not isinstance(self.solver, str) or not (
+            self.solver in QP_SOLVERS or self.solver.startswith("qpsolvers:")
+        ):
             raise InvalidIkOptionError(
                 "solver", self.solver, f"one of {QP_SOLVERS} or 'qpsolvers:<name>'"
             )

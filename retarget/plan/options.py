@@ -17,9 +17,10 @@ from retarget.plan.phases import PhaseOptions
 from retarget.timing.options import TimingOptions, check_rate
 from retarget.world.transit import TransitOptions
 
-__all__ = ["POINT_COUNTS", "Placement", "PlanOptions", "check_plan_options"]
+__all__ = ["POINT_COUNTS", "REGION_METHODS", "Placement", "PlanOptions", "check_plan_options"]
 
 POINT_COUNTS = (32, 16, 8, 4)
+REGION_METHODS = ("box", "peak")
 
 
 def check_plan_options(o: Any) -> None:
@@ -94,6 +95,17 @@ class PlanOptions:
             raise PlanningError(f"points={self.points!r}: choose one of 32, 16, 8, 4")
         if not (0 < self.speed <= 1):
             raise PlanningError(f"speed={self.speed!r}: must lie in (0, 1]")
+        # Checked here, not only where a scene's heatmap is read: a Placement never reads them.
+        if self.region_method not in REGION_METHODS:
+            raise PlanningError(
+                f"PlanOptions(region_method={self.region_method!r}): choose 'box' (the paper)"
+                " or 'peak'"
+            )
+        if not (0 < self.region_threshold <= 1):
+            raise PlanningError(
+                f"PlanOptions(region_threshold={self.region_threshold!r}): give a fraction of"
+                " the heatmap's maximum in (0, 1]"
+            )
         check_rate(self.rate_hz, "rate_hz")
         if self.path_tolerance is not None and not isinstance(self.path_tolerance, PathTolerance):
             raise PlanningError(

@@ -75,12 +75,15 @@ class PhaseOptions:
     retreat: float | None = None
 
     def __post_init__(self) -> None:
-        if not (isinstance(self.dwell, (int, float)) and math.isfinite(self.dwell)):
+        if isinstance(self.dwell, bool) or not (
+            isinstance(self.dwell, (int, float)) and math.isfinite(self.dwell)
+        ):
             raise PlanningError(f"PhaseOptions.dwell={self.dwell!r}: give seconds >= 0")
         if self.dwell < 0:
             raise PlanningError(f"PhaseOptions.dwell={self.dwell!r}: give seconds >= 0")
-        if self.retreat is not None and not (
-            isinstance(self.retreat, (int, float)) and 0 <= self.retreat < 1
+        if self.retreat is not None and (
+            isinstance(self.retreat, bool)
+            or not (isinstance(self.retreat, (int, float)) and 0 <= self.retreat < 1)
         ):
             raise PlanningError(f"PhaseOptions.retreat={self.retreat!r}: give metres in [0, 1)")
 

@@ -90,7 +90,9 @@ class TransitOptions:
     limit_margin_fraction: float | None = None
 
     def __post_init__(self) -> None:
-        if not (isinstance(self.budget, (int, float)) and 0 < self.budget < math.inf):
+        if isinstance(self.budget, bool) or not (
+            isinstance(self.budget, (int, float)) and 0 < self.budget < math.inf
+        ):
             raise PlanningError(f"TransitOptions.budget={self.budget!r}: give seconds > 0")
         if not (isinstance(self.resolution, (int, float)) and self.resolution > 0):
             raise PlanningError(f"TransitOptions.resolution={self.resolution!r}: give metres > 0")
@@ -99,6 +101,10 @@ class TransitOptions:
             raise PlanningError(
                 f"TransitOptions.limit_margin_fraction={m!r}: give a fraction in [0, 0.5)"
             )
+        if isinstance(self.seed, bool) or not isinstance(self.seed, numbers.Integral):
+            raise PlanningError(f"TransitOptions.seed={self.seed!r}: give an integer")
+        if not isinstance(self.simplify, (bool, np.bool_)):
+            raise PlanningError(f"TransitOptions.simplify={self.simplify!r}: give True or False")
         if self.planner != "rrt_connect":
             raise PlanningError(f"TransitOptions.planner={self.planner!r}: only 'rrt_connect'")
 
