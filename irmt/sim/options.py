@@ -56,6 +56,7 @@ class SimOptions:
     energy: bool = False
 
     def __post_init__(self) -> None:
+        _check_numbers(self)
         if not (0 < self.timestep <= 0.01):
             raise SimInputError(f"SimOptions.timestep={self.timestep}: choose (0, 0.01] [s]")
         if self.grasp not in ("auto", "fingers", "attachment"):
@@ -73,15 +74,66 @@ class SimOptions:
         ):
             if not (getattr(self, name) > 0):
                 raise SimInputError(f"SimOptions.{name}={getattr(self, name)}: must be positive")
-        if len(self.object_offset) != 3:
+        if len(self.object_offset) != 3 or not all(_finite(v) for v in self.object_offset):
             raise SimInputError(
-                f"SimOptions.object_offset={self.object_offset}: give (x, y, z) [m]"
+                f"SimOptions.object_offset={self.object_offset}: give (x, y, z) [m], finite"
             )
+        if not isinstance(self.energy, bool):
+            raise SimInputError(f"SimOptions.energy={self.energy!r}: give True or False")
 
     def to_json(self) -> dict:
         d = {k: getattr(self, k) for k in self.__dataclass_fields__}
         d["object_offset"] = [float(v) for v in self.object_offset]
         return d
+
+
+_NUMBERS = (
+    "timestep",
+    "impratio",
+    "armature",
+    "damping",
+    "bandwidth_hz",
+    "grip_force",
+    "grip_speed",
+    "finger_friction",
+    "grasp_dwell",
+    "release_dwell",
+    "ease",
+    "retreat_distance",
+    "retreat_time",
+    "settle",
+    "object_yaw",
+    "friction_scale",
+    "output_rate_hz",
+    "max_speed",
+)
+_NON_NEGATIVE = (
+    "armature",
+    "damping",
+    "finger_friction",
+    "grasp_dwell",
+    "release_dwell",
+    "ease",
+    "retreat_distance",
+    "settle",
+)
+_POSITIVE = ("impratio", "retreat_time", "max_speed")
+
+
+def _finite(v: object) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _check_numbers(o: SimOptions) -> None:
+    """Every number field finite, and in its range (each field whatever the others are)."""
+    for name in _NUMBERS:
+        v = getattr(o, name)
+        if not _finite(v):
+            raise SimInputError(f"SimOptions.{name}={v!r}: give a finite number")
+        if name in _NON_NEGATIVE and v < 0:
+            raise SimInputError(f"SimOptions.{name}={v!r}: must be >= 0")
+        if name in _POSITIVE and v <= 0:
+            raise SimInputError(f"SimOptions.{name}={v!r}: must be positive")
 
 
 def perturbation(pose: np.ndarray, offset: Sequence[float], yaw: float) -> np.ndarray:
