@@ -88,6 +88,34 @@ def _report(result: Any, out: Path, backend: str) -> None:
         console.print(f"maps:    {len(result.maps)} × {out}/reach_<robot>_<command>.png")
 
 
+def _check_options(
+    threshold: float | None,
+    scene: str,
+    physics: bool,
+    trials: int,
+    backend: str,
+    address: str | None,
+) -> None:
+    """Refuse option values, and options that do not apply with the others given, before the
+    study starts (nothing written)."""
+    if threshold is not None and not (math.isfinite(threshold) and threshold > 0):
+        fail(
+            f"--threshold {threshold!r}: the fidelity threshold must be a positive number"
+            " (e.g. 0.05), or leave it out for each motion's own"
+        )
+    if scene not in SCENE_MODES:
+        fail(f"--scene {scene!r}: choose one of {', '.join(SCENE_MODES)}")
+    if not physics and given("trials", trials, 3):
+        fail(
+            "--trials needs --physics (the trials are physics runs): add --physics or drop --trials"
+        )
+    if address is not None and backend != "ray":
+        fail(
+            f"--address needs --backend ray (it names a Ray cluster; the backend is"
+            f" {backend!r}): add --backend ray or drop --address"
+        )
+
+
 def reach(
     *,
     out: Path,
@@ -110,22 +138,7 @@ def reach(
     max_runs: int,
 ) -> None:
     """``irmt reach``: run the study with a progress bar, then say where its files are."""
-    if threshold is not None and not (math.isfinite(threshold) and threshold > 0):
-        fail(
-            f"--threshold {threshold!r}: the fidelity threshold must be a positive number"
-            " (e.g. 0.05), or leave it out for each motion's own"
-        )
-    if scene not in SCENE_MODES:
-        fail(f"--scene {scene!r}: choose one of {', '.join(SCENE_MODES)}")
-    if not physics and given("trials", trials, 3):
-        fail(
-            "--trials needs --physics (the trials are physics runs): add --physics or drop --trials"
-        )
-    if address is not None and backend != "ray":
-        fail(
-            f"--address needs --backend ray (it names a Ray cluster; the backend is"
-            f" {backend!r}): add --backend ray or drop --address"
-        )
+    _check_options(threshold, scene, physics, trials, backend, address)
     try:
         grid = _grid(robot, command, distances, heights, bearings, points, prediction, max_runs)
         run_fn = Runner(threshold=threshold, scene=scene, physics=physics, trials=trials)
