@@ -41,7 +41,7 @@ InfoTopicOption = Annotated[
     str | None,
     typer.Option(
         help="rosbag2 only: the CameraInfo topic of the depth stream (default: the only "
-        "one, or the camera_info beside the depth topic); ignored with --intrinsics."
+        "one, or the camera_info beside the depth topic); not with --intrinsics."
     ),
 ]
 

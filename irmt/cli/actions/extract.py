@@ -206,6 +206,23 @@ def _store(
         raise
 
 
+def _check_options(
+    info_topic: str | None, intrinsics: Path | None, max_depth_change: float
+) -> None:
+    """Refuse an option that does not apply with the others, and a bad depth-change bound."""
+    if info_topic is not None and intrinsics is not None:
+        fail(
+            "--info-topic names the CameraInfo topic the intrinsics are read from, and"
+            " --intrinsics gives them instead: drop --info-topic, or drop --intrinsics to read"
+            " them from that topic"
+        )
+    if not max_depth_change >= 0:  # NaN too
+        fail(
+            f"--max-depth-change {max_depth_change} must be a relative change >= 0 (the "
+            "paper: 0.1; 0 turns the step off)"
+        )
+
+
 def extract(
     *,
     recording: Path,
@@ -232,12 +249,8 @@ def extract(
     prediction: Path | None,
 ) -> None:
     """``irmt extract``: extract, check the labels, write the plot, prediction and sample."""
+    _check_options(info_topic, intrinsics, max_depth_change)
     name, act, obj, _known = _labels(motion, action, object_)
-    if not max_depth_change >= 0:  # NaN too
-        fail(
-            f"--max-depth-change {max_depth_change} must be a relative change >= 0 (the "
-            "paper: 0.1; 0 turns the step off)"
-        )
     _check_targets(plot, prediction)
     try:
         cam = None

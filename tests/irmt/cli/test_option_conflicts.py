@@ -92,3 +92,14 @@ def test_view_live_only_options_with_html(tmp_path, capsys):
     ):
         _refused(["view", str(plan), "--html", str(page), *extra], capsys, name, "--html")
         assert not page.exists()
+
+
+def test_extract_info_topic_with_intrinsics(tmp_path, capsys):
+    out = tmp_path / "dataset"
+    intrinsics = tmp_path / "intrinsics.json"
+    intrinsics.write_text("{}")
+    args = ["extract", str(tmp_path / "bag"), "--boxes", str(tmp_path / "boxes.csv")]
+    args += ["--motion", "pull open", "--out", str(out), "--intrinsics", str(intrinsics)]
+    err = _refused([*args, "--info-topic", "/camera/info"], capsys, "--info-topic", "--intrinsics")
+    assert "drop --info-topic" in err
+    assert not out.exists()
