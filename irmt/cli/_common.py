@@ -10,10 +10,13 @@ from typing import NoReturn
 import typer
 from rich.console import Console
 from rich.markup import escape
-# Typer 0.2x vendors click as typer._click: its context, not click's, holds the parameter
-# sources.
-from typer._click.core import ParameterSource
-from typer._click.globals import get_current_context
+
+try:  # newer Typer vendors click as typer._click: its context, not click's, holds the sources
+    from typer._click.core import ParameterSource
+    from typer._click.globals import get_current_context
+except ImportError:  # Typer releases that run on click itself
+    from click.core import ParameterSource
+    from click.globals import get_current_context
 
 __all__ = ["console", "err_console", "fail", "given", "name_list", "print_error", "safe"]
 
