@@ -443,8 +443,8 @@ def _front_camera(vis: Any, bounds: np.ndarray, fov_deg: float = 75.0) -> np.nda
     """Place the default camera in front of the lanes (+x), a little to the side and high
     above, so the placements stand before the robots and the lanes side by side (the first on
     the left); returns the target [m].
-    (:func:`~irmt.viz.scene.set_camera` looks along the lanes, from the side.)"""
-    from irmt.viz.scene import draw_floor, three_coords
+    (:func:`~irmt.viz.camera.set_camera` looks along the lanes, from the side.)"""
+    from irmt.viz.camera import draw_floor, three_coords
 
     draw_floor(vis, bounds)
     lo, hi = np.asarray(bounds, float)
@@ -544,8 +544,9 @@ def add_views(
     :class:`~irmt.viz.scene.PlanScene`) and the camera target [m].
     """
     from irmt.viz.animation import add_animation
+    from irmt.viz.camera import set_camera
     from irmt.viz.meshes import DEFAULT_RESOLUTION
-    from irmt.viz.scene import PlanScene, set_camera
+    from irmt.viz.scene import PlanScene
 
     if not items:
         raise ValueError("add_views needs at least one study or plan")

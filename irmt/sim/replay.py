@@ -123,7 +123,8 @@ def replay_html(result: SimResult, fixture: Any, *, fps: float = FPS) -> str:
 
     # these import meshcat: only a replay page needs it
     from irmt.viz.animation import plan_animation
-    from irmt.viz.scene import add_plan, set_camera, tube
+    from irmt.viz.camera import set_camera
+    from irmt.viz.scene import add_plan, tube
     from irmt.viz.static import phase_tracks, recording_visualizer, static_html
 
     st = result.states

@@ -17,16 +17,11 @@ import meshcat
 import numpy as np
 
 from irmt.viz.animation import add_animation
+from irmt.viz.camera import set_camera
 from irmt.viz.geometry import scaled, translation
 from irmt.viz.meshes import DEFAULT_RESOLUTION
 from irmt.viz.planio import ViewRobot, read_plan
-from irmt.viz.scene import (
-    PlanScene,
-    add_plan,
-    label_scale,
-    set_camera,
-    text_sprite,
-)
+from irmt.viz.scene import PlanScene, add_plan, label_scale, text_sprite
 
 __all__ = ["add_plans", "lane_label", "lane_offsets", "lane_widths", "plan_caption"]
 

@@ -36,9 +36,9 @@ from typing import Any
 import meshcat
 import umsgpack
 
+from irmt.viz.camera import three_coords
 from irmt.viz.compare import add_plans, plan_caption
 from irmt.viz.meshes import DEFAULT_RESOLUTION
-from irmt.viz.scene import three_coords
 from predictor.atomic import atomic_write_text as write_text_atomic  # re-exported
 
 __all__ = [

@@ -14,10 +14,11 @@ import umsgpack
 
 from irmt.viz import PlanInputError, PlanRobotError
 from irmt.viz.animation import animation_duration, plan_animation
+from irmt.viz.camera import camera_view
 from irmt.viz.compare import add_plans, lane_offsets, plan_caption
 from irmt.viz.meshes import cluster_vertices
 from irmt.viz.planio import load_plan_robot, plan_motion, read_plan
-from irmt.viz.scene import add_plan, camera_view, tube
+from irmt.viz.scene import add_plan, tube
 from irmt.viz.static import RecordingWindow, plans_html, recording_visualizer
 from irmt.viz.synthetic import synthetic_plan
 from robots import erd_share, load_robot
