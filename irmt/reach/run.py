@@ -29,7 +29,6 @@ from retarget.errors import PlanningError
 from retarget.path.waypoints import interaction_points, rotation_about, tool_angles
 from retarget.place.scene import Scene
 from retarget.plan.pipeline import Placement, PlanOptions, plan_interaction
-from retarget.timing.toppra_loader import ensure_toppra
 from robots import load_robot
 
 __all__ = [
@@ -246,10 +245,9 @@ class Runner:
     # ----------------------------------------------------------------- per-process caches
 
     def prepare(self, specs: Any = ()) -> None:
-        """Import toppra and load the robots of ``specs``. Backends call it once per process
-        before the first run; the pool calls it in the parent before forking, so the workers
-        inherit both."""
-        ensure_toppra()
+        """Load the robots of ``specs`` (toppra is imported with this module). Backends call
+        it once per process before the first run; the pool calls it in the parent before
+        forking, so the workers inherit both."""
         for spec in specs:
             try:
                 self.robot(spec.robot)

@@ -244,7 +244,7 @@ def _join(
                 k = int(idx[a])
                 tr = trajs[k]
                 local = np.clip(tq[a:b] - starts[k], 0.0, tr.duration)
-                x, xd, xdd = tr._spline(local)
+                x, xd, xdd = tr.exact_profile(local)
                 out_x[a:b] = np.asarray(x) + shifts[k]
                 out_d[a:b] = xd
                 out_dd[a:b] = xdd
@@ -253,7 +253,7 @@ def _join(
             m = idx == k
             tr = trajs[k]
             local = np.clip(tq[m] - starts[k], 0.0, tr.duration)
-            x, xd, xdd = tr._spline(local)  # every piece here carries its exact profile
+            x, xd, xdd = tr.exact_profile(local)  # every piece here carries its exact profile
             out_x[m] = np.asarray(x) + shifts[k]
             out_d[m] = xd
             out_dd[m] = xdd

@@ -32,7 +32,6 @@ from retarget.plan.result import PLAN_SCHEMA, Plan, TimedResult, assemble_plan
 from retarget.plan.validate import check_plan_inputs
 from retarget.plan.world_stage import WorldOutcome, plan_world
 from retarget.timing.toppra import time_parameterize
-from retarget.timing.toppra_loader import ensure_toppra
 from retarget.timing.trajectory import Trajectory
 from retarget.world.transit import check_start, parse_start_q
 from robots import Robot
@@ -70,7 +69,6 @@ def plan_interaction(
     check_plan_inputs(robot, prediction, scene, options)  # types; a trajectory beyond reach
     options = options or PlanOptions()
     scene = scene if scene is not None else Placement()
-    ensure_toppra()  # its first import would count as TOPP-RA time
     t0 = time.perf_counter()
     placed = place_start(scene, prediction, options.region_method, options.region_threshold)
     prediction = placed.prediction

@@ -15,7 +15,6 @@ from retarget.timing.sampling import sample_times
 from retarget.timing.spline import CubicSplinePath, PiecewisePolynomial, SplineInputError
 from retarget.timing.straight import StraightProfile, straight_profile, time_straight
 from retarget.timing.toppra import MAX_DURATION, time_parameterize
-from retarget.timing.toppra_loader import ensure_toppra
 from retarget.timing.trajectory import Trajectory
 
 __all__ = [
@@ -35,7 +34,6 @@ __all__ = [
     "check_rate",
     "coordinate_map",
     "cubic_piece_range",
-    "ensure_toppra",
     "geometric_path",
     "joint_layout",
     "require_limits",

@@ -15,7 +15,7 @@ import types
 from collections.abc import Iterator
 from contextlib import contextmanager
 
-__all__ = ["ensure_toppra", "toppra"]
+__all__ = ["toppra"]
 
 #: Modules toppra imports at load but irmt never uses: ``matplotlib.pyplot`` (its ``plot_*``
 #: helpers, 0.3 s), ``scipy.interpolate`` (its own spline classes; irmt's path is
@@ -110,11 +110,6 @@ with _deferred_modules():
     import toppra
     import toppra.algorithm
     import toppra.constraint
-
-
-def ensure_toppra() -> None:
-    """Nothing left to do: importing this module imported toppra. Callers that time their
-    stages import toppra through it before the first timed stage."""
 
 
 def _cache_available_solvers(toppra) -> None:

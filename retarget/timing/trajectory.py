@@ -136,6 +136,11 @@ class Trajectory:
         its angle (unwrapped along the trajectory), for the others ``q`` itself."""
         return self._positions
 
+    def exact_profile(self, ts: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(positions, qd, qdd) (K, nv) at the times ``ts`` (K,) [s], from the exact motion
+        this trajectory was timed with (the ``evaluate`` of :meth:`from_positions`)."""
+        return self._spline(ts)
+
     def sample(self, rate_hz: float) -> Trajectory:
         """The same motion sampled every ``1 / rate_hz`` [s] from 0, plus its end.
 

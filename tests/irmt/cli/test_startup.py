@@ -103,8 +103,7 @@ def test_toppras_own_api_still_works_after_the_lazy_import():
     out = _fresh(
         "import json, sys\n"
         "import numpy as np\n"
-        "from retarget.timing import ensure_toppra\n"
-        "ensure_toppra()\n"
+        "import retarget.timing\n"
         "before = sorted(m for m in sys.modules if m.startswith(('scipy', 'matplotlib')))\n"
         "import toppra\n"
         "from toppra.solverwrapper import ecos_solverwrapper as ew\n"

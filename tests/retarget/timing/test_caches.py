@@ -95,9 +95,9 @@ def test_joined_evaluation_by_slices_is_by_masks(panda):
     ]
     traj = assemble_phases(panda, pieces, o).trajectory
     ts = np.linspace(0.0, traj.duration, 2001)
-    sliced = traj._spline(ts)  # sorted: one slice a piece
+    sliced = traj.exact_profile(ts)  # sorted: one slice a piece
     shuffled = np.random.default_rng(0).permutation(len(ts))
-    masked = traj._spline(ts[shuffled])  # unsorted: the masks
+    masked = traj.exact_profile(ts[shuffled])  # unsorted: the masks
     for a, b in zip(sliced, masked, strict=True):
         assert a[shuffled].tobytes() == b.tobytes()
     # The pieces' own motion: moving in the approach, still in the grasp dwell.

@@ -80,7 +80,7 @@ def test_continuous_joints_short_way(kinova):
         for f in (0.25, 0.5, 0.9):
             t = np.interp(f, [0, 1], [0, tr.duration])
             k = int(np.argmin(np.abs(s.t - t)))
-            x = tr._spline(np.array([s.t[k]]))[0][0]
+            x = tr.exact_profile(np.array([s.t[k]]))[0][0]
             frac = (
                 np.abs(pin.difference(kinova.model, q0, kinova.configuration(x))).max()
                 / np.abs(pin.difference(kinova.model, q0, q1)).max()

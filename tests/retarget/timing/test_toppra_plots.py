@@ -9,8 +9,7 @@ def test_toppra_without_pyplot_still_plots_on_demand():
 
     code = (
         "import sys\n"
-        "from retarget.timing import ensure_toppra\n"
-        "ensure_toppra()\n"
+        "import retarget.timing\n"
         "before = 'matplotlib' in sys.modules\n"
         "import matplotlib\n"
         "matplotlib.use('Agg')\n"
