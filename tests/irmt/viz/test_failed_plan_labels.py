@@ -6,31 +6,9 @@ from __future__ import annotations
 import json
 
 import pytest
-from typer.testing import CliRunner
 
-from irmt.cli import app
 from irmt.viz.plots import plot_plan
-
-runner = CliRunner()
-
-
-def _plan(out, distance):
-    res = runner.invoke(
-        app,
-        [
-            "plan",
-            "--robot",
-            "panda",
-            "--command",
-            "pull open drawer",
-            "--distance",
-            str(distance),
-            "--out",
-            str(out),
-        ],
-        env={"COLUMNS": "200"},
-    )
-    return res
+from tests.irmt.cli.test_failed_plan_outputs import _plan
 
 
 @pytest.mark.slow
